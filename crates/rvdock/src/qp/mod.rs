@@ -1,0 +1,144 @@
+//! The QP-solver seam.
+//!
+//! Every MPC step of [`crate::control::mpc`] condenses the paper's problem (eq. 22–26) into one
+//! dense, strictly convex QP with box-bounded affine rows, some of them soft:
+//!
+//! ```text
+//!   minimize    ½ xᵀ H x + fᵀ x + Σ_{i ∈ soft} ( ρ₁ sᵢ + ½ ρ₂ sᵢ² )
+//!   subject to  lbᵢ      ≤ aᵢᵀ x ≤ ubᵢ        i hard
+//!               lbᵢ − sᵢ ≤ aᵢᵀ x ≤ ubᵢ + sᵢ   i soft,  sᵢ ≥ 0
+//! ```
+//!
+//! `lbᵢ = −∞` or `ubᵢ = +∞` switch a side off. The L1 weight `ρ₁` makes the penalty exact: when
+//! the hard problem is feasible and `ρ₁` exceeds its largest multiplier, every `sᵢ = 0`. The
+//! small quadratic weight `ρ₂` keeps the problem strictly convex in `(x, s)`, so the solution is
+//! unique and every backend must find the same one.
+//!
+//! Backends implement [`QpSolver`]. [`ClarabelSolver`] (interior point, `clarabel` crate) is the
+//! reference and the fallback.
+
+mod clarabel_backend;
+
+pub use clarabel_backend::ClarabelSolver;
+
+use nalgebra::{DMatrix, DVector};
+
+/// One QP instance in the form of the module docs. All storage is owned and pre-sized, so the
+/// MPC overwrites it in place every step.
+#[derive(Debug, Clone)]
+pub struct QpProblem {
+    /// Hessian `H` (n×n, symmetric positive definite).
+    pub h: DMatrix<f64>,
+    /// Incremented by whoever changes `h`, so that backends can keep a factorization.
+    pub h_version: u64,
+    /// Linear cost `f` (n).
+    pub f: DVector<f64>,
+    /// Constraint matrix `A` (m×n), one row per constraint.
+    pub a: DMatrix<f64>,
+    /// Lower bounds (m); `-inf` for none.
+    pub lb: DVector<f64>,
+    /// Upper bounds (m); `+inf` for none.
+    pub ub: DVector<f64>,
+    /// Which rows are soft (m).
+    pub soft: Vec<bool>,
+    /// L1 penalty weight `ρ₁` on each soft row's slack.
+    pub soft_l1_weight: f64,
+    /// Quadratic penalty weight `ρ₂` on each soft row's slack.
+    pub soft_l2_weight: f64,
+}
+
+impl QpProblem {
+    /// A problem with `n` variables and `m` rows, all zero, all rows hard and unbounded.
+    pub fn zeros(n: usize, m: usize) -> Self {
+        Self {
+            h: DMatrix::identity(n, n),
+            h_version: 0,
+            f: DVector::zeros(n),
+            a: DMatrix::zeros(m, n),
+            lb: DVector::from_element(m, f64::NEG_INFINITY),
+            ub: DVector::from_element(m, f64::INFINITY),
+            soft: vec![false; m],
+            soft_l1_weight: 1.0e4,
+            soft_l2_weight: 1.0,
+        }
+    }
+
+    /// Number of variables `n`.
+    pub fn n(&self) -> usize {
+        self.f.len()
+    }
+
+    /// Number of constraint rows `m`.
+    pub fn m(&self) -> usize {
+        self.lb.len()
+    }
+
+    /// The slack a soft row needs at `x`: how far `aᵢᵀx` lies outside `[lbᵢ, ubᵢ]` (0 inside).
+    pub fn row_violation(&self, i: usize, x: &DVector<f64>) -> f64 {
+        let ax = self.a.row(i).dot(&x.transpose());
+        (self.lb[i] - ax).max(ax - self.ub[i]).max(0.0)
+    }
+
+    /// The objective including the soft penalties of the slacks that `x` needs.
+    pub fn objective(&self, x: &DVector<f64>) -> f64 {
+        let mut j = 0.5 * (x.transpose() * &self.h * x)[(0, 0)] + self.f.dot(x);
+        for i in 0..self.m() {
+            if self.soft[i] {
+                let s = self.row_violation(i, x);
+                j += self.soft_l1_weight * s + 0.5 * self.soft_l2_weight * s * s;
+            }
+        }
+        j
+    }
+}
+
+/// How a solve ended. An outcome, not an error: the caller decides what to do with it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpStatus {
+    /// Solved to the backend's tolerance.
+    Solved,
+    /// The iteration cap was reached; the iterate is not optimal.
+    MaxIterations,
+    /// The hard rows admit no point.
+    Infeasible,
+    /// Non-finite data, or a factorization that broke down.
+    NumericalError,
+}
+
+/// What one solve reports besides the solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QpOutcome {
+    /// How the solve ended.
+    pub status: QpStatus,
+    /// Iterations the backend used.
+    pub iterations: u32,
+}
+
+/// A QP backend. `solve` writes the minimizer into `x` (length `qp.n()`); on input `x` holds
+/// the caller's guess, which a backend may use or ignore. After set-up for a given size, a
+/// backend should not allocate in `solve`.
+pub trait QpSolver: Send {
+    /// A short name for reports (`"clarabel"`, `"active_set"`).
+    fn name(&self) -> &'static str;
+    /// Solve `qp`, writing the solution into `x`.
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome;
+}
+
+/// Which backend a scenario asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// The `clarabel` interior-point solver.
+    #[default]
+    Clarabel,
+}
+
+impl SolverKind {
+    /// A fresh backend of this kind.
+    pub fn build(self) -> Box<dyn QpSolver> {
+        match self {
+            SolverKind::Clarabel => Box::new(ClarabelSolver::default()),
+        }
+    }
+}
