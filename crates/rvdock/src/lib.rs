@@ -6,5 +6,8 @@
 //! *paper*), as fixed by the project's SPEC.
 #![warn(missing_docs)]
 
+pub mod agent;
+pub mod control;
 pub mod math;
 pub mod qp;
+pub mod scenario;

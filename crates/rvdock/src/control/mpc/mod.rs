@@ -1,0 +1,670 @@
+//! The outer-loop MPC of one servicer (paper §IV-C, eq. 22–26; SPEC §3).
+//!
+//! # The condensed QP
+//!
+//! With `X_{k+1} = A_d X_k + B_d U_k` the predicted errors are
+//! `X_k = A_d^k X_0 + Σ_{j<k} A_d^{k−1−j} B_d U_j`, stacked as `X = Φ X_0 + Γ U` for
+//! `X = [X_1 … X_N]`, `U = [U_0 … U_{N−1}]` (66 variables for `N_p = 11`). The cost
+//! `Σ_{k<N} |X_k|²_Q + |U_k|²_R + |X_N|²_P` becomes `½ Uᵀ H U + fᵀ U` with the constant
+//! `H = 2 (Γᵀ Q̄ Γ + R̄)`, `Q̄ = diag(Q, …, Q, P)`, and `f = 2 Γᵀ Q̄ Φ X_0`.
+//!
+//! Every constraint of the SPEC §3 table is one affine row `lb ≤ cᵀ X_k + dᵀ U_k + e ≤ ub` in
+//! the error state, and so, through `Γ`, a row of the QP:
+//!
+//! | rows | k | kind |
+//! |---|---|---|
+//! | body force `f_k`, 3 per step: `m c_aᵀ(r̈_d − A_r r_d − A_v ṙ_d − (A_r+K_p)Δr − (A_v+K_v)Δṙ + Δα)`, `c_aᵀ` row `a` of `R_CO,k` | 0…N−1 | hard |
+//! | body torque `τ_k`, 3 per step: `−L^×ω_d + Jω̇_d + G_ω Δω − k_c J R_dᵀ Δφ + J R_dᵀ Δβ`, `G_ω = −(L^× + J ω_d^× + k_w J) R_dᵀ` | 0…N−1 | hard |
+//! | LVLH velocity `Δṙ_k + ṙ_d,k` | 1…N | soft |
+//! | body rate `R_d,kᵀ Δω_k + ω_d,k` | 1…N | soft |
+//! | target keep-out `n̂_kᵀ(Δr_k + r_d,k) ≥ r_hold` (eq. 11) | 1…N | soft |
+//! | servicer keep-out, per neighbour j: `n̂ᵀ(r_k − r_j,k) ≥ (r_CAS² + ‖r̄‖²)/(2‖r̄‖)`, `n̂ = r̄/‖r̄‖` (eq. 13 divided by `2‖r̄‖`) | 1…N | soft |
+//! | obstacle o: the same with `c_o`, `ρ_o` | 1…N | soft |
+//!
+//! The keep-out rows are scaled to metres so that one penalty weight fits all of them. The
+//! linearization points `r̄_k` and the predicted attitudes `exp(Δφ̄_k) R_d,k` behind `R_CO,k` are
+//! those of the previous solution shifted by one step (the free response `U = 0` on the first
+//! solve and after a fallback that left no plan). A neighbour's `r_j,k` is its current error,
+//! computed from the message it sent (position, velocity, docking port), propagated with the
+//! stabilized model `U = 0` and added to its predicted docking reference.
+//!
+//! # Faults
+//!
+//! A solve that fails (any status but `Solved`) never stops the run: the previous plan is
+//! shifted by one step and its next correction applied; once no plan is left, `U = 0`, which
+//! is the stabilizing inner loop alone. Each is reported in [`MpcOutcome::status`].
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use std::time::Instant;
+
+use super::inner::{InnerLoop, OwnState};
+use super::model::{ErrorModel, Input6, Mat12, State12};
+use super::reference::{DockingReference, TargetView};
+use crate::math::so3;
+use crate::qp::{QpOutcome, QpProblem, QpSolver, QpStatus, SolverKind};
+use crate::scenario::Obstacle;
+
+/// What the MPC needs that does not change during a run.
+#[derive(Debug, Clone)]
+pub struct MpcSetup {
+    /// `N_p`.
+    pub horizon: usize,
+    /// The prediction model.
+    pub model: ErrorModel,
+    /// The inner loop's nominal vehicle and gains.
+    pub inner: InnerLoop,
+    /// `f_max` (N).
+    pub max_force_n: f64,
+    /// `τ_max` (N m).
+    pub max_torque_nm: f64,
+    /// `v_max` (m/s).
+    pub max_velocity_mps: f64,
+    /// `ω_max` (rad/s).
+    pub max_angular_velocity_radps: f64,
+    /// `r_CAS` (m).
+    pub servicer_safety_distance_m: f64,
+    /// Fixed obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Number of neighbour slots (rows are reserved for each).
+    pub neighbours: usize,
+    /// `ρ₁`.
+    pub soft_penalty_l1: f64,
+    /// `ρ₂`.
+    pub soft_penalty_l2: f64,
+    /// QP backend.
+    pub solver: SolverKind,
+}
+
+/// A neighbour as servicer i knows it: its current relative state, sent to i, and its port.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeighbourState {
+    /// `r_j` in LVLH (m).
+    pub position_m: Vector3<f64>,
+    /// `ṙ_j` in LVLH (m/s).
+    pub velocity_mps: Vector3<f64>,
+    /// `p_j` in the target body frame (m).
+    pub docking_port_m: Vector3<f64>,
+}
+
+/// How one MPC step ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MpcStatus {
+    /// The QP was solved; its first correction is applied.
+    Solved,
+    /// The QP failed; the previous plan, shifted, supplies the correction.
+    FallbackShifted,
+    /// The QP failed and no plan was left: `U = 0`.
+    FallbackZero,
+}
+
+impl MpcStatus {
+    /// The name written to `trajectory.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MpcStatus::Solved => "solved",
+            MpcStatus::FallbackShifted => "fallback_shifted",
+            MpcStatus::FallbackZero => "fallback_zero",
+        }
+    }
+}
+
+/// The result of one MPC step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcOutcome {
+    /// What was applied.
+    pub status: MpcStatus,
+    /// What the QP backend reported.
+    pub qp: QpOutcome,
+    /// The correction `U_0 = [Δα, Δβ]` to hold until the next step.
+    pub correction: Input6,
+    /// Largest slack any soft row needed in the solution (its own unit: m, m/s, rad/s).
+    pub max_slack: f64,
+    /// Time spent assembling the QP (µs).
+    pub assembly_us: f64,
+    /// Time spent in the backend (µs).
+    pub solve_us: f64,
+}
+
+/// Row offsets of each constraint group.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    force: usize,
+    torque: usize,
+    velocity: usize,
+    angular_velocity: usize,
+    target: usize,
+    servicer: usize,
+    obstacle: usize,
+    rows: usize,
+}
+
+/// The MPC of one servicer, with every buffer allocated at construction.
+pub struct Mpc {
+    setup: MpcSetup,
+    layout: Layout,
+    /// `A_d^k`, k = 0 … N+1.
+    pow: Vec<Mat12>,
+    /// `Γ` (12N × 6N).
+    gamma: DMatrix<f64>,
+    /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
+    f_of_x0: DMatrix<f64>,
+    qp: QpProblem,
+    solver: Box<dyn QpSolver>,
+    /// The QP variable `U`.
+    u: DVector<f64>,
+    /// The current plan (last solution, shifted on fallback).
+    plan: DVector<f64>,
+    /// Steps of the plan still unused after failures.
+    plan_left: usize,
+    /// Predicted errors `X_0 … X_{N+1}` of the last plan.
+    pred: Vec<State12>,
+    have_pred: bool,
+    /// Scratch: free response, linearization, views and references, k = 0 … N+1.
+    free: Vec<State12>,
+    lin: Vec<State12>,
+    views: Vec<TargetView>,
+    refs: Vec<DockingReference>,
+    x0_buf: DVector<f64>,
+    f_buf: DVector<f64>,
+}
+
+impl std::fmt::Debug for Mpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpc")
+            .field("horizon", &self.setup.horizon)
+            .field("rows", &self.layout.rows)
+            .field("solver", &self.solver.name())
+            .finish()
+    }
+}
+
+impl Mpc {
+    /// Build the condensed matrices, the constant Hessian, and the workspace.
+    pub fn new(setup: MpcSetup) -> Self {
+        Self::with_solver(setup.solver.build(), setup)
+    }
+
+    /// As [`Mpc::new`] with a given backend (tests inject faulty ones).
+    pub fn with_solver(solver: Box<dyn QpSolver>, setup: MpcSetup) -> Self {
+        let n = setup.horizon;
+        let nu = 6 * n;
+        let m = &setup.model;
+        let mut pow = Vec::with_capacity(n + 2);
+        pow.push(Mat12::identity());
+        for k in 1..n + 2 {
+            let next = m.ad * pow[k - 1];
+            pow.push(next);
+        }
+        // Γ block (k−1, j) = A^{k−1−j} B for j < k.
+        let mut gamma = DMatrix::zeros(12 * n, nu);
+        for k in 1..=n {
+            for j in 0..k {
+                let blk = pow[k - 1 - j] * m.bd;
+                gamma
+                    .view_mut((12 * (k - 1), 6 * j), (12, 6))
+                    .copy_from(&blk);
+            }
+        }
+        // Q̄ Γ and Q̄ Φ.
+        let mut qg = gamma.clone();
+        let mut qphi = DMatrix::zeros(12 * n, 12);
+        for k in 1..=n {
+            let w = if k == n { m.p } else { m.q };
+            let rows = 12 * (k - 1);
+            let g = gamma.view((rows, 0), (12, nu)).into_owned();
+            qg.view_mut((rows, 0), (12, nu)).copy_from(&(w * g));
+            qphi.view_mut((rows, 0), (12, 12)).copy_from(&(w * pow[k]));
+        }
+        let mut h = 2.0 * gamma.transpose() * &qg;
+        for k in 0..n {
+            for i in 0..6 {
+                h[(6 * k + i, 6 * k + i)] += 2.0 * m.r[(i, i)];
+            }
+        }
+        let h = 0.5 * (&h + h.transpose());
+        let f_of_x0 = 2.0 * gamma.transpose() * &qphi;
+
+        let nb = setup.neighbours;
+        let no = setup.obstacles.len();
+        let force = 0;
+        let torque = force + 3 * n;
+        let velocity = torque + 3 * n;
+        let angular_velocity = velocity + 3 * n;
+        let target = angular_velocity + 3 * n;
+        let servicer = target + n;
+        let obstacle = servicer + nb * n;
+        let rows = obstacle + no * n;
+        let layout = Layout {
+            force,
+            torque,
+            velocity,
+            angular_velocity,
+            target,
+            servicer,
+            obstacle,
+            rows,
+        };
+        let mut qp = QpProblem::zeros(nu, rows);
+        qp.h = h;
+        qp.h_version = 1;
+        qp.soft_l1_weight = setup.soft_penalty_l1;
+        qp.soft_l2_weight = setup.soft_penalty_l2;
+        for r in velocity..rows {
+            qp.soft[r] = true;
+        }
+        let zero_view = TargetView {
+            attitude: Default::default(),
+            angular_velocity_radps: Vector3::zeros(),
+            angular_acceleration_radps2: Vector3::zeros(),
+            lvlh: crate::math::LvlhFrame {
+                r_oi: Default::default(),
+                omega_radps: Vector3::zeros(),
+                omega_dot_radps2: Vector3::zeros(),
+            },
+        };
+        let zero_ref = DockingReference {
+            position_m: Vector3::zeros(),
+            velocity_mps: Vector3::zeros(),
+            acceleration_mps2: Vector3::zeros(),
+        };
+        Self {
+            layout,
+            pow,
+            gamma,
+            f_of_x0,
+            qp,
+            solver,
+            u: DVector::zeros(nu),
+            plan: DVector::zeros(nu),
+            plan_left: 0,
+            pred: vec![State12::zeros(); n + 2],
+            have_pred: false,
+            free: vec![State12::zeros(); n + 2],
+            lin: vec![State12::zeros(); n + 2],
+            views: vec![zero_view; n + 2],
+            refs: vec![zero_ref; n + 2],
+            x0_buf: DVector::zeros(12),
+            f_buf: DVector::zeros(nu),
+            setup,
+        }
+    }
+
+    /// The set-up this MPC was built from.
+    pub fn setup(&self) -> &MpcSetup {
+        &self.setup
+    }
+
+    /// The QP of the last step (for recording and benchmarks).
+    pub fn last_qp(&self) -> &QpProblem {
+        &self.qp
+    }
+
+    /// The last solution `U` (6N).
+    pub fn last_solution(&self) -> &DVector<f64> {
+        &self.u
+    }
+
+    /// The predicted errors `X_0 … X_N` of the current plan.
+    pub fn predicted_errors(&self) -> &[State12] {
+        &self.pred[..=self.setup.horizon]
+    }
+
+    /// The predicted target views `t_k`, k = 0 … N, of the last step.
+    pub fn predicted_views(&self) -> &[TargetView] {
+        &self.views[..=self.setup.horizon]
+    }
+
+    /// The predicted own docking references, k = 0 … N, of the last step.
+    pub fn predicted_references(&self) -> &[DockingReference] {
+        &self.refs[..=self.setup.horizon]
+    }
+
+    /// Forget the plan and the linearization (the next step starts from the free response).
+    pub fn reset(&mut self) {
+        self.have_pred = false;
+        self.plan_left = 0;
+        self.plan.fill(0.0);
+    }
+
+    /// One MPC step. `x0` is the current error, `own` the measured own state (for `R_CO,0`),
+    /// `view` the measured target, `port` this servicer's port, `neighbours` one slot per
+    /// neighbour (`None`: no message, its rows are switched off), `holding_radius_m` the
+    /// current `r_hold`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        x0: &State12,
+        own: &OwnState,
+        view: &TargetView,
+        port_m: &Vector3<f64>,
+        neighbours: &[Option<NeighbourState>],
+        holding_radius_m: f64,
+    ) -> MpcOutcome {
+        let t0 = Instant::now();
+        self.assemble(x0, own, view, port_m, neighbours, holding_radius_m);
+        let t1 = Instant::now();
+        // Warm guess: the shifted plan.
+        let nu = self.u.len();
+        for i in 0..nu {
+            self.u[i] = if i + 6 < nu { self.plan[i + 6] } else { 0.0 };
+        }
+        let qp_out = if x0.iter().all(|v| v.is_finite()) {
+            self.solver.solve(&self.qp, &mut self.u)
+        } else {
+            QpOutcome {
+                status: QpStatus::NumericalError,
+                iterations: 0,
+            }
+        };
+        let t2 = Instant::now();
+        let solved = qp_out.status == QpStatus::Solved && self.u.iter().all(|v| v.is_finite());
+        let status = if solved {
+            self.plan.copy_from(&self.u);
+            self.plan_left = self.setup.horizon;
+            MpcStatus::Solved
+        } else if self.plan_left > 1 {
+            // Shift the plan by one step.
+            for i in 0..nu {
+                self.plan[i] = if i + 6 < nu { self.plan[i + 6] } else { 0.0 };
+            }
+            self.plan_left -= 1;
+            MpcStatus::FallbackShifted
+        } else {
+            self.plan.fill(0.0);
+            self.plan_left = 0;
+            MpcStatus::FallbackZero
+        };
+        // Predicted errors of the plan actually in force.
+        self.predict_plan(x0);
+        let max_slack = if solved {
+            (0..self.layout.rows)
+                .filter(|&r| self.qp.soft[r])
+                .map(|r| self.qp.row_violation(r, &self.u))
+                .fold(0.0, f64::max)
+        } else {
+            f64::NAN
+        };
+        let mut correction = Input6::zeros();
+        for i in 0..6 {
+            correction[i] = self.plan[i];
+        }
+        MpcOutcome {
+            status,
+            qp: qp_out,
+            correction,
+            max_slack,
+            assembly_us: (t1 - t0).as_secs_f64() * 1e6,
+            solve_us: (t2 - t1).as_secs_f64() * 1e6,
+        }
+    }
+
+    fn predict_plan(&mut self, x0: &State12) {
+        let n = self.setup.horizon;
+        self.pred[0] = *x0;
+        for k in 0..n {
+            let mut u = Input6::zeros();
+            for i in 0..6 {
+                u[i] = self.plan[6 * k + i];
+            }
+            self.pred[k + 1] = self.setup.model.ad * self.pred[k] + self.setup.model.bd * u;
+        }
+        self.pred[n + 1] = self.setup.model.ad * self.pred[n];
+        self.have_pred = x0.iter().all(|v| v.is_finite());
+    }
+
+    /// Fill `self.qp` for the current measurement.
+    fn assemble(
+        &mut self,
+        x0: &State12,
+        own: &OwnState,
+        view: &TargetView,
+        port_m: &Vector3<f64>,
+        neighbours: &[Option<NeighbourState>],
+        holding_radius_m: f64,
+    ) {
+        let n = self.setup.horizon;
+        let dt = self.setup.model.dt_s;
+        // Free response, horizon views and references.
+        for k in 0..n + 2 {
+            self.free[k] = self.pow[k] * x0;
+        }
+        self.views[0] = *view;
+        for k in 1..n + 2 {
+            self.views[k] = self.views[k - 1].predict(dt);
+        }
+        for k in 0..n + 2 {
+            self.refs[k] = self.views[k].docking_reference(port_m);
+        }
+        // Linearization: the previous prediction shifted by one step, else the free response.
+        for k in 0..n + 1 {
+            self.lin[k] = if self.have_pred {
+                self.pred[k + 1]
+            } else {
+                self.free[k]
+            };
+        }
+        // Linear cost f = F X_0.
+        self.x0_buf.copy_from(x0);
+        self.f_buf.gemv(1.0, &self.f_of_x0, &self.x0_buf, 0.0);
+        self.qp.f.copy_from(&self.f_buf);
+
+        let inner = self.setup.inner;
+        let (f_max, tau_max) = (self.setup.max_force_n, self.setup.max_torque_nm);
+        let [kp, kv, kc, kw] = inner.gains;
+        let m_r = inner.a_r + kp * Matrix3::identity();
+        let m_v = inner.a_v + kv * Matrix3::identity();
+        let j = inner.inertia_kgm2;
+        let l_hat = so3::hat(&inner.angular_momentum);
+        let lay = self.layout;
+
+        for k in 0..n {
+            // Force rows.
+            let v = self.views[k];
+            let rf = self.refs[k];
+            let r_i = if k == 0 {
+                own.attitude
+            } else {
+                so3::exp(&self.lin[k].fixed_rows::<3>(6).into_owned()) * v.attitude
+            };
+            let r_co = (v.lvlh.r_oi * r_i).inverse();
+            let ff = rf.acceleration_mps2 - inner.a_r * rf.position_m - inner.a_v * rf.velocity_mps;
+            for a in 0..3 {
+                let c: Vector3<f64> = r_co.matrix().row(a).transpose() * inner.mass_kg;
+                let cr = -(m_r.transpose() * c);
+                let cv = -(m_v.transpose() * c);
+                let coeffs = [
+                    (0, cr.x),
+                    (1, cr.y),
+                    (2, cr.z),
+                    (3, cv.x),
+                    (4, cv.y),
+                    (5, cv.z),
+                ];
+                let row = lay.force + 3 * k + a;
+                self.state_row(row, k, &coeffs, c.dot(&ff), -f_max, f_max);
+                self.input_coeffs(row, k, 0, &c);
+            }
+            // Torque rows.
+            let rd_t = v.attitude.inverse();
+            let rd_t = rd_t.matrix();
+            let wd = v.angular_velocity_radps;
+            let g_w = -(l_hat + j * so3::hat(&wd) + kw * j) * rd_t;
+            let g_phi = -kc * j * rd_t;
+            let g_beta = j * rd_t;
+            let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
+            for a in 0..3 {
+                let coeffs = [
+                    (6, g_phi[(a, 0)]),
+                    (7, g_phi[(a, 1)]),
+                    (8, g_phi[(a, 2)]),
+                    (9, g_w[(a, 0)]),
+                    (10, g_w[(a, 1)]),
+                    (11, g_w[(a, 2)]),
+                ];
+                let row = lay.torque + 3 * k + a;
+                let (lo, hi) = (-tau_max, tau_max);
+                self.state_row(row, k, &coeffs, tau0[a], lo, hi);
+                let gb: Vector3<f64> = g_beta.row(a).transpose();
+                self.input_coeffs(row, k, 3, &gb);
+            }
+        }
+
+        let r_cas = self.setup.servicer_safety_distance_m;
+        let v_max = self.setup.max_velocity_mps;
+        let w_max = self.setup.max_angular_velocity_radps;
+        for k in 1..=n {
+            let v = self.views[k];
+            let rf = self.refs[k];
+            let kk = k - 1;
+            // Velocity and body-rate rows.
+            for a in 0..3 {
+                self.state_row(
+                    lay.velocity + 3 * kk + a,
+                    k,
+                    &[(3 + a, 1.0)],
+                    rf.velocity_mps[a],
+                    -v_max,
+                    v_max,
+                );
+                let rd_t = v.attitude.inverse();
+                let m = rd_t.matrix();
+                let coeffs = [(9, m[(a, 0)]), (10, m[(a, 1)]), (11, m[(a, 2)])];
+                self.state_row(
+                    lay.angular_velocity + 3 * kk + a,
+                    k,
+                    &coeffs,
+                    v.angular_velocity_radps[a],
+                    -w_max,
+                    w_max,
+                );
+            }
+            // Own predicted position (linearization point).
+            let r_bar = self.lin[k].fixed_rows::<3>(0).into_owned() + rf.position_m;
+            // Target keep-out.
+            let nhat = unit_or(&r_bar, &rf.position_m);
+            self.keep_out_row(
+                lay.target + kk,
+                k,
+                &nhat,
+                nhat.dot(&rf.position_m),
+                holding_radius_m,
+            );
+            // Neighbours.
+            for (jn, nb) in neighbours.iter().enumerate().take(self.setup.neighbours) {
+                let row = lay.servicer + jn * n + kk;
+                match nb {
+                    Some(nb) => {
+                        let rj = self.neighbour_position(nb, k);
+                        self.sphere_row(row, k, &r_bar, &rf.position_m, &rj, r_cas);
+                    }
+                    None => self.off_row(row),
+                }
+            }
+            for o in 0..self.setup.obstacles.len() {
+                let ob = self.setup.obstacles[o];
+                let row = lay.obstacle + o * n + kk;
+                self.sphere_row(row, k, &r_bar, &rf.position_m, &ob.center_m, ob.radius_m);
+            }
+        }
+        for jn in neighbours.len()..self.setup.neighbours {
+            for kk in 0..n {
+                self.off_row(lay.servicer + jn * n + kk);
+            }
+        }
+    }
+
+    /// Neighbour j's predicted position at step k: its current error propagated with the
+    /// stabilized translational model, plus its predicted reference.
+    fn neighbour_position(&self, nb: &NeighbourState, k: usize) -> Vector3<f64> {
+        let rf0 = self.views[0].docking_reference(&nb.docking_port_m);
+        let mut xj = State12::zeros();
+        xj.fixed_rows_mut::<3>(0)
+            .copy_from(&(nb.position_m - rf0.position_m));
+        xj.fixed_rows_mut::<3>(3)
+            .copy_from(&(nb.velocity_mps - rf0.velocity_mps));
+        let xk = self.pow[k] * xj;
+        let rfk = self.views[k].r_ot() * nb.docking_port_m;
+        xk.fixed_rows::<3>(0).into_owned() + rfk
+    }
+
+    /// `n̂ᵀ(r_k − c) ≥ (ρ² + ‖r̄ − c‖²)/(2‖r̄ − c‖)`, the linearized sphere of radius `ρ` about `c`.
+    fn sphere_row(
+        &mut self,
+        row: usize,
+        k: usize,
+        r_bar: &Vector3<f64>,
+        r_d: &Vector3<f64>,
+        c: &Vector3<f64>,
+        rho: f64,
+    ) {
+        let d = r_bar - c;
+        let dn = d.norm().max(1e-9);
+        let nhat = d / dn;
+        let lb = (rho * rho + dn * dn) / (2.0 * dn);
+        self.keep_out_row(row, k, &nhat, nhat.dot(&(r_d - c)), lb);
+    }
+
+    /// `n̂ᵀ Δr_k + e ≥ lb`.
+    fn keep_out_row(&mut self, row: usize, k: usize, nhat: &Vector3<f64>, e: f64, lb: f64) {
+        let coeffs = [(0, nhat.x), (1, nhat.y), (2, nhat.z)];
+        self.state_row(row, k, &coeffs, e, lb, f64::INFINITY);
+    }
+
+    fn off_row(&mut self, row: usize) {
+        for c in 0..self.qp.n() {
+            self.qp.a[(row, c)] = 0.0;
+        }
+        self.qp.lb[row] = f64::NEG_INFINITY;
+        self.qp.ub[row] = f64::INFINITY;
+    }
+
+    /// Write row `row` as `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` through `X_k = A^k X_0 + Γ_k U`.
+    fn state_row(
+        &mut self,
+        row: usize,
+        k: usize,
+        coeffs: &[(usize, f64)],
+        e: f64,
+        lb: f64,
+        ub: f64,
+    ) {
+        let nu = self.qp.n();
+        let mut constant = e;
+        for &(i, c) in coeffs {
+            constant += c * self.free[k][i];
+        }
+        for col in 0..nu {
+            let mut v = 0.0;
+            if k > 0 && col < 6 * k {
+                for &(i, c) in coeffs {
+                    v += c * self.gamma[(12 * (k - 1) + i, col)];
+                }
+            }
+            self.qp.a[(row, col)] = v;
+        }
+        self.qp.lb[row] = lb - constant;
+        self.qp.ub[row] = ub - constant;
+    }
+
+    /// Add `d` on `U_k[offset..offset+3]` to row `row`.
+    fn input_coeffs(&mut self, row: usize, k: usize, offset: usize, d: &Vector3<f64>) {
+        for i in 0..3 {
+            self.qp.a[(row, 6 * k + offset + i)] += d[i];
+        }
+    }
+}
+
+fn unit_or(v: &Vector3<f64>, fallback: &Vector3<f64>) -> Vector3<f64> {
+    let n = v.norm();
+    if n > 1e-9 {
+        v / n
+    } else {
+        let f = fallback.norm();
+        if f > 1e-9 {
+            fallback / f
+        } else {
+            Vector3::x()
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! Scenarios: the TOML schema of SPEC §4, its validation, and the resolved runtime form.
+//!
+//! [`Scenario::from_toml_str`] parses with serde (unknown fields rejected, the paper's values as
+//! defaults), then [`validate`](Scenario::from_file) turns the file into a [`Scenario`] whose
+//! every field is checked: a bad value is a [`ScenarioError::Invalid`] naming the file, the TOML
+//! path of the field, the value and the reason. Nothing downstream re-checks.
+
+mod error;
+pub mod schema;
+mod validate;
+
+pub use error::ScenarioError;
+pub use schema::{ControlKind, MotionKind, ScenarioFile, TruthKind};
+
+use nalgebra::{Matrix3, Vector3};
+use std::path::{Path, PathBuf};
+
+use crate::math::KeplerElements;
+use crate::qp::SolverKind;
+
+/// The paper scenario of SPEC §4, as shipped in `scenarios/paper.toml`.
+pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
+
+/// Simulation settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// MPC period `Δt` (s).
+    pub mpc_dt_s: f64,
+    /// Integrator / inner-loop step (s).
+    pub integrator_dt_s: f64,
+    /// Integrator steps per MPC step (`mpc_dt_s / integrator_dt_s`, an integer).
+    pub substeps: usize,
+    /// MPC steps in the run (`duration_s / mpc_dt_s`, rounded).
+    pub mpc_steps: usize,
+    /// Translational truth.
+    pub truth: TruthKind,
+    /// Controller on or off.
+    pub control: ControlKind,
+}
+
+/// Target motion as resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetConfig {
+    /// Prescribed or torque-free.
+    pub motion: MotionKind,
+    /// `ω_d(0)` (rad/s, body).
+    pub angular_velocity_radps: Vector3<f64>,
+    /// `ω̇_d` (rad/s², body), prescribed motion.
+    pub angular_acceleration_radps2: Vector3<f64>,
+    /// `φ_d(0)` (rad).
+    pub initial_rotation_vector_rad: Vector3<f64>,
+    /// Target inertia (kg m²), torque-free motion.
+    pub inertia_kgm2: Option<Matrix3<f64>>,
+}
+
+/// One servicer, with `[servicer_defaults]` applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServicerConfig {
+    /// 1-based id, in file order.
+    pub id: usize,
+    /// `m` (kg).
+    pub mass_kg: f64,
+    /// `J` (kg m², body).
+    pub inertia_kgm2: Matrix3<f64>,
+    /// The paper's constant `L` (kg m²/s, body).
+    pub angular_momentum: Vector3<f64>,
+    /// `f_max` per body axis (N).
+    pub max_force_n: f64,
+    /// `τ_max` per body axis (N m).
+    pub max_torque_nm: f64,
+    /// `φ(0)` (rad).
+    pub initial_rotation_vector_rad: Vector3<f64>,
+    /// `ω(0)` (rad/s, body).
+    pub initial_angular_velocity_radps: Vector3<f64>,
+    /// `r(0)` in LVLH (m).
+    pub initial_position_m: Vector3<f64>,
+    /// `ṙ(0)` in LVLH (m/s).
+    pub initial_velocity_mps: Vector3<f64>,
+    /// Docking port `p_i` in the target body frame (m).
+    pub docking_port_m: Vector3<f64>,
+}
+
+/// Controller settings shared by every servicer (SPEC §3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    /// `N_p`.
+    pub horizon: usize,
+    /// `k_p` (1/s²).
+    pub kp: f64,
+    /// `k_v` (1/s).
+    pub kv: f64,
+    /// `k_c` (1/s²).
+    pub kc: f64,
+    /// `k_w` (1/s).
+    pub kw: f64,
+    /// Diagonal weights of `Q` for `[Δr, Δṙ, Δφ, Δω]`.
+    pub q_weights: [f64; 4],
+    /// Diagonal weights of `R` for `[Δα, Δβ]`.
+    pub r_weights: [f64; 2],
+    /// `v_max` (m/s).
+    pub max_velocity_mps: f64,
+    /// `ω_max` (rad/s).
+    pub max_angular_velocity_radps: f64,
+    /// `r_CAS` (m).
+    pub servicer_safety_distance_m: f64,
+    /// `r_hold,0` (m).
+    pub holding_radius_initial_m: f64,
+    /// `r_hold,min` (m).
+    pub holding_radius_min_m: f64,
+    /// `γ`.
+    pub holding_radius_scale: f64,
+    /// `η` (m).
+    pub holding_radius_eval_distance_m: f64,
+    /// QP backend.
+    pub solver: SolverKind,
+    /// `ρ₁`.
+    pub soft_penalty_l1: f64,
+    /// `ρ₂`.
+    pub soft_penalty_l2: f64,
+}
+
+/// A keep-out sphere fixed in LVLH.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// Centre `c_o` (m, LVLH).
+    pub center_m: Vector3<f64>,
+    /// Radius `ρ_o` (m).
+    pub radius_m: f64,
+}
+
+/// Docking tolerances (SPEC §5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SuccessConfig {
+    /// ‖Δr‖ (m).
+    pub position_tol_m: f64,
+    /// ‖Δṙ‖ (m/s).
+    pub velocity_tol_mps: f64,
+    /// ‖Δφ‖ (rad).
+    pub attitude_tol_rad: f64,
+    /// ‖Δω‖ (rad/s).
+    pub angular_velocity_tol_radps: f64,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Where it came from (`<embedded paper scenario>` for the default).
+    pub source: PathBuf,
+    /// The file as parsed, for writing back out.
+    pub file: ScenarioFile,
+    /// `[sim]`.
+    pub sim: SimConfig,
+    /// `[orbit]`, in radians.
+    pub orbit: KeplerElements,
+    /// J2 on the truth orbit.
+    pub j2: bool,
+    /// `[target]`.
+    pub target: TargetConfig,
+    /// `[[servicers]]`.
+    pub servicers: Vec<ServicerConfig>,
+    /// `[controller]`.
+    pub controller: ControllerConfig,
+    /// `[[obstacles]]`.
+    pub obstacles: Vec<Obstacle>,
+    /// `[success]`.
+    pub success: SuccessConfig,
+}
+
+impl Scenario {
+    /// The embedded paper scenario.
+    pub fn paper() -> Self {
+        Self::from_toml_str(PAPER_TOML, Path::new("<embedded paper scenario>"))
+            .expect("the embedded paper scenario is valid (checked by a test)")
+    }
+
+    /// Read and validate a scenario file.
+    pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parse and validate TOML text; `source` names it in errors.
+    pub fn from_toml_str(text: &str, source: &Path) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: source.to_path_buf(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        validate::resolve(file, source)
+    }
+
+    /// Validate an already parsed file (e.g. one built or modified in code).
+    pub fn from_parsed(file: ScenarioFile, source: &Path) -> Result<Self, ScenarioError> {
+        validate::resolve(file, source)
+    }
+
+    /// The scenario as TOML (all defaults written out).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.file).expect("scenario data serialize to TOML")
+    }
+}

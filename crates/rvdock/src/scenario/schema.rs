@@ -1,0 +1,353 @@
+//! The scenario file as written (SPEC §4): plain serde data with the paper's defaults.
+//!
+//! Every table rejects unknown fields. Every scalar and table has the paper's value as its
+//! default; `[[servicers]]` is required and `[[obstacles]]` defaults to none. The resolved,
+//! validated form is [`super::Scenario`].
+
+use serde::{Deserialize, Serialize};
+
+/// Truth model of the relative translation (SPEC §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TruthKind {
+    /// Point-mass gravity (optionally J2) on target and servicers, exact relative motion.
+    #[default]
+    Nonlinear,
+    /// The paper's Clohessy–Wiltshire model, eq. (1).
+    Cw,
+}
+
+/// Who drives the servicers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlKind {
+    /// The dual-loop MPC of SPEC §3.
+    #[default]
+    Mpc,
+    /// Zero force and torque: free drift.
+    None,
+}
+
+/// Target attitude motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionKind {
+    /// `ω_d(t) = ω_d0 + ω̇_d t` (the paper).
+    #[default]
+    Prescribed,
+    /// Euler's equations with the target's own inertia.
+    TorqueFree,
+}
+
+/// An inertia matrix: the diagonal, or the full 3×3 matrix (kg m²).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum InertiaSpec {
+    /// `[Jxx, Jyy, Jzz]`.
+    Diagonal([f64; 3]),
+    /// Row-major 3×3.
+    Full([[f64; 3]; 3]),
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimSection {
+    /// Simulated time (s). Default 40.
+    pub duration_s: f64,
+    /// MPC sampling period `Δt` (s). Default 0.1.
+    pub mpc_dt_s: f64,
+    /// Integrator and inner-loop step (s); must divide `mpc_dt_s`. Default 0.01.
+    pub integrator_dt_s: f64,
+    /// Translational truth model. Default `nonlinear`.
+    pub truth: TruthKind,
+    /// Controller on or off. Default `mpc`.
+    pub control: ControlKind,
+}
+
+impl Default for SimSection {
+    fn default() -> Self {
+        Self {
+            duration_s: 40.0,
+            mpc_dt_s: 0.1,
+            integrator_dt_s: 0.01,
+            truth: TruthKind::Nonlinear,
+            control: ControlKind::Mpc,
+        }
+    }
+}
+
+/// `[orbit]`: the target's Keplerian elements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OrbitSection {
+    /// `a` (m). Default 7 178 160.
+    pub semi_major_axis_m: f64,
+    /// `e`. Default 0.002.
+    pub eccentricity: f64,
+    /// `i` (deg). Default 60.
+    pub inclination_deg: f64,
+    /// `Ω` (deg). Default 30.
+    pub raan_deg: f64,
+    /// `ω` (deg). Default 0.
+    pub arg_periapsis_deg: f64,
+    /// `ν₀` (deg). Default 0.
+    pub true_anomaly_deg: f64,
+    /// J2 on the truth orbit (nonlinear truth only). Default false.
+    pub j2: bool,
+}
+
+impl Default for OrbitSection {
+    fn default() -> Self {
+        Self {
+            semi_major_axis_m: 7_178_160.0,
+            eccentricity: 0.002,
+            inclination_deg: 60.0,
+            raan_deg: 30.0,
+            arg_periapsis_deg: 0.0,
+            true_anomaly_deg: 0.0,
+            j2: false,
+        }
+    }
+}
+
+/// `[target]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TargetSection {
+    /// Attitude motion. Default `prescribed`.
+    pub motion: MotionKind,
+    /// Initial body rate `ω_d` (rad/s, target body). Default `[0.4, 0.3, 0.2]`.
+    pub angular_velocity_radps: [f64; 3],
+    /// `ω̇_d` for `prescribed` (rad/s², body). Default 0.
+    pub angular_acceleration_radps2: [f64; 3],
+    /// `φ_d,0` with `R_d = exp(φ^×)` w.r.t. ECI (rad). Default `[2.3, −2, 0]`.
+    pub initial_rotation_vector_rad: [f64; 3],
+    /// Target inertia (kg m²), required for `torque_free`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_kgm2: Option<InertiaSpec>,
+}
+
+impl Default for TargetSection {
+    fn default() -> Self {
+        Self {
+            motion: MotionKind::Prescribed,
+            angular_velocity_radps: [0.4, 0.3, 0.2],
+            angular_acceleration_radps2: [0.0; 3],
+            initial_rotation_vector_rad: [2.3, -2.0, 0.0],
+            inertia_kgm2: None,
+        }
+    }
+}
+
+/// `[servicer_defaults]`: values each `[[servicers]]` entry inherits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServicerDefaults {
+    /// `m` (kg). Default 150.
+    pub mass_kg: f64,
+    /// `J` (kg m²). Default `diag(85, 94, 92)`.
+    pub inertia_kgm2: InertiaSpec,
+    /// The paper's constant `L` (kg m²/s, body). Default `[34, 28.2, 0]`.
+    pub angular_momentum: [f64; 3],
+    /// `f_max` per body axis (N). Default 120.
+    pub max_force_n: f64,
+    /// `τ_max` per body axis (N m). Default 40.
+    pub max_torque_nm: f64,
+}
+
+impl Default for ServicerDefaults {
+    fn default() -> Self {
+        Self {
+            mass_kg: 150.0,
+            inertia_kgm2: InertiaSpec::Diagonal([85.0, 94.0, 92.0]),
+            angular_momentum: [34.0, 28.2, 0.0],
+            max_force_n: 120.0,
+            max_torque_nm: 40.0,
+        }
+    }
+}
+
+/// One `[[servicers]]` entry. Physical fields left out inherit `[servicer_defaults]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServicerEntry {
+    /// `φ₀` w.r.t. ECI (rad). Default 0.
+    #[serde(default)]
+    pub initial_rotation_vector_rad: [f64; 3],
+    /// Initial body rate (rad/s). Default 0 (the paper).
+    #[serde(default)]
+    pub initial_angular_velocity_radps: [f64; 3],
+    /// `r₀` in LVLH (m). Required.
+    pub initial_position_m: [f64; 3],
+    /// `ṙ₀` in LVLH, rotating-frame derivative (m/s). Default 0.
+    #[serde(default)]
+    pub initial_velocity_mps: [f64; 3],
+    /// Docking port `p_i` in the target body frame (m). Required.
+    pub docking_port_m: [f64; 3],
+    /// Override of `servicer_defaults.mass_kg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Override of `servicer_defaults.inertia_kgm2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kgm2: Option<InertiaSpec>,
+    /// Override of `servicer_defaults.angular_momentum`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_momentum: Option<[f64; 3]>,
+    /// Override of `servicer_defaults.max_force_n`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_force_n: Option<f64>,
+    /// Override of `servicer_defaults.max_torque_nm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_torque_nm: Option<f64>,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerSection {
+    /// Prediction horizon `N_p` (steps). Default 11.
+    pub horizon: usize,
+    /// `k_p` (1/s²). Default 0.55.
+    pub kp: f64,
+    /// `k_v` (1/s). Default `sqrt(4 k_p)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kv: Option<f64>,
+    /// `k_c` (1/s²). Default 0.36.
+    pub kc: f64,
+    /// `k_w` (1/s). Default `sqrt(4 k_c)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kw: Option<f64>,
+    /// Weight on `Δr` in `Q`. Default 10.
+    pub q_position: f64,
+    /// Weight on `Δṙ` in `Q`. Default 1.
+    pub q_velocity: f64,
+    /// Weight on `Δφ` in `Q`. Default 10.
+    pub q_attitude: f64,
+    /// Weight on `Δω` in `Q`. Default 1.
+    pub q_angular_velocity: f64,
+    /// Weight on `Δα` in `R`. Default 100.
+    pub r_force: f64,
+    /// Weight on `Δβ` in `R`. Default 100.
+    pub r_torque: f64,
+    /// `v_max` per LVLH axis (m/s). Default 1.
+    pub max_velocity_mps: f64,
+    /// `ω_max` per body axis (rad/s). Default 0.5.
+    pub max_angular_velocity_radps: f64,
+    /// `r_CAS` (m). Default 1.
+    pub servicer_safety_distance_m: f64,
+    /// `r_hold,0` (m). Default 3.
+    pub holding_radius_initial_m: f64,
+    /// `r_hold,min` (m). Default 1.
+    pub holding_radius_min_m: f64,
+    /// `γ`. Default 0.95.
+    pub holding_radius_scale: f64,
+    /// `η` (m). Default `sqrt(0.5)`.
+    pub holding_radius_eval_distance_m: f64,
+    /// QP backend. Default `clarabel`.
+    pub solver: crate::qp::SolverKind,
+    /// Exact (L1) penalty weight `ρ₁` on soft-constraint slack, per unit of the row's own
+    /// unit (m, m/s, rad/s). Default 1e5.
+    pub soft_penalty_l1: f64,
+    /// Quadratic penalty weight `ρ₂` on soft-constraint slack. Default 1e3.
+    pub soft_penalty_l2: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            horizon: 11,
+            kp: 0.55,
+            kv: None,
+            kc: 0.36,
+            kw: None,
+            q_position: 10.0,
+            q_velocity: 1.0,
+            q_attitude: 10.0,
+            q_angular_velocity: 1.0,
+            r_force: 100.0,
+            r_torque: 100.0,
+            max_velocity_mps: 1.0,
+            max_angular_velocity_radps: 0.5,
+            servicer_safety_distance_m: 1.0,
+            holding_radius_initial_m: 3.0,
+            holding_radius_min_m: 1.0,
+            holding_radius_scale: 0.95,
+            holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
+            solver: crate::qp::SolverKind::default(),
+            soft_penalty_l1: 1.0e5,
+            soft_penalty_l2: 1.0e3,
+        }
+    }
+}
+
+/// One `[[obstacles]]` entry: a keep-out sphere fixed in LVLH.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleEntry {
+    /// Centre `c_o` in LVLH (m).
+    pub center_m: [f64; 3],
+    /// Radius `ρ_o` (m).
+    pub radius_m: f64,
+}
+
+/// `[success]`: the docking tolerances of SPEC §5.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SuccessSection {
+    /// ‖Δr‖ (m). Default 0.05.
+    pub position_tol_m: f64,
+    /// ‖Δṙ‖ (m/s). Default 0.02.
+    pub velocity_tol_mps: f64,
+    /// ‖Δφ‖ (rad). Default 1°.
+    pub attitude_tol_rad: f64,
+    /// ‖Δω‖ (rad/s). Default 0.01.
+    pub angular_velocity_tol_radps: f64,
+}
+
+impl Default for SuccessSection {
+    fn default() -> Self {
+        Self {
+            position_tol_m: 0.05,
+            velocity_tol_mps: 0.02,
+            attitude_tol_rad: 1f64.to_radians(),
+            angular_velocity_tol_radps: 0.01,
+        }
+    }
+}
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (used for the default output directory). Default `"unnamed"`.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// `[sim]`.
+    #[serde(default)]
+    pub sim: SimSection,
+    /// `[orbit]`.
+    #[serde(default)]
+    pub orbit: OrbitSection,
+    /// `[target]`.
+    #[serde(default)]
+    pub target: TargetSection,
+    /// `[servicer_defaults]`.
+    #[serde(default)]
+    pub servicer_defaults: ServicerDefaults,
+    /// `[controller]`.
+    #[serde(default)]
+    pub controller: ControllerSection,
+    /// `[[servicers]]`, one or more.
+    pub servicers: Vec<ServicerEntry>,
+    /// `[[obstacles]]`, none by default.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleEntry>,
+    /// `[success]`.
+    #[serde(default)]
+    pub success: SuccessSection,
+}
+
+fn default_name() -> String {
+    "unnamed".to_owned()
+}
