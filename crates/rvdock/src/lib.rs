@@ -6,5 +6,6 @@
 //! *paper*), as fixed by the project's SPEC.
 #![warn(missing_docs)]
 
+pub mod dynamics;
 pub mod math;
 pub mod qp;
