@@ -8,6 +8,7 @@
 
 pub mod agent;
 pub mod control;
+pub mod dynamics;
 pub mod math;
 pub mod qp;
 pub mod scenario;
