@@ -165,6 +165,26 @@ fn kepler(r0: &Vector3<f64>, v0: &Vector3<f64>, t: f64) -> (Vector3<f64>, Vector
     (r0 * f + v0 * g, r0 * fdot + v0 * gdot)
 }
 
+fn kepler_frame(r: &Vector3<f64>, v: &Vector3<f64>) -> LvlhFrame {
+    LvlhFrame::from_eci(r, v, &(-MU * r / r.norm().powi(3)), &Vector3::zeros())
+}
+
+/// The initial `(ρ, ρ')` nudged (by ~1e-9 m) so that the servicer's absolute ECI state
+/// `r_t + δr` is exactly representable: then the oracle's absolute initial state carries no
+/// rounding, and what remains is the rounding of its final 7e6 m positions.
+fn representable_initial(
+    el: &KeplerElements,
+    rho: &Vector3<f64>,
+    rho_dot: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (rt0, vt0) = el.to_eci(MU);
+    let f = kepler_frame(&rt0, &vt0);
+    let (dr0, dv0) = f.relative_from_lvlh(rho, rho_dot);
+    // Sterbenz: (a + d) − a is exact when a + d and a are within a factor 2 of each other.
+    let (dr, dv) = ((rt0 + dr0) - rt0, (vt0 + dv0) - vt0);
+    f.relative_to_lvlh(&dr, &dv)
+}
+
 /// Oracle `(ρ, ρ')` at `t`: Kepler on both bodies, differenced, into the exact Keplerian
 /// LVLH frame of the target.
 fn kepler_relative(
@@ -174,9 +194,6 @@ fn kepler_relative(
     t: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let (rt0, vt0) = el.to_eci(MU);
-    let kepler_frame = |r: &Vector3<f64>, v: &Vector3<f64>| {
-        LvlhFrame::from_eci(r, v, &(-MU * r / r.norm().powi(3)), &Vector3::zeros())
-    };
     let (dr0, dv0) = kepler_frame(&rt0, &vt0).relative_from_lvlh(rho, rho_dot);
     let (rt, vt) = kepler(&rt0, &vt0, t);
     let (rs, vs) = kepler(&(rt0 + dr0), &(vt0 + dv0), t);
@@ -204,6 +221,7 @@ fn kepler_oracle_self_check() {
 fn nonlinear_matches_kepler_paper_orbit_40s() {
     let el = paper_orbit();
     let (rho, rho_dot) = rho0();
+    let (rho, rho_dot) = representable_initial(&el, &rho, &rho_dot);
     let nl = TranslationModel::Nonlinear { j2: false };
     let (t, r, v) = propagate(&el, nl, &rho, &rho_dot, &[], 0.01, 4000);
     let (wr, wv) = kepler_relative(&el, &rho, &rho_dot, t.time_s());
@@ -224,6 +242,7 @@ fn nonlinear_matches_kepler_paper_orbit_40s() {
 fn nonlinear_matches_kepler_paper_orbit_one_period() {
     let el = paper_orbit();
     let (rho, rho_dot) = rho0();
+    let (rho, rho_dot) = representable_initial(&el, &rho, &rho_dot);
     let nl = TranslationModel::Nonlinear { j2: false };
     let period = el.period_s(MU);
     let steps = 6000;
@@ -236,14 +255,21 @@ fn nonlinear_matches_kepler_paper_orbit_one_period() {
          |Δρ| = {er:.3e} m, |Δρ'| = {ev:.3e} m/s (|ρ| = {:.1} m)",
         wr.norm()
     );
-    // Measured ≈ 4e-9 m, at the level of the oracle's own float64 cancellation.
-    assert!(er < 5e-8 && ev < 1e-10, "{er:e} {ev:e}");
+    // Measured ≈ 1.5e-9 m: the oracle's floor (rounding of its final 7e6 m positions, ulp ≈ 1e-9 m).
+    assert!(er < 1e-8 && ev < 1e-10, "{er:e} {ev:e}");
+    // The scheme's own truncation error, by self-convergence (RK4: err(h) ≈ 16/15 |x_h − x_{h/2}|),
+    // is below the oracle's floor.
+    let (_, r2, _) = propagate(&el, nl, &rho, &rho_dot, &[], 0.5 * dt, 2 * steps);
+    let trunc = (r - r2).norm() * 16.0 / 15.0;
+    eprintln!("  RK4 truncation estimate at dt {dt:.3} s: {trunc:.3e} m");
+    assert!(trunc < 1e-8, "{trunc:e}");
 }
 
 #[test]
 fn nonlinear_captures_eccentricity() {
     let el = eccentric_orbit();
     let (rho, rho_dot) = rho0();
+    let (rho, rho_dot) = representable_initial(&el, &rho, &rho_dot);
     let nl = TranslationModel::Nonlinear { j2: false };
     let (t, r, v) = propagate(&el, nl, &rho, &rho_dot, &[], 0.01, 4000);
     let (wr, wv) = kepler_relative(&el, &rho, &rho_dot, t.time_s());
@@ -263,7 +289,7 @@ fn nonlinear_captures_eccentricity() {
     let (wr, wv) = kepler_relative(&el, &rho, &rho_dot, t.time_s());
     let (er, ev) = ((r - wr).norm(), (v - wv).norm());
     eprintln!("nonlinear vs Kepler, e = 0.1, quarter period @ {dt:.3} s: |Δρ| = {er:.3e} m, |Δρ'| = {ev:.3e} m/s");
-    assert!(er < 5e-8 && ev < 1e-10, "{er:e} {ev:e}");
+    assert!(er < 1e-8 && ev < 1e-10, "{er:e} {ev:e}");
 }
 
 // ---------------------------------------------------------------------------------------------
