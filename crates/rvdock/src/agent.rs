@@ -150,6 +150,8 @@ impl ServicerAgent {
             servicer_safety_distance_m: controller.servicer_safety_distance_m,
             obstacles: obstacles.to_vec(),
             neighbours,
+            constraint_margin: controller.constraint_margin,
+            keep_out_margin_m: controller.keep_out_margin_m,
             soft_penalty_l1: controller.soft_penalty_l1,
             soft_penalty_l2: controller.soft_penalty_l2,
             solver: controller.solver,
@@ -212,6 +214,11 @@ impl ServicerAgent {
         );
         self.correction = out.correction;
         out
+    }
+
+    /// Hold `u` as the correction until the next [`plan`](Self::plan) (tests and tools).
+    pub fn set_correction(&mut self, u: Input6) {
+        self.correction = u;
     }
 
     /// Drop the held correction (`U = 0`: the inner loop alone).

@@ -12,3 +12,4 @@ pub mod dynamics;
 pub mod math;
 pub mod qp;
 pub mod scenario;
+pub mod sim;

@@ -115,6 +115,10 @@ pub struct ControllerConfig {
     pub holding_radius_eval_distance_m: f64,
     /// QP backend.
     pub solver: SolverKind,
+    /// Relative tightening of the input and rate limits inside the MPC.
+    pub constraint_margin: f64,
+    /// Added keep-out distance inside the MPC (m).
+    pub keep_out_margin_m: f64,
     /// `ρ₁`.
     pub soft_penalty_l1: f64,
     /// `ρ₂`.

@@ -246,6 +246,12 @@ pub struct ControllerSection {
     pub holding_radius_eval_distance_m: f64,
     /// QP backend. Default `clarabel`.
     pub solver: crate::qp::SolverKind,
+    /// Relative tightening of the force, torque, velocity and angular-velocity limits inside the
+    /// MPC (the checks use the true limits). It covers the digital inner loop's departure from
+    /// the continuous one the model assumes, and the truth's departure from CW. Default 2e-3.
+    pub constraint_margin: f64,
+    /// Distance added to every keep-out radius inside the MPC (m). Default 0.005.
+    pub keep_out_margin_m: f64,
     /// Exact (L1) penalty weight `ρ₁` on soft-constraint slack, per unit of the row's own
     /// unit (m, m/s, rad/s). Default 1e5.
     pub soft_penalty_l1: f64,
@@ -275,6 +281,8 @@ impl Default for ControllerSection {
             holding_radius_scale: 0.95,
             holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
             solver: crate::qp::SolverKind::default(),
+            constraint_margin: 2.0e-3,
+            keep_out_margin_m: 0.005,
             soft_penalty_l1: 1.0e5,
             soft_penalty_l2: 1.0e3,
         }

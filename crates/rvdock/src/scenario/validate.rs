@@ -250,6 +250,18 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             k.holding_radius_eval_distance_m,
         )?,
         solver: k.solver,
+        constraint_margin: {
+            let m = c.non_negative("controller.constraint_margin", k.constraint_margin)?;
+            if m >= 0.5 {
+                return Err(c.err(
+                    "controller.constraint_margin",
+                    m,
+                    "must be below 0.5 (it is a relative tightening)",
+                ));
+            }
+            m
+        },
+        keep_out_margin_m: c.non_negative("controller.keep_out_margin_m", k.keep_out_margin_m)?,
         soft_penalty_l1: c.positive("controller.soft_penalty_l1", k.soft_penalty_l1)?,
         soft_penalty_l2: c.positive("controller.soft_penalty_l2", k.soft_penalty_l2)?,
     };

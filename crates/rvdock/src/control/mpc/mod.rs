@@ -67,6 +67,12 @@ pub struct MpcSetup {
     pub obstacles: Vec<Obstacle>,
     /// Number of neighbour slots (rows are reserved for each).
     pub neighbours: usize,
+    /// Relative tightening of `f_max`, `τ_max`, `v_max`, `ω_max` inside the MPC, covering the
+    /// mismatch between the continuous inner loop of the model and the digital one at the
+    /// integrator rate, and the truth's departures from CW.
+    pub constraint_margin: f64,
+    /// Distance (m) added to every keep-out radius inside the MPC, for the same reason.
+    pub keep_out_margin_m: f64,
     /// `ρ₁`.
     pub soft_penalty_l1: f64,
     /// `ρ₂`.
@@ -131,6 +137,8 @@ pub struct MpcOutcome {
 struct Layout {
     force: usize,
     torque: usize,
+    force_end: usize,
+    torque_end: usize,
     velocity: usize,
     angular_velocity: usize,
     target: usize,
@@ -229,7 +237,9 @@ impl Mpc {
         let no = setup.obstacles.len();
         let force = 0;
         let torque = force + 3 * n;
-        let velocity = torque + 3 * n;
+        let force_end = torque + 3 * n;
+        let torque_end = force_end + 3 * n;
+        let velocity = torque_end + 3 * n;
         let angular_velocity = velocity + 3 * n;
         let target = angular_velocity + 3 * n;
         let servicer = target + n;
@@ -238,6 +248,8 @@ impl Mpc {
         let layout = Layout {
             force,
             torque,
+            force_end,
+            torque_end,
             velocity,
             angular_velocity,
             target,
@@ -250,7 +262,7 @@ impl Mpc {
         qp.h_version = 1;
         qp.soft_l1_weight = setup.soft_penalty_l1;
         qp.soft_l2_weight = setup.soft_penalty_l2;
-        for r in velocity..rows {
+        for r in force_end..rows {
             qp.soft[r] = true;
         }
         let zero_view = TargetView {
@@ -449,70 +461,25 @@ impl Mpc {
         self.f_buf.gemv(1.0, &self.f_of_x0, &self.x0_buf, 0.0);
         self.qp.f.copy_from(&self.f_buf);
 
-        let inner = self.setup.inner;
-        let (f_max, tau_max) = (self.setup.max_force_n, self.setup.max_torque_nm);
-        let [kp, kv, kc, kw] = inner.gains;
-        let m_r = inner.a_r + kp * Matrix3::identity();
-        let m_v = inner.a_v + kv * Matrix3::identity();
-        let j = inner.inertia_kgm2;
-        let l_hat = so3::hat(&inner.angular_momentum);
+        let margin = 1.0 - self.setup.constraint_margin;
+        let (f_max, tau_max) = (
+            margin * self.setup.max_force_n,
+            margin * self.setup.max_torque_nm,
+        );
         let lay = self.layout;
 
         for k in 0..n {
-            // Force rows.
-            let v = self.views[k];
-            let rf = self.refs[k];
-            let r_i = if k == 0 {
-                own.attitude
-            } else {
-                so3::exp(&self.lin[k].fixed_rows::<3>(6).into_owned()) * v.attitude
-            };
-            let r_co = (v.lvlh.r_oi * r_i).inverse();
-            let ff = rf.acceleration_mps2 - inner.a_r * rf.position_m - inner.a_v * rf.velocity_mps;
-            for a in 0..3 {
-                let c: Vector3<f64> = r_co.matrix().row(a).transpose() * inner.mass_kg;
-                let cr = -(m_r.transpose() * c);
-                let cv = -(m_v.transpose() * c);
-                let coeffs = [
-                    (0, cr.x),
-                    (1, cr.y),
-                    (2, cr.z),
-                    (3, cv.x),
-                    (4, cv.y),
-                    (5, cv.z),
-                ];
-                let row = lay.force + 3 * k + a;
-                self.state_row(row, k, &coeffs, c.dot(&ff), -f_max, f_max);
-                self.input_coeffs(row, k, 0, &c);
-            }
-            // Torque rows.
-            let rd_t = v.attitude.inverse();
-            let rd_t = rd_t.matrix();
-            let wd = v.angular_velocity_radps;
-            let g_w = -(l_hat + j * so3::hat(&wd) + kw * j) * rd_t;
-            let g_phi = -kc * j * rd_t;
-            let g_beta = j * rd_t;
-            let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
-            for a in 0..3 {
-                let coeffs = [
-                    (6, g_phi[(a, 0)]),
-                    (7, g_phi[(a, 1)]),
-                    (8, g_phi[(a, 2)]),
-                    (9, g_w[(a, 0)]),
-                    (10, g_w[(a, 1)]),
-                    (11, g_w[(a, 2)]),
-                ];
-                let row = lay.torque + 3 * k + a;
-                let (lo, hi) = (-tau_max, tau_max);
-                self.state_row(row, k, &coeffs, tau0[a], lo, hi);
-                let gb: Vector3<f64> = g_beta.row(a).transpose();
-                self.input_coeffs(row, k, 3, &gb);
-            }
+            // Input rows at the start (hard) and at the end (soft) of hold interval k.
+            self.force_rows(lay.force + 3 * k, k, k, own, f_max);
+            self.force_rows(lay.force_end + 3 * k, k + 1, k, own, f_max);
+            self.torque_rows(lay.torque + 3 * k, k, k, tau_max);
+            self.torque_rows(lay.torque_end + 3 * k, k + 1, k, tau_max);
         }
 
-        let r_cas = self.setup.servicer_safety_distance_m;
-        let v_max = self.setup.max_velocity_mps;
-        let w_max = self.setup.max_angular_velocity_radps;
+        let d_keep = self.setup.keep_out_margin_m;
+        let r_cas = self.setup.servicer_safety_distance_m + d_keep;
+        let v_max = margin * self.setup.max_velocity_mps;
+        let w_max = margin * self.setup.max_angular_velocity_radps;
         for k in 1..=n {
             let v = self.views[k];
             let rf = self.refs[k];
@@ -548,7 +515,7 @@ impl Mpc {
                 k,
                 &nhat,
                 nhat.dot(&rf.position_m),
-                holding_radius_m,
+                holding_radius_m + d_keep,
             );
             // Neighbours.
             for (jn, nb) in neighbours.iter().enumerate().take(self.setup.neighbours) {
@@ -564,13 +531,81 @@ impl Mpc {
             for o in 0..self.setup.obstacles.len() {
                 let ob = self.setup.obstacles[o];
                 let row = lay.obstacle + o * n + kk;
-                self.sphere_row(row, k, &r_bar, &rf.position_m, &ob.center_m, ob.radius_m);
+                self.sphere_row(
+                    row,
+                    k,
+                    &r_bar,
+                    &rf.position_m,
+                    &ob.center_m,
+                    ob.radius_m + d_keep,
+                );
             }
         }
         for jn in neighbours.len()..self.setup.neighbours {
             for kk in 0..n {
                 self.off_row(lay.servicer + jn * n + kk);
             }
+        }
+    }
+
+    /// Body-force rows `±f_max` for the state at step `ks` and the correction `U_ku`.
+    fn force_rows(&mut self, row0: usize, ks: usize, ku: usize, own: &OwnState, f_max: f64) {
+        let inner = self.setup.inner;
+        let [kp, kv, _, _] = inner.gains;
+        let m_r = inner.a_r + kp * Matrix3::identity();
+        let m_v = inner.a_v + kv * Matrix3::identity();
+        let v = self.views[ks];
+        let rf = self.refs[ks];
+        let r_i = if ks == 0 {
+            own.attitude
+        } else {
+            so3::exp(&self.lin[ks].fixed_rows::<3>(6).into_owned()) * v.attitude
+        };
+        let r_co = (v.lvlh.r_oi * r_i).inverse();
+        let ff = rf.acceleration_mps2 - inner.a_r * rf.position_m - inner.a_v * rf.velocity_mps;
+        for a in 0..3 {
+            let c: Vector3<f64> = r_co.matrix().row(a).transpose() * inner.mass_kg;
+            let cr = -(m_r.transpose() * c);
+            let cv = -(m_v.transpose() * c);
+            let coeffs = [
+                (0, cr.x),
+                (1, cr.y),
+                (2, cr.z),
+                (3, cv.x),
+                (4, cv.y),
+                (5, cv.z),
+            ];
+            self.state_row(row0 + a, ks, &coeffs, c.dot(&ff), -f_max, f_max);
+            self.input_coeffs(row0 + a, ku, 0, &c);
+        }
+    }
+
+    /// Body-torque rows `±τ_max` for the state at step `ks` and the correction `U_ku`.
+    fn torque_rows(&mut self, row0: usize, ks: usize, ku: usize, tau_max: f64) {
+        let inner = self.setup.inner;
+        let [_, _, kc, kw] = inner.gains;
+        let j = inner.inertia_kgm2;
+        let l_hat = so3::hat(&inner.angular_momentum);
+        let v = self.views[ks];
+        let rd_t = v.attitude.inverse();
+        let rd_t = rd_t.matrix();
+        let wd = v.angular_velocity_radps;
+        let g_w = -(l_hat + j * so3::hat(&wd) + kw * j) * rd_t;
+        let g_phi = -kc * j * rd_t;
+        let g_beta = j * rd_t;
+        let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
+        for a in 0..3 {
+            let coeffs = [
+                (6, g_phi[(a, 0)]),
+                (7, g_phi[(a, 1)]),
+                (8, g_phi[(a, 2)]),
+                (9, g_w[(a, 0)]),
+                (10, g_w[(a, 1)]),
+                (11, g_w[(a, 2)]),
+            ];
+            self.state_row(row0 + a, ks, &coeffs, tau0[a], -tau_max, tau_max);
+            let gb: Vector3<f64> = g_beta.row(a).transpose();
+            self.input_coeffs(row0 + a, ku, 3, &gb);
         }
     }
 

@@ -1,0 +1,265 @@
+//! `summary.json` (SPEC §5).
+
+use serde::Serialize;
+
+use super::{is_failure, Accum, ServicerSample};
+use crate::control::{MpcOutcome, MpcStatus};
+use crate::scenario::Scenario;
+
+/// Samples beyond a limit by more than 1e-6 (relative), per constraint.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Violations {
+    /// Commanded body force beyond `f_max` (integrator steps).
+    pub force: u64,
+    /// Commanded body torque beyond `τ_max` (integrator steps).
+    pub torque: u64,
+    /// LVLH velocity component beyond `v_max`.
+    pub velocity: u64,
+    /// Body rate component beyond `ω_max`.
+    pub angular_velocity: u64,
+    /// Inside the current holding radius.
+    pub target: u64,
+    /// A pair closer than `r_CAS` (counted once per pair).
+    pub servicer: u64,
+    /// Inside an obstacle.
+    pub obstacle: u64,
+}
+
+impl Violations {
+    /// Sum of all counts.
+    pub fn total(&self) -> u64 {
+        self.force
+            + self.torque
+            + self.velocity
+            + self.angular_velocity
+            + self.target
+            + self.servicer
+            + self.obstacle
+    }
+}
+
+/// One servicer's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ServicerSummary {
+    /// 1-based id.
+    pub id: usize,
+    /// All four final errors within tolerance, and held for at least the last 2 s.
+    pub docked: bool,
+    /// Convergence time of ‖Δr‖ (s), `null` if never.
+    pub t_pos_conv_s: Option<f64>,
+    /// Convergence time of ‖Δṙ‖ (s).
+    pub t_vel_conv_s: Option<f64>,
+    /// Convergence time of ‖Δφ‖ (s).
+    pub t_att_conv_s: Option<f64>,
+    /// Convergence time of ‖Δω‖ (s).
+    pub t_angvel_conv_s: Option<f64>,
+    /// Final ‖Δr‖ (m).
+    pub final_pos_err_m: f64,
+    /// Final ‖Δṙ‖ (m/s).
+    pub final_vel_err_mps: f64,
+    /// Final ‖Δφ‖ (rad).
+    pub final_att_err_rad: f64,
+    /// Final ‖Δω‖ (rad/s).
+    pub final_angvel_err_radps: f64,
+    /// `∫ ‖f‖/m dt` of the applied force (m/s).
+    pub delta_v_mps: f64,
+    /// Largest commanded body-force component (N).
+    pub max_abs_force_n: f64,
+    /// Largest commanded body-torque component (N m).
+    pub max_abs_torque_nm: f64,
+    /// Largest LVLH velocity component (m/s).
+    pub max_abs_velocity_mps: f64,
+    /// Largest body-rate component (rad/s).
+    pub max_abs_angular_velocity_radps: f64,
+}
+
+/// MPC statistics over all servicers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MpcStats {
+    /// QP solves attempted.
+    pub solves: u64,
+    /// Solves that did not return `solved` (each fell back).
+    pub failures: u64,
+    /// Fallbacks to the shifted previous plan.
+    pub fallback_shifted: u64,
+    /// Fallbacks to `U = 0`.
+    pub fallback_zero: u64,
+    /// Median backend time (µs).
+    pub solve_us_median: f64,
+    /// 99th percentile backend time (µs).
+    pub solve_us_p99: f64,
+    /// Largest backend time (µs).
+    pub solve_us_max: f64,
+    /// Median QP assembly time (µs).
+    pub assembly_us_median: f64,
+    /// Median iterations.
+    pub iterations_median: f64,
+    /// Solves whose solution needed a soft-constraint slack above 1e-6.
+    pub soft_slack_events: u64,
+    /// The largest slack any solution needed.
+    pub max_slack: f64,
+    /// The backend.
+    pub solver: &'static str,
+}
+
+/// The whole `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Truth model (`nonlinear` / `cw`).
+    pub truth: String,
+    /// Every servicer docked.
+    pub docked_all: bool,
+    /// Wall-clock time of the run (s).
+    pub wall_s: f64,
+    /// Per servicer.
+    pub servicers: Vec<ServicerSummary>,
+    /// Smallest distance between any two servicers (m); `null` with one servicer.
+    pub min_servicer_separation_m: Option<f64>,
+    /// Per obstacle: smallest distance to its centre minus its radius (m).
+    pub min_obstacle_clearance_m: Vec<f64>,
+    /// Smallest `‖r‖ − r_hold(t)` over servicers and time (m).
+    pub min_target_clearance_m: f64,
+    /// Violation counts.
+    pub violations: Violations,
+    /// Integrator steps where some command was clipped by the actuator.
+    pub saturated_steps: u64,
+    /// MPC statistics.
+    pub mpc: MpcStats,
+}
+
+#[derive(Debug, Clone, Default)]
+pub(super) struct MpcAccum {
+    solve_us: Vec<f64>,
+    assembly_us: Vec<f64>,
+    iterations: Vec<f64>,
+    failures: u64,
+    shifted: u64,
+    zero: u64,
+    slack_events: u64,
+    max_slack: f64,
+}
+
+impl MpcAccum {
+    pub(super) fn add(&mut self, o: &MpcOutcome) {
+        self.solve_us.push(o.solve_us);
+        self.assembly_us.push(o.assembly_us);
+        self.iterations.push(o.qp.iterations as f64);
+        if is_failure(o.status) {
+            self.failures += 1;
+        }
+        match o.status {
+            MpcStatus::FallbackShifted => self.shifted += 1,
+            MpcStatus::FallbackZero => self.zero += 1,
+            MpcStatus::Solved => {
+                if o.max_slack > 1e-6 {
+                    self.slack_events += 1;
+                }
+                self.max_slack = self.max_slack.max(o.max_slack);
+            }
+        }
+    }
+}
+
+/// The `q`-quantile (0…1) of `v` by nearest rank; 0 for an empty slice.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let idx = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
+    s[idx]
+}
+
+/// Earliest sample time after which `err` stays within `tol` to the end (`None` if the last
+/// sample is outside).
+fn convergence_time(times: &[f64], err: &[f64], tol: f64) -> Option<f64> {
+    let mut t = None;
+    for k in (0..err.len()).rev() {
+        if err[k].is_finite() && err[k] <= tol {
+            t = Some(times[k]);
+        } else {
+            break;
+        }
+    }
+    t
+}
+
+pub(super) fn summarize(
+    sc: &Scenario,
+    samples: &[ServicerSample],
+    acc: &Accum,
+    mpc: MpcAccum,
+    wall_s: f64,
+) -> Summary {
+    let ns = sc.servicers.len();
+    let tol = &sc.success;
+    let end = sc.sim.mpc_steps as f64 * sc.sim.mpc_dt_s;
+    let mut servicers = Vec::with_capacity(ns);
+    for i in 0..ns {
+        let rows: Vec<&ServicerSample> = samples.iter().filter(|s| s.id == i + 1).collect();
+        let times: Vec<f64> = rows.iter().map(|s| s.t_s).collect();
+        let col = |f: fn(&ServicerSample) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
+        let tp = convergence_time(&times, &col(|s| s.pos_err_m), tol.position_tol_m);
+        let tv = convergence_time(&times, &col(|s| s.vel_err_mps), tol.velocity_tol_mps);
+        let ta = convergence_time(&times, &col(|s| s.att_err_rad), tol.attitude_tol_rad);
+        let tw = convergence_time(
+            &times,
+            &col(|s| s.angvel_err_radps),
+            tol.angular_velocity_tol_radps,
+        );
+        let held = |t: Option<f64>| t.is_some_and(|t| t <= end - 2.0 + 1e-9);
+        let last = rows.last();
+        servicers.push(ServicerSummary {
+            id: i + 1,
+            docked: held(tp) && held(tv) && held(ta) && held(tw),
+            t_pos_conv_s: tp,
+            t_vel_conv_s: tv,
+            t_att_conv_s: ta,
+            t_angvel_conv_s: tw,
+            final_pos_err_m: last.map_or(f64::NAN, |s| s.pos_err_m),
+            final_vel_err_mps: last.map_or(f64::NAN, |s| s.vel_err_mps),
+            final_att_err_rad: last.map_or(f64::NAN, |s| s.att_err_rad),
+            final_angvel_err_radps: last.map_or(f64::NAN, |s| s.angvel_err_radps),
+            delta_v_mps: acc.delta_v[i],
+            max_abs_force_n: acc.max_force[i],
+            max_abs_torque_nm: acc.max_torque[i],
+            max_abs_velocity_mps: acc.max_vel[i],
+            max_abs_angular_velocity_radps: acc.max_angvel[i],
+        });
+    }
+    let solver = match sc.controller.solver {
+        crate::qp::SolverKind::Clarabel => "clarabel",
+    };
+    Summary {
+        scenario: sc.name.clone(),
+        truth: match sc.sim.truth {
+            crate::scenario::TruthKind::Nonlinear => "nonlinear".into(),
+            crate::scenario::TruthKind::Cw => "cw".into(),
+        },
+        docked_all: servicers.iter().all(|s| s.docked),
+        wall_s,
+        servicers,
+        min_servicer_separation_m: acc.min_sep.is_finite().then_some(acc.min_sep),
+        min_obstacle_clearance_m: acc.min_obstacle.clone(),
+        min_target_clearance_m: acc.min_target,
+        violations: acc.violations,
+        saturated_steps: acc.saturated_steps,
+        mpc: MpcStats {
+            solves: mpc.solve_us.len() as u64,
+            failures: mpc.failures,
+            fallback_shifted: mpc.shifted,
+            fallback_zero: mpc.zero,
+            solve_us_median: quantile(&mpc.solve_us, 0.5),
+            solve_us_p99: quantile(&mpc.solve_us, 0.99),
+            solve_us_max: mpc.solve_us.iter().copied().fold(0.0, f64::max),
+            assembly_us_median: quantile(&mpc.assembly_us, 0.5),
+            iterations_median: quantile(&mpc.iterations, 0.5),
+            soft_slack_events: mpc.slack_events,
+            max_slack: mpc.max_slack,
+            solver,
+        },
+    }
+}
