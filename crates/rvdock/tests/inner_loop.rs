@@ -1,5 +1,8 @@
-//! The inner loop turns the plant into the LTI error model (paper eq. 19–21): on the CW truth
-//! the closed-loop error after one MPC period equals `A_d X_0 + B_d U` to integration accuracy.
+//! The inner loop turns the plant into the LTI error model (paper eq. 19–21). The model assumes a
+//! continuous inner loop; rvdock's runs digitally at the integrator rate `h`, holding each
+//! command over one step. So on the CW truth the closed-loop error after one MPC period equals
+//! `A_d X_0 + B_d U` up to the hold, an O(h) term: the oracle is that the mismatch vanishes at
+//! first order as `h → 0`.
 
 use nalgebra::Vector3;
 use rvdock::agent::ServicerAgent;
@@ -18,7 +21,8 @@ fn cw_paper() -> Scenario {
 
 /// Propagate the CW truth for `steps` integrator steps under the inner loop with the correction
 /// `u` held, and return (X_0, X_end) of servicer 0.
-fn closed_loop(sc: &Scenario, u: &Input6, steps: usize) -> (State12, State12) {
+fn closed_loop(sc: &Scenario, u: &Input6, h: f64) -> (State12, State12) {
+    let steps = (sc.sim.mpc_dt_s / h).round() as usize;
     let mut truth = Truth::new(sc);
     let n = truth.orbit.mean_motion_radps();
     let mut agent = ServicerAgent::new(
@@ -47,7 +51,7 @@ fn closed_loop(sc: &Scenario, u: &Input6, steps: usize) -> (State12, State12) {
         let mut t = vec![Vector3::zeros(); ns];
         f[0] = c.force_body_n;
         t[0] = c.torque_body_nm;
-        truth.step(&f, &t, sc.sim.integrator_dt_s);
+        truth.step(&f, &t, h);
     }
     (x0, err(&truth))
 }
@@ -57,13 +61,17 @@ fn translational_error_follows_the_lti_model_on_cw_truth() {
     let sc = cw_paper();
     let model = ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
     let u = Input6::new(0.3, -0.2, 0.1, 0.05, -0.02, 0.04);
-    let (x0, x1) = closed_loop(&sc, &u, sc.sim.substeps);
-    let pred = model.ad * x0 + model.bd * u;
-    let dr = (x1.fixed_rows::<3>(0) - pred.fixed_rows::<3>(0)).norm();
-    let dv = (x1.fixed_rows::<3>(3) - pred.fixed_rows::<3>(3)).norm();
-    // RK4 with the force held over each 10 ms step: the hold, not RK4, sets the error.
-    assert!(dr < 1e-6, "Δr mismatch {dr} m");
-    assert!(dv < 1e-5, "Δṙ mismatch {dv} m/s");
+    let mismatch = |h: f64| {
+        let (x0, x1) = closed_loop(&sc, &u, h);
+        let pred = model.ad * x0 + model.bd * u;
+        (x1.fixed_rows::<6>(0) - pred.fixed_rows::<6>(0)).norm()
+    };
+    let (e1, e2, e3) = (mismatch(0.01), mismatch(0.005), mismatch(0.0005));
+    // First order in h: halving h halves the mismatch; at h = 0.5 ms it is 20× smaller still.
+    assert!((1.8..2.2).contains(&(e1 / e2)), "order: {e1} / {e2}");
+    assert!(e3 < e1 / 15.0, "{e3} vs {e1}");
+    // Starting 24 m off, the PD force is ~2 kN (13 m/s²): the hold then costs ~1 cm/s per period.
+    assert!(e1 < 2e-2, "{e1}");
 }
 
 #[test]
@@ -76,10 +84,12 @@ fn rotational_rate_error_follows_the_lti_model_for_small_errors() {
     s.initial_angular_velocity_radps = sc.target.angular_velocity_radps;
     let model = ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
     let u = Input6::new(0.0, 0.0, 0.0, 0.01, -0.02, 0.015);
-    let (x0, x1) = closed_loop(&sc, &u, sc.sim.substeps);
-    let pred = model.ad * x0 + model.bd * u;
-    let dphi = (x1.fixed_rows::<3>(6) - pred.fixed_rows::<3>(6)).norm();
-    let dw = (x1.fixed_rows::<3>(9) - pred.fixed_rows::<3>(9)).norm();
-    assert!(dw < 1e-6, "Δω mismatch {dw}");
-    assert!(dphi < 1e-6, "Δφ mismatch {dphi}");
+    let mismatch = |h: f64| {
+        let (x0, x1) = closed_loop(&sc, &u, h);
+        let pred = model.ad * x0 + model.bd * u;
+        (x1.fixed_rows::<6>(6) - pred.fixed_rows::<6>(6)).norm()
+    };
+    let (e1, e2, e3) = (mismatch(0.01), mismatch(0.005), mismatch(0.0005));
+    assert!((1.7..2.3).contains(&(e1 / e2)), "order: {e1} / {e2}");
+    assert!(e3 < e1 / 10.0, "{e3} vs {e1}");
 }
