@@ -129,6 +129,7 @@ struct Accum {
     min_target: f64,
     violations: Violations,
     saturated_steps: u64,
+    positions: Vec<Vector3<f64>>,
 }
 
 /// Run a scenario with the backend it names.
@@ -329,8 +330,8 @@ fn evaluate_input(
 fn evaluate_state(sc: &Scenario, truth: &Truth, agents: &[ServicerAgent], acc: &mut Accum) {
     let ns = agents.len();
     let c = &sc.controller;
-    let mut pos = [Vector3::zeros(); 0].to_vec();
-    pos.reserve(ns);
+    let pos = &mut acc.positions;
+    pos.clear();
     for i in 0..ns {
         let own = measure::own_state(truth, i);
         let va = own.velocity_mps.amax();
