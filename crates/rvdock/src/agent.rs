@@ -73,6 +73,8 @@ pub struct ServicerAgent {
     mpc: Mpc,
     correction: Input6,
     holding: HoldingRadius,
+    /// `Δφ` at the last MPC step, the branch the inner loop keeps until the next one.
+    phi_at_plan: Vector3<f64>,
 }
 
 impl ServicerAgent {
@@ -165,6 +167,7 @@ impl ServicerAgent {
             inner: mpc.setup().inner,
             mpc,
             correction: Input6::zeros(),
+            phi_at_plan: Vector3::zeros(),
             holding: HoldingRadius {
                 radius_m: controller.holding_radius_initial_m,
                 min_m: controller.holding_radius_min_m,
@@ -204,6 +207,7 @@ impl ServicerAgent {
         self.holding.update(obs.own.position_m.norm());
         let rf = obs.target.docking_reference(&self.port_m);
         let x0 = tracking_error(&obs.own, &obs.target, &rf);
+        self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
         let out = self.mpc.step(
             &x0,
             &obs.own,
@@ -230,7 +234,8 @@ impl ServicerAgent {
     /// with the held correction (zero-order hold between MPC steps).
     pub fn command(&self, own: &OwnState, target: &TargetView) -> Command {
         let rf = target.docking_reference(&self.port_m);
-        let x = tracking_error(own, target, &rf);
+        let mut x = tracking_error(own, target, &rf);
+        keep_branch(&mut x, &self.phi_at_plan);
         let d_alpha = self.correction.fixed_rows::<3>(0).into_owned();
         let d_beta = self.correction.fixed_rows::<3>(3).into_owned();
         Command {
@@ -238,5 +243,24 @@ impl ServicerAgent {
             torque_body_nm: self.inner.torque_body(own, target, &x, &d_beta),
             error: x,
         }
+    }
+}
+
+/// Keep the attitude error on the branch the MPC planned with.
+///
+/// `Δφ = log(ΔR)` jumps from `+π â` to `−π â` when the error rotation passes through π. Within
+/// one MPC period that jump would make the inner torque `−J R_dᵀ K_c Δφ` leap by `2π k_c J`
+/// against a correction `Δβ` planned for the other side. Between two MPC steps the inner loop
+/// therefore uses the representative `φ − 2π φ/|φ|` of the same rotation when it lies closer to
+/// the planned `Δφ`; the next MPC step re-bases on the principal value.
+pub fn keep_branch(x: &mut State12, phi_at_plan: &Vector3<f64>) {
+    let phi = x.fixed_rows::<3>(6).into_owned();
+    let th = phi.norm();
+    if th < std::f64::consts::FRAC_PI_2 {
+        return;
+    }
+    let other = phi - phi * (2.0 * std::f64::consts::PI / th);
+    if (other - phi_at_plan).norm() < (phi - phi_at_plan).norm() {
+        x.fixed_rows_mut::<3>(6).copy_from(&other);
     }
 }

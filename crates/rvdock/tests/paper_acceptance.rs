@@ -61,3 +61,27 @@ fn paper_scenario_cw_truth() {
     sc.sim.truth = TruthKind::Cw;
     check(&run(&sc).unwrap().summary);
 }
+
+fn variant(name: &str) -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/variants")
+        .join(name);
+    Scenario::from_file(&path).unwrap()
+}
+
+#[test]
+fn variant_four_servicers() {
+    check(&run(&variant("four-servicers.toml")).unwrap().summary);
+}
+
+#[test]
+fn variant_other_obstacles() {
+    check(&run(&variant("other-obstacles.toml")).unwrap().summary);
+}
+
+/// Another tumble and initial attitudes that pass through a π attitude error (the log-map
+/// branch jump that `agent::keep_branch` guards against).
+#[test]
+fn variant_other_tumble() {
+    check(&run(&variant("other-tumble.toml")).unwrap().summary);
+}
