@@ -26,6 +26,12 @@ enum Cmd {
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Skip the figures (and the animation).
+        #[arg(long)]
+        no_figures: bool,
+        /// Skip the animation.
+        #[arg(long)]
+        no_animation: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
@@ -49,7 +55,12 @@ fn load(path: Option<&Path>) -> Result<Scenario, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { scenario, out } => cmd_run(scenario.as_deref(), out),
+        Cmd::Run {
+            scenario,
+            out,
+            no_figures,
+            no_animation,
+        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Scenario => {
             print!("{PAPER_TOML}");
@@ -65,7 +76,13 @@ fn main() -> ExitCode {
     }
 }
 
-fn cmd_run(scenario: Option<&Path>, out: Option<PathBuf>) -> Result<(), String> {
+fn cmd_run(
+    scenario: Option<&Path>,
+    out: Option<PathBuf>,
+    figures: bool,
+    animation: bool,
+) -> Result<(), String> {
+    let _ = (figures, animation);
     let sc = load(scenario)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;

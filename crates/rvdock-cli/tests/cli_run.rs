@@ -1,0 +1,205 @@
+//! The `rvdock` command end to end: files, columns and summary keys of SPEC §5.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rvdock"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rvdock-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The paper scenario shortened to `duration_s`, written next to the outputs.
+fn short_scenario(dir: &std::path::Path, duration_s: f64, extra: &str) -> PathBuf {
+    let out = bin().arg("scenario").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let text = text.replace("duration_s = 40.0", &format!("duration_s = {duration_s}"));
+    let text = text.replace("control = \"mpc\"                # or \"none\"", extra);
+    let p = dir.join("short.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn run_writes_every_spec_output() {
+    let dir = tmp("run");
+    let sc = short_scenario(&dir, 1.0, "control = \"mpc\"");
+    let out_dir = dir.join("out");
+    let out = bin()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--no-figures")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    for key in [
+        "scenario",
+        "docked_all",
+        "wall_s",
+        "servicers",
+        "min_servicer_separation_m",
+        "min_obstacle_clearance_m",
+        "min_target_clearance_m",
+        "violations",
+        "mpc",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    for key in [
+        "force",
+        "torque",
+        "velocity",
+        "angular_velocity",
+        "target",
+        "servicer",
+        "obstacle",
+    ] {
+        assert!(
+            summary["violations"].get(key).is_some(),
+            "violations lacks {key}"
+        );
+    }
+    for key in [
+        "solves",
+        "failures",
+        "solve_us_median",
+        "solve_us_p99",
+        "solve_us_max",
+        "iterations_median",
+    ] {
+        assert!(summary["mpc"].get(key).is_some(), "mpc lacks {key}");
+    }
+    let s1 = &summary["servicers"][0];
+    for key in [
+        "id",
+        "docked",
+        "t_pos_conv_s",
+        "t_vel_conv_s",
+        "t_att_conv_s",
+        "t_angvel_conv_s",
+        "final_pos_err_m",
+        "final_vel_err_mps",
+        "final_att_err_rad",
+        "final_angvel_err_radps",
+        "delta_v_mps",
+        "max_abs_force_n",
+        "max_abs_torque_nm",
+        "max_abs_velocity_mps",
+        "max_abs_angular_velocity_radps",
+    ] {
+        assert!(s1.get(key).is_some(), "servicer entry lacks {key}");
+    }
+    assert_eq!(s1["id"], 1);
+    assert_eq!(summary["mpc"]["solves"], 33);
+
+    let traj = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
+    let mut lines = traj.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status".split(',') {
+        assert!(header.contains(&col), "trajectory.csv lacks {col}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 11 * 3, "t = 0, 0.1, …, 1.0 for 3 servicers");
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let t_last: f64 = rows.last().unwrap()[0].parse().unwrap();
+    assert!((t_last - 1.0).abs() < 1e-9);
+    // The first row is servicer 1 at its initial state.
+    assert_eq!(rows[0][1], "1");
+    let x: f64 = rows[0][2].parse().unwrap();
+    assert!((x + 8.0).abs() < 1e-9);
+
+    let target = std::fs::read_to_string(out_dir.join("target.csv")).unwrap();
+    let header = target.lines().next().unwrap();
+    assert!(header
+        .starts_with("t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps"));
+    assert_eq!(target.lines().count(), 12);
+    // The rotation vector and quaternion agree (|q| = 1, angle = |φ|).
+    let r: Vec<f64> = target
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let phi = (r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
+    assert!((2.0 * r[4].abs().min(1.0).acos() - phi).abs() < 1e-6);
+    assert!((phi - (2.3f64 * 2.3 + 4.0).sqrt()).abs() < 1e-9);
+}
+
+#[test]
+fn free_drift_applies_no_input() {
+    let dir = tmp("drift");
+    let sc = short_scenario(&dir, 1.0, "control = \"none\"");
+    let out_dir = dir.join("out");
+    let out = bin()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--no-figures")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["mpc"]["solves"], 0);
+    assert_eq!(summary["servicers"][0]["delta_v_mps"], 0.0);
+    assert_eq!(summary["servicers"][0]["max_abs_force_n"], 0.0);
+}
+
+#[test]
+fn bad_scenario_fails_cleanly() {
+    let dir = tmp("bad");
+    let p = dir.join("bad.toml");
+    std::fs::write(&p, "[sim]\nduration_s = -1.0\n[[servicers]]\ninitial_position_m = [-8.0, 15.0, 16.0]\ndocking_port_m = [0.0, 0.0, 1.0]\n").unwrap();
+    let out = bin()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("sim.duration_s") && err.contains("> 0"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn model_json_has_the_prediction_model() {
+    let out = bin().args(["model", "--json"]).output().unwrap();
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["Ad"].as_array().unwrap().len(), 12);
+    assert_eq!(j["Bd"][0].as_array().unwrap().len(), 6);
+    for k in ["Q", "R", "P", "n", "servicers"] {
+        assert!(j.get(k).is_some(), "{k}");
+    }
+    let n = j["n"].as_f64().unwrap();
+    assert!((n - (3.986004418e14f64 / 7178160.0f64.powi(3)).sqrt()).abs() < 1e-15);
+    assert_eq!(j["servicers"].as_array().unwrap().len(), 3);
+}
