@@ -18,6 +18,7 @@
 //! reference and the fallback.
 
 mod clarabel_backend;
+pub mod record;
 
 pub use clarabel_backend::ClarabelSolver;
 
