@@ -90,14 +90,14 @@ impl QpSolver for ClarabelSolver {
         // Rows of [A_x | A_s] z ≤ b, collected row-wise first.
         let mut rows: Vec<(usize, f64, f64)> = Vec::with_capacity(2 * m + ns); // (i, sign, b)
         let mut slack_of_row: Vec<Option<usize>> = Vec::with_capacity(2 * m + ns);
-        for i in 0..m {
+        for (i, &slack) in soft_index.iter().enumerate() {
             if qp.ub[i].is_finite() {
                 rows.push((i, 1.0, qp.ub[i]));
-                slack_of_row.push(soft_index[i]);
+                slack_of_row.push(slack);
             }
             if qp.lb[i].is_finite() {
                 rows.push((i, -1.0, -qp.lb[i]));
-                slack_of_row.push(soft_index[i]);
+                slack_of_row.push(slack);
             }
         }
         let n_constraint_rows = rows.len();

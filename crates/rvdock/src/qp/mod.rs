@@ -15,10 +15,13 @@
 //! unique and every backend must find the same one.
 //!
 //! Backends implement [`QpSolver`]. [`ClarabelSolver`] (interior point, `clarabel` crate) is the
-//! reference and the fallback.
+//! reference and the fallback; [`ActiveSetSolver`] (dense dual active set with warm start) is
+//! the fast path for the MPC loop.
 
+mod active_set;
 mod clarabel_backend;
 
+pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
 
 use nalgebra::{DMatrix, DVector};
@@ -132,6 +135,8 @@ pub enum SolverKind {
     /// The `clarabel` interior-point solver.
     #[default]
     Clarabel,
+    /// rvdock's dense dual active-set solver, [`ActiveSetSolver`].
+    ActiveSet,
 }
 
 impl SolverKind {
@@ -139,6 +144,7 @@ impl SolverKind {
     pub fn build(self) -> Box<dyn QpSolver> {
         match self {
             SolverKind::Clarabel => Box::new(ClarabelSolver::default()),
+            SolverKind::ActiveSet => Box::new(ActiveSetSolver::default()),
         }
     }
 }

@@ -1,0 +1,1159 @@
+//! rvdock's own backend: a dense dual active-set method for the QP of [`super`], after
+//! Goldfarb & Idnani (1983) and the DAQP method of Arnström, Bemporad & Axehill, "A dual
+//! active-set solver for embedded quadratic programming using recursive LDLᵀ updates",
+//! IEEE TAC 67(8), 2022 (*DAQP* below), including its elimination of soft-constraint slacks.
+//!
+//! # The dual problem
+//!
+//! Factor `H = RᵀR` once per `h_version` (`R` upper triangular) and keep `R⁻¹`. With the
+//! unconstrained minimizer `x_u = −H⁻¹f` and `x = x_u + R⁻¹u`, the cost becomes
+//! `½‖u‖² + const` and row `i` reads `aᵢᵀx = mᵢᵀu + aᵢᵀx_u` with `mᵢ = R⁻ᵀaᵢ`
+//! (DAQP eq. 5, the rows of `M = AR⁻¹`). Only the rows that enter the working set are ever
+//! transformed: `A` changes every MPC step, and forming all of `M` would cost `m n²`.
+//!
+//! One signed multiplier `λᵢ` per row stands for both sides: `λᵢ > 0` means the upper side
+//! is active, `λᵢ < 0` the lower one (`λᵢ = λᵢᵘᵇ − λᵢˡᵇ`), so stationarity is
+//! `Hx + f + Aᵀλ = 0`, that is `u = −Mᵀλ`. Write `σᵢ = sign λᵢ` for the side and
+//! `dᵢ(σ) = bᵢ(σ) − aᵢᵀx_u` with `bᵢ(+1) = ubᵢ`, `bᵢ(−1) = lbᵢ`.
+//!
+//! For a soft row, minimizing the Lagrangian over its slack,
+//! `min_{s≥0} ρ₁s + ½ρ₂s² − |λᵢ|s = −(|λᵢ| − ρ₁)₊² / (2ρ₂)`, attained at
+//! `sᵢ = (|λᵢ| − ρ₁)₊ / ρ₂`, eliminates `sᵢ` (DAQP §6, soft constraints). The dual is then
+//!
+//! ```text
+//!   minimize  Φ(λ) = ½‖Mᵀλ‖² + Σᵢ dᵢ(σᵢ) λᵢ + Σ_{i soft} (|λᵢ| − ρ₁)₊² / (2ρ₂)
+//!   over      σᵢλᵢ ≥ 0  (a row with an infinite side may only take the other sign),
+//! ```
+//!
+//! a convex piecewise quadratic. Each multiplier lives on a *piece*: zero (row inactive);
+//! the *hard piece* `0 ≤ σλ ≤ ρ₁` (`σλ ≥ 0` for a hard row, free for a hard equality,
+//! `|λ| ≤ ρ₁` for a soft equality), where the slack is zero; or, for a soft row, the *soft
+//! piece* `σλ ≥ ρ₁`, where `s = (σλ − ρ₁)/ρ₂ > 0`. With the pieces of the working set `W`
+//! fixed, Φ is quadratic and its minimizer over `λ_W` solves (implemented in `solve_dual`)
+//!
+//! ```text
+//!   (M_W M_Wᵀ + D_W) λ_W = −d̃_W,    D_ii = 1/ρ₂, d̃ᵢ = dᵢ − σᵢρ₁/ρ₂   on the soft piece,
+//!                                    D_ii = 0,    d̃ᵢ = dᵢ             on the hard piece:
+//! ```
+//!
+//! a soft row adds `1/ρ₂` to the diagonal and shifts its bound once `ρ₁`'s multiplier cap is
+//! passed. The primal iterate is `u = −M_Wᵀλ_W`, `x = x_u + R⁻¹u`. At `λᵢ = 0` the one-sided
+//! derivatives of Φ are `dᵢ(+1) − mᵢᵀu = ubᵢ − aᵢᵀx` and `aᵢᵀx − lbᵢ`, so a zero multiplier is
+//! optimal exactly when row `i` holds: primal feasibility of the dual iterate is the dual's
+//! optimality test.
+//!
+//! # The iteration (a primal active-set method on Φ, DAQP Algorithm 1)
+//!
+//! 1. Solve the system above for `λ*`. If a multiplier of `λ*` leaves its piece by more than
+//!    `dual_tol`, step `λ ← λ + α(λ* − λ)` to the first piece boundary and act on the row
+//!    that reached it: a multiplier at zero leaves `W`; at `ρ₁` from below the row switches
+//!    to the soft piece, from above back to the hard piece. Repeat.
+//! 2. Otherwise `λ = λ*`; form `x` and `Ax`. If no row outside `W` is violated by more than
+//!    `primal_tol`, `(x, λ)` satisfies the KKT conditions: done.
+//! 3. Add the most violated row `j` on the violated side, on the hard piece, with `λⱼ = 0`.
+//!    If `mⱼ` depends linearly on the hard-piece rows of `W` (the new LDLᵀ pivot vanishes),
+//!    `v = (−K_W⁻¹ k, 1)`, `k = M_W mⱼ`, is a null vector of the enlarged matrix: moving `λ`
+//!    along `±v` leaves `u` unchanged and changes Φ at the constant rate `±(d̃ⱼ − d̃_Wᵀ K_W⁻¹k)`.
+//!    Move in the descending direction until a multiplier reaches a piece boundary (act on it
+//!    as in 1, then add `j`); if none ever does, Φ is unbounded below and the hard rows are
+//!    infeasible (Farkas), as in Goldfarb–Idnani's step 2(c).
+//!
+//! `K_W = M_W M_Wᵀ + D_W = L D Lᵀ` is kept factored: adding a row appends one row of `L`
+//! (`O(|W| n + |W|²)`), removing row `p` deletes it and restores the trailing block by the
+//! rank-one update `L₃₃D₃L₃₃ᵀ + D_pp l lᵀ` (Gill, Golub, Murray & Saunders 1974, method C1;
+//! DAQP §4), which is a positive update and stable.
+//!
+//! A soft row with `lb > ub` forces `s ≥ w = (lb − ub)/2`; with `c = (lb + ub)/2` and
+//! `t = aᵀx − c` its penalty is `const + (ρ₁ + ρ₂w)|t| + ½ρ₂t²`, so it is solved as a soft
+//! equality `aᵀx = c` with the row weight `ρ₁ + ρ₂w`.
+//!
+//! # Warm start
+//!
+//! The previous optimal working set (rows, sides, pieces, multipliers) is kept. On the next
+//! solve of the same size it is re-factored row by row: a row whose side is now infinite or
+//! that makes `K_W` singular is dropped (its multiplier set to zero), and each multiplier is
+//! clamped into its piece. Any such `λ` is a feasible start for the iteration above, and the
+//! first step of 1 removes the rows whose multipliers now have the wrong sign.
+//!
+//! # Limits
+//!
+//! `ρ₂` must be positive when a row is soft (the problem of [`super`] assumes it; with
+//! `ρ₂ = 0` the slack would not be unique) and `ρ₁ ≥ 0`; otherwise the outcome is
+//! [`QpStatus::NumericalError`], as for non-finite data or an `H` that is not positive definite.
+//! A hard row with `lb > ub` is [`QpStatus::Infeasible`].
+
+use nalgebra::DVector;
+
+use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
+
+/// Settings of [`ActiveSetSolver`], plain data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveSetSettings {
+    /// Cap on iterations (working-set changes plus optimality checks). Default `500`.
+    pub max_iter: u32,
+    /// A row counts as violated when `aᵢᵀx` lies more than this outside `[lbᵢ, ubᵢ]`, in the
+    /// row's own units. Default `1e-9`.
+    pub primal_tol: f64,
+    /// A multiplier may leave its piece (`σλ < 0`, or the wrong side of `ρ₁`) by this much
+    /// before the working set changes, in units of the multipliers (cost per row unit).
+    /// Default `1e-11`.
+    pub dual_tol: f64,
+    /// A new row is linearly dependent on the working set when its LDLᵀ pivot falls below
+    /// this fraction of `‖mᵢ‖²` (the squared sine of its angle to the span). Dimensionless.
+    /// Default `1e-12`.
+    pub singular_tol: f64,
+    /// Start from the previous optimal working set when the problem size is unchanged.
+    /// Default `true`.
+    pub warm_start: bool,
+}
+
+impl Default for ActiveSetSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 500,
+            primal_tol: 1e-9,
+            dual_tol: 1e-11,
+            singular_tol: 1e-12,
+            warm_start: true,
+        }
+    }
+}
+
+/// A setting that [`ActiveSetSolver::with_settings`] rejects.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ActiveSetSettingsError {
+    /// A tolerance is negative or not finite.
+    #[error("active-set setting `{name}` must be finite and non-negative, got {value}")]
+    BadTolerance {
+        /// Which field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `max_iter` is zero.
+    #[error("active-set setting `max_iter` must be at least 1")]
+    ZeroMaxIter,
+}
+
+impl ActiveSetSettings {
+    /// Checks that every tolerance is finite and non-negative and `max_iter ≥ 1`.
+    pub fn validate(&self) -> Result<(), ActiveSetSettingsError> {
+        for (name, value) in [
+            ("primal_tol", self.primal_tol),
+            ("dual_tol", self.dual_tol),
+            ("singular_tol", self.singular_tol),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ActiveSetSettingsError::BadTolerance { name, value });
+            }
+        }
+        if self.max_iter == 0 {
+            return Err(ActiveSetSettingsError::ZeroMaxIter);
+        }
+        Ok(())
+    }
+}
+
+/// The dense dual active-set backend (see the module docs). Holds the factor of `H`, the
+/// workspace and the last working set; allocates only when the problem size changes.
+#[derive(Debug, Clone, Default)]
+pub struct ActiveSetSolver {
+    settings: ActiveSetSettings,
+    ws: Workspace,
+}
+
+impl ActiveSetSolver {
+    /// A solver with the given settings, validated.
+    pub fn with_settings(settings: ActiveSetSettings) -> Result<Self, ActiveSetSettingsError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            ws: Workspace::default(),
+        })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &ActiveSetSettings {
+        &self.settings
+    }
+
+    /// Rows in the working set after the last solve (the active rows at a solution).
+    pub fn active_set_size(&self) -> usize {
+        self.ws.q
+    }
+
+    /// The signed multipliers of the last solve, one per row: `λᵢ > 0` upper side active,
+    /// `λᵢ < 0` lower side active, so that `Hx + f + Aᵀλ = 0`. Empty before the first solve.
+    pub fn multipliers(&self) -> &[f64] {
+        &self.ws.lam
+    }
+
+    /// Forget the previous working set, so that the next solve starts cold.
+    pub fn reset_warm_start(&mut self) {
+        self.ws.warm_valid = false;
+    }
+}
+
+impl QpSolver for ActiveSetSolver {
+    fn name(&self) -> &'static str {
+        "active_set"
+    }
+
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
+        let (status, iterations) = self.ws.solve(&self.settings, qp, x);
+        QpOutcome { status, iterations }
+    }
+}
+
+/// Why a solve stopped early.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    Infeasible,
+    Numerical,
+    MaxIter,
+}
+
+impl Stop {
+    fn status(self) -> QpStatus {
+        match self {
+            Stop::Infeasible => QpStatus::Infeasible,
+            Stop::Numerical => QpStatus::NumericalError,
+            Stop::MaxIter => QpStatus::MaxIterations,
+        }
+    }
+}
+
+/// What happens to a row whose multiplier reaches the end of its piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Event {
+    /// `λ` reached zero: the row leaves the working set.
+    Zero,
+    /// `σλ` reached `ρ₁` from below: switch to the soft piece on side `σ`.
+    ToSoft(f64),
+    /// `σλ` reached `ρ₁` from above: switch back to the hard piece.
+    ToHard,
+}
+
+const NONE: u32 = u32::MAX;
+const HAS_LO: u8 = 1;
+const HAS_HI: u8 = 2;
+const EQ: u8 = 4;
+const SOFT: u8 = 8;
+
+/// Start of row `r` of the strictly lower triangle of `L`, packed by rows.
+#[inline]
+fn tri(r: usize) -> usize {
+    r * r.saturating_sub(1) / 2
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Four accumulators let the compiler vectorize without reassociating.
+    let mut acc = [0.0; 4];
+    let (ac, ar) = a.split_at(a.len() - a.len() % 4);
+    let (bc, br) = b[..a.len()].split_at(ac.len());
+    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ar.iter().zip(br) {
+        s += x * y;
+    }
+    s
+}
+
+#[inline]
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Where a multiplier `lam` on its piece, moving at rate `delta`, reaches the piece's end:
+/// `(t, event, speed)` with `speed` the rate at which it would leave the piece past `t`.
+fn piece_limit(
+    flags: u8,
+    soft_on: bool,
+    sigma: f64,
+    rho1: f64,
+    lam: f64,
+    delta: f64,
+) -> Option<(f64, Event, f64)> {
+    if delta == 0.0 {
+        return None;
+    }
+    if soft_on {
+        let sd = sigma * delta;
+        (sd < 0.0).then(|| (((sigma * lam - rho1) / -sd).max(0.0), Event::ToHard, -sd))
+    } else if flags & EQ != 0 {
+        (flags & SOFT != 0).then(|| {
+            let sg = delta.signum();
+            let speed = delta.abs();
+            (
+                ((rho1 - sg * lam) / speed).max(0.0),
+                Event::ToSoft(sg),
+                speed,
+            )
+        })
+    } else {
+        let sd = sigma * delta;
+        if sd < 0.0 {
+            Some(((sigma * lam / -sd).max(0.0), Event::Zero, -sd))
+        } else if flags & SOFT != 0 {
+            Some((
+                ((rho1 - sigma * lam) / sd).max(0.0),
+                Event::ToSoft(sigma),
+                sd,
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+/// Everything sized for one `(n, m)`; see the module docs for the symbols.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    n: usize,
+    m: usize,
+    /// `h_version` that `rinv` belongs to; `None` when there is no valid factor.
+    h_version: Option<u64>,
+    /// The last factorization of this `h_version` failed.
+    h_failed: Option<u64>,
+    /// Scratch for the Cholesky factor `L = Rᵀ` (n×n, column-major).
+    chol: Vec<f64>,
+    /// `R⁻¹`, column `k` at `k n .. k n + k + 1` (upper triangle only).
+    rinv: Vec<f64>,
+    xu: Vec<f64>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    arow: Vec<f64>,
+    rho2: f64,
+    /// Effective bounds and L1 weight per row (see the `lb > ub` remark).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    rho1: Vec<f64>,
+    flags: Vec<u8>,
+    /// `mᵢ = R⁻ᵀaᵢ` (row-wise, m×n) and `aᵢᵀx_u`, valid when `stamp[i] == epoch`.
+    mrows: Vec<f64>,
+    axu: Vec<f64>,
+    stamp: Vec<u64>,
+    epoch: u64,
+    /// `Ax` of the last primal iterate.
+    ax: Vec<f64>,
+    // The working set: rows in factor order, per-row position, side, piece, multiplier.
+    q: usize,
+    w_row: Vec<u32>,
+    pos: Vec<u32>,
+    sigma: Vec<f64>,
+    soft_on: Vec<bool>,
+    lam: Vec<f64>,
+    /// Strictly lower `L` packed by rows, and `D`, of `K_W = L D Lᵀ`.
+    ldl: Vec<f64>,
+    dpiv: Vec<f64>,
+    // Scratch of length m.
+    lstar: Vec<f64>,
+    kvec: Vec<f64>,
+    yvec: Vec<f64>,
+    cvec: Vec<f64>,
+    zvec: Vec<f64>,
+    // The previous working set, for the warm start.
+    warm_valid: bool,
+    prev_q: usize,
+    prev_row: Vec<u32>,
+    prev_sigma: Vec<f64>,
+    prev_soft: Vec<bool>,
+    prev_lam: Vec<f64>,
+}
+
+impl Workspace {
+    fn resize(&mut self, n: usize, m: usize) {
+        if self.n == n && self.m == m && self.x.len() == n && self.lo.len() == m {
+            return;
+        }
+        *self = Workspace {
+            n,
+            m,
+            chol: vec![0.0; n * n],
+            rinv: vec![0.0; n * n],
+            xu: vec![0.0; n],
+            x: vec![0.0; n],
+            u: vec![0.0; n],
+            arow: vec![0.0; n],
+            lo: vec![0.0; m],
+            hi: vec![0.0; m],
+            rho1: vec![0.0; m],
+            flags: vec![0; m],
+            mrows: vec![0.0; m * n],
+            axu: vec![0.0; m],
+            stamp: vec![0; m],
+            epoch: 0,
+            ax: vec![0.0; m],
+            w_row: vec![NONE; m],
+            pos: vec![NONE; m],
+            sigma: vec![1.0; m],
+            soft_on: vec![false; m],
+            lam: vec![0.0; m],
+            ldl: vec![0.0; tri(m + 1)],
+            dpiv: vec![0.0; m],
+            lstar: vec![0.0; m],
+            kvec: vec![0.0; m],
+            yvec: vec![0.0; m],
+            cvec: vec![0.0; m],
+            zvec: vec![0.0; m],
+            prev_row: vec![0; m],
+            prev_sigma: vec![0.0; m],
+            prev_soft: vec![false; m],
+            prev_lam: vec![0.0; m],
+            ..Workspace::default()
+        };
+    }
+
+    /// Cholesky `H_sym = L Lᵀ` and `R⁻¹ = L⁻ᵀ`; false if `H` is not finite and positive
+    /// definite.
+    fn factor_h(&mut self, qp: &QpProblem) -> bool {
+        let n = self.n;
+        let h = qp.h.as_slice();
+        let l = &mut self.chol;
+        // Symmetrized lower triangle, column-major.
+        for j in 0..n {
+            for i in j..n {
+                let v = 0.5 * (h[j * n + i] + h[i * n + j]);
+                if !v.is_finite() {
+                    return false;
+                }
+                l[j * n + i] = v;
+            }
+        }
+        for j in 0..n {
+            let hjj = l[j * n + j];
+            let mut s = hjj;
+            for k in 0..j {
+                s -= l[k * n + j] * l[k * n + j];
+            }
+            if s.is_nan() || s <= 1e-14 * hjj.abs() || !s.is_finite() {
+                return false;
+            }
+            let djj = s.sqrt();
+            l[j * n + j] = djj;
+            for i in j + 1..n {
+                let mut s = l[j * n + i];
+                for k in 0..j {
+                    s -= l[k * n + i] * l[k * n + j];
+                }
+                l[j * n + i] = s / djj;
+            }
+        }
+        // Column c of L⁻¹ by forward substitution; (L⁻¹)[i][c] = R⁻¹[c][i] goes to column i
+        // of R⁻¹, row c.
+        let rinv = &mut self.rinv;
+        rinv.iter_mut().for_each(|v| *v = 0.0);
+        let z = &mut self.xu; // scratch of length n, overwritten below anyway
+        for c in 0..n {
+            for i in c..n {
+                let mut s = if i == c { 1.0 } else { 0.0 };
+                for k in c..i {
+                    s -= l[k * n + i] * z[k];
+                }
+                z[i] = s / l[i * n + i];
+                rinv[i * n + c] = z[i];
+            }
+        }
+        rinv.iter().all(|v| v.is_finite())
+    }
+
+    /// `out = R⁻ᵀ v`: `outₖ = Σ_{l≤k} R⁻¹[l][k] v_l`.
+    fn rinv_t_mul(rinv: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+        for k in 0..n {
+            out[k] = dot(&rinv[k * n..k * n + k + 1], &v[..k + 1]);
+        }
+    }
+
+    /// Makes `mᵢ` and `aᵢᵀx_u` current.
+    fn load_row(&mut self, qp: &QpProblem, i: usize) {
+        if self.stamp[i] == self.epoch {
+            return;
+        }
+        let (n, m) = (self.n, self.m);
+        let a = qp.a.as_slice();
+        for k in 0..n {
+            self.arow[k] = a[k * m + i];
+        }
+        self.axu[i] = dot(&self.arow, &self.xu);
+        Self::rinv_t_mul(
+            &self.rinv,
+            n,
+            &self.arow,
+            &mut self.mrows[i * n..(i + 1) * n],
+        );
+        self.stamp[i] = self.epoch;
+    }
+
+    /// `d̃ᵢ` of the module docs for row `i` on its current side and piece.
+    #[inline]
+    fn dtilde(&self, i: usize) -> f64 {
+        let s = self.sigma[i];
+        let b = if s > 0.0 { self.hi[i] } else { self.lo[i] };
+        let d = b - self.axu[i];
+        if self.soft_on[i] {
+            d - s * self.rho1[i] / self.rho2
+        } else {
+            d
+        }
+    }
+
+    /// Appends row `i` (with `mᵢ` loaded) to the factor on the given piece. Returns false,
+    /// leaving the factor unchanged and `K_W⁻¹`'s forward part `L⁻¹k` in `yvec`, when the
+    /// pivot shows linear dependence.
+    fn append(&mut self, i: usize, soft: bool, singular_tol: f64) -> bool {
+        let (n, q) = (self.n, self.q);
+        let mi = &self.mrows[i * n..(i + 1) * n];
+        for r in 0..q {
+            let w = self.w_row[r] as usize;
+            self.kvec[r] = dot(&self.mrows[w * n..(w + 1) * n], mi);
+        }
+        let mm = dot(mi, mi);
+        let kjj = if soft { mm + 1.0 / self.rho2 } else { mm };
+        let base = tri(q);
+        let mut piv = kjj;
+        for r in 0..q {
+            let y = self.kvec[r] - dot(&self.ldl[tri(r)..tri(r) + r], &self.yvec[..r]);
+            self.yvec[r] = y;
+            let l = y / self.dpiv[r];
+            self.ldl[base + r] = l;
+            piv -= y * l;
+        }
+        let ok = if soft {
+            piv > 0.0
+        } else {
+            piv > singular_tol * kjj && kjj > 0.0
+        };
+        if !ok || !piv.is_finite() {
+            return false;
+        }
+        self.dpiv[q] = piv;
+        self.w_row[q] = i as u32;
+        self.pos[i] = q as u32;
+        self.soft_on[i] = soft;
+        self.q = q + 1;
+        true
+    }
+
+    /// Removes position `p` from the working set and the factor (module docs, method C1).
+    fn remove(&mut self, p: usize) {
+        let q = self.q;
+        let tail = q - p - 1;
+        for r in p + 1..q {
+            self.zvec[r - p - 1] = self.ldl[tri(r) + p];
+        }
+        for r in p + 1..q {
+            let (src, dst) = (tri(r), tri(r - 1));
+            for c in 0..p {
+                self.ldl[dst + c] = self.ldl[src + c];
+            }
+            for c in p + 1..r {
+                self.ldl[dst + c - 1] = self.ldl[src + c];
+            }
+        }
+        let alpha0 = self.dpiv[p];
+        let removed = self.w_row[p] as usize;
+        for r in p..q - 1 {
+            self.dpiv[r] = self.dpiv[r + 1];
+            self.w_row[r] = self.w_row[r + 1];
+            self.pos[self.w_row[r] as usize] = r as u32;
+        }
+        self.pos[removed] = NONE;
+        self.soft_on[removed] = false;
+        self.q = q - 1;
+        let q = self.q;
+        let mut a = alpha0;
+        for jj in p..p + tail {
+            let pz = self.zvec[jj - p];
+            if pz == 0.0 {
+                continue;
+            }
+            let dj = self.dpiv[jj];
+            let dnew = dj + a * pz * pz;
+            let beta = pz * a / dnew;
+            a *= dj / dnew;
+            self.dpiv[jj] = dnew;
+            for r in jj + 1..q {
+                let l = &mut self.ldl[tri(r) + jj];
+                self.zvec[r - p] -= pz * *l;
+                *l += beta * self.zvec[r - p];
+            }
+        }
+    }
+
+    /// Solves `L D Lᵀ out = rhs` in place on `buf[..q]`.
+    fn ldl_solve(ldl: &[f64], dpiv: &[f64], q: usize, buf: &mut [f64]) {
+        for r in 0..q {
+            let s = dot(&ldl[tri(r)..tri(r) + r], &buf[..r]);
+            buf[r] -= s;
+        }
+        for r in 0..q {
+            buf[r] /= dpiv[r];
+        }
+        for r in (0..q).rev() {
+            let v = buf[r];
+            axpy(-v, &ldl[tri(r)..tri(r) + r], &mut buf[..r]);
+        }
+    }
+
+    /// `λ*` of the working set into `lstar[..q]`.
+    fn solve_dual(&mut self) {
+        for r in 0..self.q {
+            self.lstar[r] = -self.dtilde(self.w_row[r] as usize);
+        }
+        Self::ldl_solve(&self.ldl, &self.dpiv, self.q, &mut self.lstar);
+    }
+
+    /// `x = x_u − R⁻¹M_Wᵀλ_W` and `ax = A x`; false if `Ax` is not finite.
+    fn primal(&mut self, qp: &QpProblem) -> bool {
+        let (n, m) = (self.n, self.m);
+        self.u.iter_mut().for_each(|v| *v = 0.0);
+        for r in 0..self.q {
+            let w = self.w_row[r] as usize;
+            axpy(-self.lam[w], &self.mrows[w * n..(w + 1) * n], &mut self.u);
+        }
+        self.x.copy_from_slice(&self.xu);
+        for k in 0..n {
+            axpy(
+                self.u[k],
+                &self.rinv[k * n..k * n + k + 1],
+                &mut self.x[..k + 1],
+            );
+        }
+        self.ax.iter_mut().for_each(|v| *v = 0.0);
+        let a = qp.a.as_slice();
+        for k in 0..n {
+            axpy(self.x[k], &a[k * m..(k + 1) * m], &mut self.ax);
+        }
+        self.ax.iter().all(|v| v.is_finite())
+    }
+
+    /// Acts on `event` of the working-set row `i` whose multiplier is at its piece's end.
+    fn apply_event(
+        &mut self,
+        i: usize,
+        event: Event,
+        set: &ActiveSetSettings,
+        iter: &mut u32,
+    ) -> Result<(), Stop> {
+        let p = self.pos[i] as usize;
+        match event {
+            Event::Zero => {
+                self.lam[i] = 0.0;
+                self.remove(p);
+            }
+            Event::ToSoft(s) => {
+                self.sigma[i] = s;
+                self.lam[i] = s * self.rho1[i];
+                self.remove(p);
+                if !self.append(i, true, set.singular_tol) {
+                    return Err(Stop::Numerical);
+                }
+            }
+            Event::ToHard => {
+                self.lam[i] = self.sigma[i] * self.rho1[i];
+                self.remove(p);
+                self.enter_hard(i, set, iter)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Brings row `j` (not in `W`, multiplier `lam[j]` on its hard piece, side `sigma[j]`)
+    /// into the working set on the hard piece, taking null-space steps while it is linearly
+    /// dependent on `W` (module docs, step 3).
+    fn enter_hard(
+        &mut self,
+        j: usize,
+        set: &ActiveSetSettings,
+        iter: &mut u32,
+    ) -> Result<(), Stop> {
+        let mut soft = false;
+        loop {
+            if self.append(j, soft, set.singular_tol) {
+                return Ok(());
+            }
+            if soft || !self.lam[j].is_finite() {
+                return Err(Stop::Numerical);
+            }
+            if *iter >= set.max_iter {
+                return Err(Stop::MaxIter);
+            }
+            *iter += 1;
+            // c = K_W⁻¹ k from the forward part left in yvec.
+            let q = self.q;
+            self.cvec[..q].copy_from_slice(&self.yvec[..q]);
+            for r in 0..q {
+                self.cvec[r] /= self.dpiv[r];
+            }
+            for r in (0..q).rev() {
+                let v = self.cvec[r];
+                axpy(-v, &self.ldl[tri(r)..tri(r) + r], &mut self.cvec[..r]);
+            }
+            let mut rate = self.dtilde(j);
+            let mut cmax: f64 = 0.0;
+            for r in 0..q {
+                rate -= self.cvec[r] * self.dtilde(self.w_row[r] as usize);
+                cmax = cmax.max(self.cvec[r].abs());
+            }
+            if !rate.is_finite() {
+                return Err(Stop::Numerical);
+            }
+            let s = if rate < 0.0 {
+                1.0
+            } else if rate > 0.0 {
+                -1.0
+            } else {
+                -self.sigma[j]
+            };
+            // The first piece boundary along λ_j += t s, λ_W −= t s c.
+            let mut best: Option<(f64, usize, Event)> = piece_limit(
+                self.flags[j],
+                false,
+                self.sigma[j],
+                self.rho1[j],
+                self.lam[j],
+                s,
+            )
+            .map(|(t, e, _)| (t, j, e));
+            let tiny = 1e-13 * cmax.max(1.0);
+            for r in 0..q {
+                let i = self.w_row[r] as usize;
+                let delta = -s * self.cvec[r];
+                if self.soft_on[i] || delta.abs() <= tiny {
+                    continue;
+                }
+                if let Some((t, e, _)) = piece_limit(
+                    self.flags[i],
+                    false,
+                    self.sigma[i],
+                    self.rho1[i],
+                    self.lam[i],
+                    delta,
+                ) {
+                    if best.is_none_or(|b| t < b.0) {
+                        best = Some((t, i, e));
+                    }
+                }
+            }
+            let Some((t, b, event)) = best else {
+                return Err(Stop::Infeasible);
+            };
+            self.lam[j] += t * s;
+            for r in 0..q {
+                let i = self.w_row[r] as usize;
+                if !self.soft_on[i] {
+                    self.lam[i] -= t * s * self.cvec[r];
+                }
+            }
+            if b == j {
+                match event {
+                    Event::Zero => {
+                        self.lam[j] = 0.0;
+                        return Ok(());
+                    }
+                    Event::ToSoft(sg) => {
+                        self.sigma[j] = sg;
+                        self.lam[j] = sg * self.rho1[j];
+                        soft = true;
+                    }
+                    Event::ToHard => return Err(Stop::Numerical),
+                }
+            } else {
+                match event {
+                    Event::Zero => {
+                        self.lam[b] = 0.0;
+                        self.remove(self.pos[b] as usize);
+                    }
+                    Event::ToSoft(sg) => {
+                        self.sigma[b] = sg;
+                        self.lam[b] = sg * self.rho1[b];
+                        self.remove(self.pos[b] as usize);
+                        if !self.append(b, true, set.singular_tol) {
+                            return Err(Stop::Numerical);
+                        }
+                    }
+                    Event::ToHard => return Err(Stop::Numerical),
+                }
+            }
+        }
+    }
+
+    /// Validates scalars and bounds and fills the effective row data. Returns the status
+    /// that ends the solve before it starts, if any.
+    fn load_rows(&mut self, qp: &QpProblem) -> Option<Stop> {
+        let (r1, r2) = (qp.soft_l1_weight, qp.soft_l2_weight);
+        if !(r1.is_finite() && r2.is_finite() && r1 >= 0.0 && r2 >= 0.0) {
+            return Some(Stop::Numerical);
+        }
+        self.rho2 = r2;
+        let mut infeasible = false;
+        for i in 0..self.m {
+            let (mut lo, mut hi) = (qp.lb[i], qp.ub[i]);
+            if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+                return Some(Stop::Numerical);
+            }
+            let soft = qp.soft[i];
+            let mut rho1 = r1;
+            if soft && r2 <= 0.0 {
+                return Some(Stop::Numerical);
+            }
+            if lo > hi {
+                if soft {
+                    let c = 0.5 * (lo + hi);
+                    rho1 += r2 * 0.5 * (lo - hi);
+                    lo = c;
+                    hi = c;
+                } else {
+                    infeasible = true;
+                }
+            }
+            let mut fl = 0;
+            if lo > f64::NEG_INFINITY {
+                fl |= HAS_LO;
+            }
+            if hi < f64::INFINITY {
+                fl |= HAS_HI;
+            }
+            if lo == hi {
+                fl |= EQ;
+            }
+            if soft {
+                fl |= SOFT;
+            }
+            self.lo[i] = lo;
+            self.hi[i] = hi;
+            self.rho1[i] = rho1;
+            self.flags[i] = fl;
+        }
+        infeasible.then_some(Stop::Infeasible)
+    }
+
+    /// Rebuilds the previous working set for the new data (module docs, warm start).
+    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem) {
+        for k in 0..self.prev_q {
+            let i = self.prev_row[k] as usize;
+            let fl = self.flags[i];
+            let mut sg = self.prev_sigma[k];
+            let mut lam = self.prev_lam[k];
+            let soft_row = fl & SOFT != 0;
+            let soft = self.prev_soft[k] && soft_row;
+            let rho1 = self.rho1[i];
+            if fl & EQ != 0 {
+                if soft {
+                    lam = sg * (sg * lam).max(rho1);
+                } else if soft_row {
+                    lam = lam.clamp(-rho1, rho1);
+                }
+            } else {
+                let need = if sg > 0.0 { HAS_HI } else { HAS_LO };
+                if fl & need == 0 {
+                    continue;
+                }
+                let mut a = (sg * lam).max(0.0);
+                if soft {
+                    a = a.max(rho1);
+                } else if soft_row {
+                    a = a.min(rho1);
+                }
+                lam = sg * a;
+            }
+            if !lam.is_finite() {
+                continue;
+            }
+            if lam != 0.0 {
+                sg = lam.signum();
+            }
+            self.sigma[i] = sg;
+            self.load_row(qp, i);
+            if self.append(i, soft, set.singular_tol) {
+                self.lam[i] = lam;
+            }
+        }
+    }
+
+    fn solve(
+        &mut self,
+        set: &ActiveSetSettings,
+        qp: &QpProblem,
+        xout: &mut DVector<f64>,
+    ) -> (QpStatus, u32) {
+        let (n, m) = (qp.f.len(), qp.lb.len());
+        if qp.h.nrows() != n
+            || qp.h.ncols() != n
+            || qp.a.nrows() != m
+            || qp.a.ncols() != n
+            || qp.ub.len() != m
+            || qp.soft.len() != m
+            || xout.len() != n
+        {
+            return (QpStatus::NumericalError, 0);
+        }
+        self.resize(n, m);
+        let warm = set.warm_start && self.warm_valid;
+        self.warm_valid = false;
+        // Remember the previous working set, then clear it.
+        if warm {
+            self.prev_q = self.q;
+            for r in 0..self.q {
+                let i = self.w_row[r] as usize;
+                self.prev_row[r] = i as u32;
+                self.prev_sigma[r] = self.sigma[i];
+                self.prev_soft[r] = self.soft_on[i];
+                self.prev_lam[r] = self.lam[i];
+            }
+        } else {
+            self.prev_q = 0;
+        }
+        self.q = 0;
+        self.pos.iter_mut().for_each(|p| *p = NONE);
+        self.lam.iter_mut().for_each(|l| *l = 0.0);
+        self.soft_on.iter_mut().for_each(|s| *s = false);
+
+        if !qp.f.iter().all(|v| v.is_finite()) {
+            return (QpStatus::NumericalError, 0);
+        }
+        if self.h_version != Some(qp.h_version) {
+            if self.h_failed == Some(qp.h_version) {
+                return (QpStatus::NumericalError, 0);
+            }
+            if !self.factor_h(qp) {
+                self.h_version = None;
+                self.h_failed = Some(qp.h_version);
+                return (QpStatus::NumericalError, 0);
+            }
+            self.h_version = Some(qp.h_version);
+            self.h_failed = None;
+        }
+        if let Some(stop) = self.load_rows(qp) {
+            return (stop.status(), 0);
+        }
+        // x_u = −R⁻¹ R⁻ᵀ f.
+        Self::rinv_t_mul(&self.rinv, n, qp.f.as_slice(), &mut self.u);
+        self.xu.iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..n {
+            axpy(
+                -self.u[k],
+                &self.rinv[k * n..k * n + k + 1],
+                &mut self.xu[..k + 1],
+            );
+        }
+        self.epoch += 1;
+        if warm {
+            self.warm_start(set, qp);
+        }
+
+        let mut iter = 0u32;
+        let result = self.iterate(set, qp, &mut iter);
+        match result {
+            Ok(()) | Err(Stop::MaxIter) => {
+                if result.is_err() && !self.primal(qp) {
+                    return (QpStatus::NumericalError, iter);
+                }
+                xout.as_mut_slice().copy_from_slice(&self.x);
+                self.warm_valid = true;
+                let status = if result.is_ok() {
+                    QpStatus::Solved
+                } else {
+                    QpStatus::MaxIterations
+                };
+                (status, iter)
+            }
+            Err(stop) => {
+                self.q = 0;
+                self.pos.iter_mut().for_each(|p| *p = NONE);
+                (stop.status(), iter)
+            }
+        }
+    }
+
+    /// The main loop of the module docs. On `Ok`, `x` holds the solution.
+    fn iterate(
+        &mut self,
+        set: &ActiveSetSettings,
+        qp: &QpProblem,
+        iter: &mut u32,
+    ) -> Result<(), Stop> {
+        loop {
+            if *iter >= set.max_iter {
+                return Err(Stop::MaxIter);
+            }
+            *iter += 1;
+            // 1. The minimizer of Φ on the working set's pieces, and the first boundary.
+            self.solve_dual();
+            let q = self.q;
+            let mut best: Option<(f64, usize)> = None;
+            let mut event = Event::Zero;
+            for r in 0..q {
+                let i = self.w_row[r] as usize;
+                let ls = self.lstar[r];
+                if !ls.is_finite() {
+                    return Err(Stop::Numerical);
+                }
+                let lam = self.lam[i];
+                if let Some((t, e, speed)) = piece_limit(
+                    self.flags[i],
+                    self.soft_on[i],
+                    self.sigma[i],
+                    self.rho1[i],
+                    lam,
+                    ls - lam,
+                ) {
+                    if t < 1.0 && (1.0 - t) * speed > set.dual_tol && best.is_none_or(|b| t < b.0) {
+                        best = Some((t, i));
+                        event = e;
+                    }
+                }
+            }
+            if let Some((t, b)) = best {
+                for r in 0..q {
+                    let i = self.w_row[r] as usize;
+                    self.lam[i] += t * (self.lstar[r] - self.lam[i]);
+                }
+                self.apply_event(b, event, set, iter)?;
+                continue;
+            }
+            for r in 0..q {
+                let i = self.w_row[r] as usize;
+                self.lam[i] = self.lstar[r];
+                if self.flags[i] & EQ != 0 && !self.soft_on[i] && self.lam[i] != 0.0 {
+                    self.sigma[i] = self.lam[i].signum();
+                }
+            }
+            // 2. The primal iterate and the most violated row outside W.
+            if !self.primal(qp) {
+                return Err(Stop::Numerical);
+            }
+            let mut worst = set.primal_tol;
+            let mut jbest = NONE;
+            let mut side = 1.0;
+            for i in 0..self.m {
+                let axi = self.ax[i];
+                let vhi = axi - self.hi[i];
+                let vlo = self.lo[i] - axi;
+                let v = vhi.max(vlo);
+                if v > worst && self.pos[i] == NONE {
+                    worst = v;
+                    jbest = i as u32;
+                    side = if vhi >= vlo { 1.0 } else { -1.0 };
+                }
+            }
+            if jbest == NONE {
+                return Ok(());
+            }
+            // 3. Add it on the hard piece (straight to the soft piece when ρ₁ = 0).
+            let j = jbest as usize;
+            self.sigma[j] = side;
+            self.lam[j] = 0.0;
+            self.load_row(qp, j);
+            if self.flags[j] & SOFT != 0 && self.rho1[j] == 0.0 {
+                if !self.append(j, true, set.singular_tol) {
+                    return Err(Stop::Numerical);
+                }
+            } else {
+                self.enter_hard(j, set, iter)?;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    /// `L D Lᵀ` of the working set against `M_W M_Wᵀ + D_W` built directly.
+    fn factor_error(ws: &Workspace) -> f64 {
+        let (n, q) = (ws.n, ws.q);
+        let mut worst: f64 = 0.0;
+        for r in 0..q {
+            for c in 0..=r {
+                let (wr, wc) = (ws.w_row[r] as usize, ws.w_row[c] as usize);
+                let mut k = dot(
+                    &ws.mrows[wr * n..(wr + 1) * n],
+                    &ws.mrows[wc * n..(wc + 1) * n],
+                );
+                if r == c && ws.soft_on[wr] {
+                    k += 1.0 / ws.rho2;
+                }
+                let l = |i: usize, j: usize| match i.cmp(&j) {
+                    std::cmp::Ordering::Equal => 1.0,
+                    std::cmp::Ordering::Greater => ws.ldl[tri(i) + j],
+                    std::cmp::Ordering::Less => 0.0,
+                };
+                let ldl: f64 = (0..q).map(|j| l(r, j) * ws.dpiv[j] * l(c, j)).sum();
+                worst = worst.max((ldl - k).abs());
+            }
+        }
+        worst
+    }
+
+    /// Appends and removals in random order keep the factor exact; a dependent row is refused.
+    #[test]
+    fn ldl_updates_track_the_gram_matrix() {
+        let (n, m) = (6, 12);
+        let mut qp = QpProblem::zeros(n, m);
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        qp.a = DMatrix::from_fn(m, n, |_, _| rnd());
+        qp.h = DMatrix::from_fn(n, n, |_, _| rnd());
+        qp.h = &qp.h * qp.h.transpose() + DMatrix::identity(n, n);
+        // Row 11 duplicates row 0 (dependent when both on the hard piece).
+        for k in 0..n {
+            qp.a[(11, k)] = qp.a[(0, k)];
+        }
+        let mut ws = Workspace::default();
+        ws.resize(n, m);
+        assert!(ws.factor_h(&qp));
+        ws.rho2 = 0.5;
+        ws.epoch = 1;
+        for i in 0..m {
+            ws.load_row(&qp, i);
+        }
+        for i in 0..5 {
+            assert!(ws.append(i, i % 2 == 1, 1e-12));
+        }
+        assert!(factor_error(&ws) < 1e-12);
+        assert!(!ws.append(11, false, 1e-12), "duplicate of a hard row");
+        assert!(ws.append(11, true, 1e-12), "soft duplicate is regular");
+        assert!(factor_error(&ws) < 1e-12);
+        for p in [2, 0, 3] {
+            ws.remove(p);
+            assert!(factor_error(&ws) < 1e-12, "after removing {p}");
+        }
+        for i in 5..9 {
+            assert!(ws.append(i, false, 1e-12));
+        }
+        assert!(factor_error(&ws) < 1e-12);
+        ws.remove(ws.q - 1);
+        ws.remove(1);
+        assert!(factor_error(&ws) < 1e-12);
+    }
+
+    /// `R⁻¹` of the Cholesky factor: `R⁻ᵀ H R⁻¹ = I`.
+    #[test]
+    fn inverse_factor_whitens_h() {
+        let n = 5;
+        let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        let mut qp = QpProblem::zeros(n, 0);
+        qp.h = &b * b.transpose() + DMatrix::identity(n, n);
+        let mut ws = Workspace::default();
+        ws.resize(n, 0);
+        assert!(ws.factor_h(&qp));
+        let rinv = DMatrix::from_fn(n, n, |l, k| if l <= k { ws.rinv[k * n + l] } else { 0.0 });
+        let w = rinv.transpose() * &qp.h * &rinv;
+        assert!((w - DMatrix::identity(n, n)).amax() < 1e-12);
+    }
+}

@@ -1,0 +1,513 @@
+//! The dual active-set backend against its oracles: the KKT conditions of the problem in
+//! `rvdock::qp`, Clarabel on the same data, closed forms, and cold-vs-warm agreement.
+
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+use rvdock::qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem, QpSolver, QpStatus, SolverKind,
+};
+
+/// SplitMix64: a tiny deterministic generator, so that a failing proptest seed reproduces.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    fn unif(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unif()
+    }
+    fn below(&mut self, k: usize) -> usize {
+        (self.next_u64() % k as u64) as usize
+    }
+}
+
+/// What a random problem may contain.
+#[derive(Clone, Copy)]
+struct Mix {
+    /// Probability that a row is soft.
+    soft: f64,
+    /// Allow hard equality rows (at most n/3 of them).
+    equalities: bool,
+    /// Allow soft rows with `lb > ub`.
+    crossed_soft: bool,
+}
+
+const FULL: Mix = Mix {
+    soft: 0.33,
+    equalities: true,
+    crossed_soft: true,
+};
+
+/// A random strictly convex QP whose hard rows hold at a random point `x₀`; soft rows are
+/// placed anywhere (often violated at the optimum), and the cost pulls `x` away from `x₀` so
+/// that many rows are active.
+fn random_qp(seed: u64, n: usize, m: usize, mix: Mix) -> QpProblem {
+    let mut g = Rng(seed);
+    let mut qp = QpProblem::zeros(n, m);
+    let b = DMatrix::from_fn(n, n, |_, _| g.range(-1.0, 1.0));
+    qp.h = b.transpose() * &b / n as f64 + DMatrix::identity(n, n) * g.range(0.05, 1.0);
+    qp.h_version = seed;
+    let x0 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
+    let xt = DVector::from_fn(n, |_, _| g.range(-4.0, 4.0));
+    qp.f = -(&qp.h * &xt);
+    qp.a = DMatrix::from_fn(m, n, |_, _| g.range(-1.0, 1.0));
+    let r0 = &qp.a * &x0;
+    let mut n_eq = 0;
+    for i in 0..m {
+        let soft = g.unif() < mix.soft;
+        qp.soft[i] = soft;
+        // Soft rows sit anywhere near r0; hard ones contain it.
+        let c = if soft {
+            r0[i] + g.range(-1.5, 1.5)
+        } else {
+            r0[i]
+        };
+        let (lo, hi) = (c - g.range(0.0, 1.0), c + g.range(0.0, 1.0));
+        match g.below(10) {
+            0 | 1 => qp.ub[i] = hi,
+            2 | 3 => qp.lb[i] = lo,
+            4 if mix.equalities && (soft || n_eq < n / 3) => {
+                n_eq += usize::from(!soft);
+                qp.lb[i] = c;
+                qp.ub[i] = c;
+            }
+            5 if soft && mix.crossed_soft => {
+                qp.lb[i] = hi;
+                qp.ub[i] = lo;
+            }
+            9 if g.unif() < 0.3 => {}
+            _ => {
+                qp.lb[i] = lo;
+                qp.ub[i] = hi;
+            }
+        }
+    }
+    qp.soft_l1_weight = [0.0, 0.5, 5.0, 50.0][g.below(4)];
+    qp.soft_l2_weight = [0.1, 1.0, 10.0][g.below(3)];
+    qp
+}
+
+/// Scaled KKT residuals of `(x, λ)`: stationarity, primal feasibility, sign and
+/// complementarity, and the soft rows' multiplier bound `|λ| ≤ ρ₁ + ρ₂s` (with equality when
+/// `s > 0`). Returns the largest.
+fn kkt_residual(qp: &QpProblem, x: &DVector<f64>, lam: &[f64]) -> f64 {
+    let lam = DVector::from_column_slice(lam);
+    let grad = &qp.h * x + &qp.f + qp.a.transpose() * &lam;
+    let scale = 1.0 + qp.f.amax() + (&qp.h * x).amax() + (qp.a.transpose() * lam.abs()).amax();
+    let mut worst = grad.amax() / scale;
+    let ax = &qp.a * x;
+    let (r1, r2) = (qp.soft_l1_weight, qp.soft_l2_weight);
+    for i in 0..qp.m() {
+        let (lb, ub, l) = (qp.lb[i], qp.ub[i], lam[i]);
+        let rs = 1.0 + ax[i].abs();
+        let ls = 1.0 + l.abs();
+        if qp.soft[i] {
+            let s = qp.row_violation(i, x);
+            worst = worst.max((l.abs() - (r1 + r2 * s)).max(0.0) / ls);
+            if lb <= ub && s > 1e-9 * rs {
+                // Violated: the multiplier is on the violated side and at ρ₁ + ρ₂s.
+                let side = if ax[i] > ub { 1.0 } else { -1.0 };
+                worst = worst.max((side * l - (r1 + r2 * s)).abs() / ls);
+            }
+        } else {
+            worst = worst.max((lb - ax[i]).max(ax[i] - ub).max(0.0) / rs);
+        }
+        // A multiplier pushes only on a side that binds (slack included for soft rows).
+        let s = if qp.soft[i] {
+            qp.row_violation(i, x)
+        } else {
+            0.0
+        };
+        if l > 0.0 {
+            let gap = (ub + s - ax[i]).abs().min(f64::MAX);
+            worst = worst.max(l * gap / (ls * rs));
+        } else if l < 0.0 {
+            let gap = (ax[i] - lb + s).abs().min(f64::MAX);
+            worst = worst.max(-l * gap / (ls * rs));
+        }
+    }
+    worst
+}
+
+fn solve_as(qp: &QpProblem) -> (ActiveSetSolver, DVector<f64>, QpStatus, u32) {
+    let mut s = ActiveSetSolver::default();
+    let mut x = DVector::zeros(qp.n());
+    let out = s.solve(qp, &mut x);
+    (s, x, out.status, out.iterations)
+}
+
+fn solve_cl(qp: &QpProblem) -> (DVector<f64>, QpStatus) {
+    let mut x = DVector::zeros(qp.n());
+    let out = ClarabelSolver::default().solve(qp, &mut x);
+    (x, out.status)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    /// Oracle 1: the KKT conditions hold to 1e-8 (scaled) at the returned `(x, λ)`.
+    #[test]
+    fn kkt_holds_on_random_feasible_problems(
+        seed in any::<u64>(), n in 1usize..14, m in 0usize..40,
+    ) {
+        let qp = random_qp(seed, n, m, FULL);
+        let (s, x, status, _) = solve_as(&qp);
+        prop_assert_eq!(status, QpStatus::Solved);
+        let r = kkt_residual(&qp, &x, s.multipliers());
+        prop_assert!(r <= 1e-8, "KKT residual {r:e}");
+    }
+
+    /// Oracle 2: the same minimizer as Clarabel at tight tolerance.
+    #[test]
+    fn agrees_with_clarabel_on_random_problems(
+        seed in any::<u64>(), n in 1usize..12, m in 0usize..30,
+    ) {
+        let qp = random_qp(seed, n, m, FULL);
+        let (_, x, status, _) = solve_as(&qp);
+        let (xc, sc) = solve_cl(&qp);
+        prop_assert_eq!(sc, QpStatus::Solved);
+        prop_assert_eq!(status, QpStatus::Solved);
+        let d = (&x - &xc).amax();
+        prop_assert!(d <= 1e-7, "|x_as − x_cl|∞ = {d:e}");
+    }
+
+    /// Oracle 4: a warm start from a neighbour's working set lands on the cold answer.
+    #[test]
+    fn warm_start_matches_cold_start(seed in any::<u64>(), n in 2usize..10, m in 1usize..25) {
+        let qp = random_qp(seed, n, m, FULL);
+        let mut warm = ActiveSetSolver::default();
+        let mut x = DVector::zeros(n);
+        prop_assert_eq!(warm.solve(&qp, &mut x).status, QpStatus::Solved);
+        let next = perturbed(&qp, seed ^ 0xABCD, 0.05);
+        let sw = warm.solve(&next, &mut x).status;
+        let (_, xc, sc, _) = solve_as(&next);
+        // The perturbation may, rarely, make tight hard rows contradictory.
+        prop_assert_eq!(sw, sc);
+        if sc == QpStatus::Solved {
+            prop_assert!((&x - &xc).amax() <= 1e-9 * (1.0 + xc.amax()));
+        }
+    }
+}
+
+/// `qp` with `f`, `A` and the finite bounds moved by up to `eps` (relative), `H` kept.
+fn perturbed(qp: &QpProblem, seed: u64, eps: f64) -> QpProblem {
+    let mut g = Rng(seed);
+    let mut p = qp.clone();
+    p.f.iter_mut()
+        .for_each(|v| *v += eps * (1.0 + v.abs()) * g.range(-1.0, 1.0));
+    p.a.iter_mut()
+        .for_each(|v| *v += 0.2 * eps * g.range(-1.0, 1.0));
+    for i in 0..p.m() {
+        let d = eps * g.range(-1.0, 1.0);
+        if p.lb[i].is_finite() {
+            p.lb[i] += d;
+        }
+        if p.ub[i].is_finite() {
+            p.ub[i] += d;
+        }
+    }
+    p
+}
+
+/// Oracle 3: min ½|x − c|² over a box is the clamp of `c`.
+#[test]
+fn box_projection_closed_form() {
+    let c = [-2.0, 0.5, -0.3, 3.0, 0.99];
+    let mut qp = QpProblem::zeros(5, 5);
+    qp.f = -DVector::from_column_slice(&c);
+    qp.a = DMatrix::identity(5, 5);
+    qp.lb.fill(-1.0);
+    qp.ub.fill(1.0);
+    let (s, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    for (k, &ck) in c.iter().enumerate() {
+        assert!((x[k] - ck.clamp(-1.0, 1.0)).abs() < 1e-12, "{x}");
+    }
+    assert_eq!(s.active_set_size(), 2);
+}
+
+/// Oracle 3: min ½x², x ≥ 2 soft with ρ₁ = ρ₂ = 1: x = ρ₁ + ρ₂(2 − x) gives x = 1.5, λ = −1.5.
+#[test]
+fn soft_row_closed_form() {
+    let mut qp = QpProblem::zeros(1, 1);
+    qp.a[(0, 0)] = 1.0;
+    qp.lb[0] = 2.0;
+    qp.soft[0] = true;
+    qp.soft_l1_weight = 1.0;
+    qp.soft_l2_weight = 1.0;
+    let (s, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!((x[0] - 1.5).abs() < 1e-14, "{}", x[0]);
+    assert!((s.multipliers()[0] + 1.5).abs() < 1e-14);
+}
+
+/// Oracle 3: with ρ₁ above the hard multiplier (2 here) the L1 penalty is exact: x = 2.
+#[test]
+fn exact_penalty_closed_form() {
+    let mut qp = QpProblem::zeros(1, 1);
+    qp.a[(0, 0)] = 1.0;
+    qp.lb[0] = 2.0;
+    qp.soft[0] = true;
+    qp.soft_l1_weight = 3.0;
+    qp.soft_l2_weight = 1.0;
+    let (_, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!((x[0] - 2.0).abs() < 1e-14);
+}
+
+/// Oracle 3: min ½|x|² s.t. Σx = 1 gives x = 1/n; a soft crossed row lb > ub behaves like a
+/// soft equality at the midpoint with weight ρ₁ + ρ₂(lb − ub)/2.
+#[test]
+fn equality_and_crossed_soft_closed_form() {
+    let n = 4;
+    let mut qp = QpProblem::zeros(n, 1);
+    qp.a.fill(1.0);
+    qp.lb[0] = 1.0;
+    qp.ub[0] = 1.0;
+    let (_, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!(x.iter().all(|v| (v - 0.25).abs() < 1e-14), "{x}");
+
+    // min ½(x − 5)², soft 3 ≤ x ≤ 1 (crossed): s = max(3 − x, x − 1); for x > 2 the cost is
+    // ½(x−5)² + ρ₁(x−1) + ½ρ₂(x−1)², minimized at x = (5 + ρ₂ − ρ₁)/(1 + ρ₂) = 2.5.
+    let mut qp = QpProblem::zeros(1, 1);
+    qp.f[0] = -5.0;
+    qp.a[(0, 0)] = 1.0;
+    qp.lb[0] = 3.0;
+    qp.ub[0] = 1.0;
+    qp.soft[0] = true;
+    qp.soft_l1_weight = 1.0;
+    qp.soft_l2_weight = 1.0;
+    let (_, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!((x[0] - 2.5).abs() < 1e-14, "{}", x[0]);
+    let (xc, _) = solve_cl(&qp);
+    assert!((x[0] - xc[0]).abs() < 1e-7);
+}
+
+/// Oracle 4: along a sequence of slightly perturbed problems, warm starts give the cold
+/// answers in fewer iterations.
+#[test]
+fn warm_start_sequence_is_cheaper_and_identical() {
+    let mut base = random_qp(7, 20, 70, FULL);
+    let mut warm = ActiveSetSolver::default();
+    let mut xw = DVector::zeros(20);
+    let (mut it_warm, mut it_cold) = (0, 0);
+    for k in 0..30 {
+        base = perturbed(&base, 100 + k, 0.01);
+        let out = warm.solve(&base, &mut xw);
+        assert_eq!(out.status, QpStatus::Solved);
+        let (_, xc, sc, ic) = solve_as(&base);
+        assert_eq!(sc, QpStatus::Solved);
+        assert!((&xw - &xc).amax() < 1e-9, "step {k}");
+        if k > 0 {
+            it_warm += out.iterations;
+            it_cold += ic;
+        }
+    }
+    assert!(
+        2 * it_warm < it_cold,
+        "warm {it_warm} vs cold {it_cold} iterations"
+    );
+}
+
+/// Oracle 5: contradictory hard rows are infeasible, both as a crossed hard row and through
+/// linear dependence (x₀ + x₁ ≥ 1, x₀ ≤ 0, x₁ ≤ 0).
+#[test]
+fn infeasible_hard_rows_are_reported() {
+    let mut qp = QpProblem::zeros(1, 1);
+    qp.a[(0, 0)] = 1.0;
+    qp.lb[0] = 1.0;
+    qp.ub[0] = -1.0;
+    assert_eq!(solve_as(&qp).2, QpStatus::Infeasible);
+
+    let mut qp = QpProblem::zeros(2, 3);
+    qp.a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 1.0, 0.0, 0.0, 1.0]);
+    qp.lb[0] = 1.0;
+    qp.ub[1] = 0.0;
+    qp.ub[2] = 0.0;
+    assert_eq!(solve_as(&qp).2, QpStatus::Infeasible);
+    // The same rows made soft are always feasible.
+    qp.soft = vec![true; 3];
+    let (s, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!(kkt_residual(&qp, &x, s.multipliers()) < 1e-12);
+    // And a solver that met an infeasible problem solves the next feasible one.
+    let mut solver = ActiveSetSolver::default();
+    let mut x = DVector::zeros(2);
+    qp.soft = vec![false; 3];
+    assert_eq!(solver.solve(&qp, &mut x).status, QpStatus::Infeasible);
+    qp.lb[0] = -1.0;
+    assert_eq!(solver.solve(&qp, &mut x).status, QpStatus::Solved);
+}
+
+/// Oracle 5: non-finite data are a numerical error, never a panic, and the solver recovers.
+#[test]
+fn non_finite_data_is_a_numerical_error() {
+    let good = random_qp(3, 5, 12, FULL);
+    let mut solver = ActiveSetSolver::default();
+    let mut x = DVector::zeros(5);
+    let cases: [fn(&mut QpProblem); 8] = [
+        |q| q.f[0] = f64::NAN,
+        |q| q.a[(3, 2)] = f64::NAN,
+        |q| q.a[(0, 0)] = f64::INFINITY,
+        |q| {
+            q.h[(1, 1)] = f64::NAN;
+            q.h_version += 1000;
+        },
+        |q| q.lb[2] = f64::NAN,
+        |q| q.ub[2] = f64::NEG_INFINITY,
+        |q| q.soft_l1_weight = f64::INFINITY,
+        |q| {
+            q.soft[0] = true;
+            q.soft_l2_weight = 0.0;
+        },
+    ];
+    for (k, spoil) in cases.iter().enumerate() {
+        let mut qp = good.clone();
+        spoil(&mut qp);
+        assert_eq!(
+            solver.solve(&qp, &mut x).status,
+            QpStatus::NumericalError,
+            "case {k}"
+        );
+        assert_eq!(solver.solve(&good, &mut x).status, QpStatus::Solved);
+    }
+    // An indefinite H, and mismatched sizes.
+    let mut qp = good.clone();
+    qp.h[(0, 0)] = -1.0;
+    qp.h_version += 1;
+    assert_eq!(solver.solve(&qp, &mut x).status, QpStatus::NumericalError);
+    let mut short = DVector::zeros(4);
+    assert_eq!(
+        solver.solve(&good, &mut short).status,
+        QpStatus::NumericalError
+    );
+}
+
+/// Oracle 5: an iteration cap below what the problem needs is reported as such.
+#[test]
+fn max_iter_is_reported() {
+    let qp = random_qp(11, 8, 30, FULL);
+    let (_, _, status, iters) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!(iters > 2);
+    let mut capped = ActiveSetSolver::with_settings(ActiveSetSettings {
+        max_iter: 1,
+        ..Default::default()
+    })
+    .unwrap();
+    let mut x = DVector::zeros(8);
+    let out = capped.solve(&qp, &mut x);
+    assert_eq!(out.status, QpStatus::MaxIterations);
+    assert_eq!(out.iterations, 1);
+    assert!(ActiveSetSolver::with_settings(ActiveSetSettings {
+        primal_tol: -1.0,
+        ..Default::default()
+    })
+    .is_err());
+}
+
+/// A problem of the MPC's size: n = 66, m = 250, a third of the rows soft.
+fn mpc_sized(seed: u64) -> QpProblem {
+    random_qp(
+        seed,
+        66,
+        250,
+        Mix {
+            soft: 0.33,
+            equalities: false,
+            crossed_soft: false,
+        },
+    )
+}
+
+/// Oracles 1, 2 and 4 at the MPC's size.
+#[test]
+fn realistic_size_matches_clarabel_and_kkt() {
+    let mut warm = ActiveSetSolver::default();
+    let mut xw = DVector::zeros(66);
+    let mut qp = mpc_sized(2024);
+    for k in 0..4 {
+        if k > 0 {
+            qp = perturbed(&qp, k, 0.01);
+        }
+        let (cold, x, status, iters) = solve_as(&qp);
+        assert_eq!(status, QpStatus::Solved);
+        let r = kkt_residual(&qp, &x, cold.multipliers());
+        assert!(r <= 1e-8, "KKT residual {r:e}");
+        let (xc, sc) = solve_cl(&qp);
+        assert_eq!(sc, QpStatus::Solved);
+        let d = (&x - &xc).amax();
+        assert!(d <= 1e-7, "|x_as − x_cl|∞ = {d:e}");
+        let out = warm.solve(&qp, &mut xw);
+        assert_eq!(out.status, QpStatus::Solved);
+        assert!((&xw - &x).amax() <= 1e-9);
+        println!(
+            "step {k}: active {} cold {iters} warm {} iterations, |Δx|∞ vs clarabel {d:.1e}",
+            cold.active_set_size(),
+            out.iterations
+        );
+        if k > 0 {
+            assert!(out.iterations < iters);
+        }
+    }
+}
+
+#[test]
+fn solver_kind_builds_the_active_set_backend() {
+    let kind: SolverKind = serde_json::from_str("\"active_set\"").unwrap();
+    assert_eq!(kind, SolverKind::ActiveSet);
+    assert_eq!(kind.build().name(), "active_set");
+    assert_eq!(SolverKind::Clarabel.build().name(), "clarabel");
+}
+
+/// Timing at the MPC's size, warm-started along a sequence of perturbed problems. Run with
+/// `cargo test --release --test qp_active_set -- --ignored --nocapture warm_start_timing`.
+#[test]
+#[ignore = "timing report, run in release"]
+fn warm_start_timing() {
+    use std::time::Instant;
+    let steps = 2000;
+    let mut seq = Vec::with_capacity(steps);
+    let base = mpc_sized(99);
+    for k in 0..steps {
+        seq.push(perturbed(&base, 5000 + k as u64, 0.002));
+    }
+    let mut solver = ActiveSetSolver::default();
+    let mut x = DVector::zeros(66);
+    solver.solve(&seq[0], &mut x);
+    let (mut iters, mut active) = (0u64, 0usize);
+    let t0 = Instant::now();
+    for p in &seq {
+        let out = solver.solve(p, &mut x);
+        assert_eq!(out.status, QpStatus::Solved);
+        iters += u64::from(out.iterations);
+        active += solver.active_set_size();
+    }
+    let warm_us = t0.elapsed().as_secs_f64() * 1e6 / steps as f64;
+    let t0 = Instant::now();
+    let cold_n = 200;
+    let mut cold_iters = 0u64;
+    for p in seq.iter().take(cold_n) {
+        solver.reset_warm_start();
+        cold_iters += u64::from(solver.solve(p, &mut x).iterations);
+    }
+    let cold_us = t0.elapsed().as_secs_f64() * 1e6 / cold_n as f64;
+    println!(
+        "n=66 m=250: warm {warm_us:.2} µs/solve ({:.2} iterations, {:.1} active), cold {cold_us:.1} µs/solve ({:.1} iterations)",
+        iters as f64 / steps as f64,
+        active as f64 / steps as f64,
+        cold_iters as f64 / cold_n as f64
+    );
+}
