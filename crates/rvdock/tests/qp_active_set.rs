@@ -472,42 +472,208 @@ fn solver_kind_builds_the_active_set_backend() {
     assert_eq!(SolverKind::Clarabel.build().name(), "clarabel");
 }
 
-/// Timing at the MPC's size, warm-started along a sequence of perturbed problems. Run with
-/// `cargo test --release --test qp_active_set -- --ignored --nocapture warm_start_timing`.
+/// A condensed MPC of the project's shape: a 3-axis double integrator (dt = 2 s) over
+/// N = 22 steps, so n = 66 thrusts; rows: the thrust box (66, hard), the velocity box (66,
+/// hard) and a 4-face approach cone about an axis that turns with the target (88, soft), so
+/// m = 220 with 40 % soft. Run in closed loop from 300 m out, which cruises at the velocity
+/// limit for about 300 steps before station keeping; returns every step's QP.
+fn mpc_sequence(steps: usize) -> Vec<QpProblem> {
+    const N: usize = 22;
+    let (dt, umax, vmax, tan_cone, c_cone) = (2.0, 0.02, 0.5, 0.36, 1.0);
+    let (n, m) = (3 * N, 3 * N + 3 * N + 4 * N);
+    // p_k = p0 + k dt v0 + Σ_{j<k} (k − j − ½) dt² u_j,  v_k = v0 + Σ_{j<k} dt u_j.
+    let gp = |k: usize, j: usize| if j < k { (k - j) as f64 - 0.5 } else { 0.0 } * dt * dt;
+    let gv = |k: usize, j: usize| if j < k { dt } else { 0.0 };
+    // H = Σ_k (q_p Γpₖᵀ Γpₖ + q_v Γvₖᵀ Γvₖ) + r I, per axis (the axes decouple in the cost).
+    let (qp_w, qv_w, r_w) = (1e-3, 1e-1, 10.0);
+    let mut h1 = DMatrix::<f64>::zeros(N, N);
+    for k in 1..=N {
+        let wp = if k == N { 100.0 * qp_w } else { qp_w };
+        for a in 0..N {
+            for b in 0..N {
+                h1[(a, b)] += wp * gp(k, a) * gp(k, b) + qv_w * gv(k, a) * gv(k, b);
+            }
+        }
+    }
+    let mut h = DMatrix::<f64>::identity(n, n) * r_w;
+    for a in 0..N {
+        for b in 0..N {
+            for ax in 0..3 {
+                h[(3 * a + ax, 3 * b + ax)] += h1[(a, b)];
+            }
+        }
+    }
+    let reference = [2.0, 0.0, 0.0];
+    let (mut p, mut v) = ([300.0, 40.0, -30.0], [0.0, -0.2, 0.1]);
+    let mut solver = ActiveSetSolver::default();
+    let mut u = DVector::zeros(n);
+    let mut out = Vec::with_capacity(steps);
+    for step in 0..steps {
+        let mut qp = QpProblem::zeros(n, m);
+        qp.h = h.clone();
+        qp.h_version = 1;
+        qp.soft_l1_weight = 1e3;
+        qp.soft_l2_weight = 10.0;
+        // f = Σ_k q (Γₖᵀ (free response − reference)).
+        for k in 1..=N {
+            let wp = if k == N { 100.0 * qp_w } else { qp_w };
+            for ax in 0..3 {
+                let pf = p[ax] + k as f64 * dt * v[ax] - reference[ax];
+                let vf = v[ax];
+                for j in 0..k {
+                    qp.f[3 * j + ax] += wp * gp(k, j) * pf + qv_w * gv(k, j) * vf;
+                }
+            }
+        }
+        // The cone axis turns about z at 0.5 mrad/s; its faces are ±e₂ − tan θ e₁ and
+        // ±e₃ − tan θ e₁ in the axis frame.
+        let ang = 1e-3 * step as f64;
+        let (ca, sa) = (ang.cos(), ang.sin());
+        let e1 = [ca, sa, 0.0];
+        let e2 = [-sa, ca, 0.0];
+        let e3 = [0.0, 0.0, 1.0];
+        let mut row = 0;
+        for k in 0..N {
+            for ax in 0..3 {
+                qp.a[(row, 3 * k + ax)] = 1.0;
+                qp.lb[row] = -umax;
+                qp.ub[row] = umax;
+                row += 1;
+            }
+        }
+        for k in 1..=N {
+            for (ax, vax) in v.iter().enumerate() {
+                for j in 0..k {
+                    qp.a[(row, 3 * j + ax)] = gv(k, j);
+                }
+                qp.lb[row] = -vmax - vax;
+                qp.ub[row] = vmax - vax;
+                row += 1;
+            }
+        }
+        for k in 1..=N {
+            for (side, e) in [(1.0, e2), (-1.0, e2), (1.0, e3), (-1.0, e3)] {
+                let normal: Vec<f64> = (0..3).map(|ax| side * e[ax] - tan_cone * e1[ax]).collect();
+                let mut free = 0.0;
+                for ax in 0..3 {
+                    free += normal[ax] * (p[ax] + k as f64 * dt * v[ax]);
+                    for j in 0..k {
+                        qp.a[(row, 3 * j + ax)] = normal[ax] * gp(k, j);
+                    }
+                }
+                qp.ub[row] = c_cone - free;
+                qp.soft[row] = true;
+                row += 1;
+            }
+        }
+        let status = solver.solve(&qp, &mut u).status;
+        assert_eq!(status, QpStatus::Solved, "closed-loop step {step}");
+        for ax in 0..3 {
+            p[ax] += dt * v[ax] + 0.5 * dt * dt * u[ax];
+            v[ax] += dt * u[ax];
+        }
+        out.push(qp);
+    }
+    out
+}
+
+/// Oracles 1 and 2 along the closed-loop MPC sequence, and warm iterations below cold ones.
+#[test]
+fn closed_loop_mpc_sequence_matches_clarabel() {
+    let seq = mpc_sequence(40);
+    let mut warm = ActiveSetSolver::default();
+    let mut x = DVector::zeros(66);
+    for (k, qp) in seq.iter().enumerate() {
+        let out = warm.solve(qp, &mut x);
+        assert_eq!(out.status, QpStatus::Solved);
+        let (cold, xc, _, cold_iters) = solve_as(qp);
+        assert!((&x - &xc).amax() <= 1e-9 * (1.0 + xc.amax()), "step {k}");
+        let r = kkt_residual(qp, &xc, cold.multipliers());
+        assert!(r <= 1e-8, "step {k}: KKT residual {r:e}");
+        if k % 4 == 0 {
+            // These steps are degenerate (the velocity limit holds exactly at many future
+            // steps) and Clarabel's x is only good to ~1e-6 there; its objective is never
+            // below ours.
+            let (xl, sl) = solve_cl(qp);
+            assert_eq!(sl, QpStatus::Solved);
+            let (j, jl) = (qp.objective(&x), qp.objective(&xl));
+            assert!(
+                j <= jl + 1e-10 * (1.0 + jl.abs()),
+                "step {k}: J {j} vs {jl}"
+            );
+            let d = (&x - &xl).amax();
+            assert!(d <= 1e-5, "step {k}: |x_as − x_cl|∞ = {d:e}");
+        }
+        if k > 0 {
+            assert!(out.iterations <= cold_iters, "step {k}");
+        }
+    }
+}
+
+/// Timing at the MPC's size, warm-started along the closed-loop MPC of [`mpc_sequence`]. Run
+/// with `cargo test --release --test qp_active_set -- --ignored --nocapture timing`.
 #[test]
 #[ignore = "timing report, run in release"]
-fn warm_start_timing() {
-    use std::time::Instant;
-    let steps = 2000;
-    let mut seq = Vec::with_capacity(steps);
+fn timing_mpc_sequence() {
+    report_timing("closed-loop MPC n=66 m=220", &mpc_sequence(400));
+}
+
+/// Timing on the random `n = 66, m = 250` stress sequence (a large active set).
+#[test]
+#[ignore = "timing report, run in release"]
+fn timing_random_stress() {
     let base = mpc_sized(99);
-    for k in 0..steps {
-        seq.push(perturbed(&base, 5000 + k as u64, 0.002));
+    let random: Vec<QpProblem> = (0..400)
+        .map(|k| perturbed(&base, 5000 + k as u64, 0.002))
+        .collect();
+    report_timing("random stress n=66 m=250", &random);
+}
+
+/// Per-solve time with the data hot in cache, as in the MPC loop, which writes `A`, `f` and
+/// the bounds into one `QpProblem` right before solving. Reports the median and the mean
+/// (the machine may be shared: the median is robust to preemption).
+fn report_timing(label: &str, seq: &[QpProblem]) {
+    use std::time::Instant;
+    let reps = 5;
+    let mut work = seq[0].clone();
+    let mut x = DVector::zeros(work.n());
+    let load = |work: &mut QpProblem, p: &QpProblem| {
+        work.a.copy_from(&p.a);
+        work.f.copy_from(&p.f);
+        work.lb.copy_from(&p.lb);
+        work.ub.copy_from(&p.ub);
+        work.soft.copy_from_slice(&p.soft);
+    };
+    let stats = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        (t[t.len() / 2], t.iter().sum::<f64>() / t.len() as f64)
+    };
+    for warm_start in [true, false] {
+        let mut solver = ActiveSetSolver::default();
+        solver.solve(&work, &mut x);
+        let (mut iters, mut active) = (0u64, 0usize);
+        let mut times = Vec::with_capacity(reps * seq.len());
+        for _ in 0..reps {
+            for p in seq {
+                load(&mut work, p);
+                if !warm_start {
+                    solver.reset_warm_start();
+                }
+                let t0 = Instant::now();
+                let out = solver.solve(&work, &mut x);
+                times.push(t0.elapsed().as_secs_f64() * 1e6);
+                assert_eq!(out.status, QpStatus::Solved);
+                iters += u64::from(out.iterations);
+                active += solver.active_set_size();
+            }
+        }
+        let solves = times.len() as f64;
+        let (median, mean) = stats(&mut times);
+        println!(
+            "{label}, {}: median {median:.2} µs, mean {mean:.2} µs per solve; {:.2} iterations, {:.1} active",
+            if warm_start { "warm" } else { "cold" },
+            iters as f64 / solves,
+            active as f64 / solves,
+        );
     }
-    let mut solver = ActiveSetSolver::default();
-    let mut x = DVector::zeros(66);
-    solver.solve(&seq[0], &mut x);
-    let (mut iters, mut active) = (0u64, 0usize);
-    let t0 = Instant::now();
-    for p in &seq {
-        let out = solver.solve(p, &mut x);
-        assert_eq!(out.status, QpStatus::Solved);
-        iters += u64::from(out.iterations);
-        active += solver.active_set_size();
-    }
-    let warm_us = t0.elapsed().as_secs_f64() * 1e6 / steps as f64;
-    let t0 = Instant::now();
-    let cold_n = 200;
-    let mut cold_iters = 0u64;
-    for p in seq.iter().take(cold_n) {
-        solver.reset_warm_start();
-        cold_iters += u64::from(solver.solve(p, &mut x).iterations);
-    }
-    let cold_us = t0.elapsed().as_secs_f64() * 1e6 / cold_n as f64;
-    println!(
-        "n=66 m=250: warm {warm_us:.2} µs/solve ({:.2} iterations, {:.1} active), cold {cold_us:.1} µs/solve ({:.1} iterations)",
-        iters as f64 / steps as f64,
-        active as f64 / steps as f64,
-        cold_iters as f64 / cold_n as f64
-    );
 }

@@ -272,6 +272,82 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// `y += Σ_k x_k · a[k·ld .. k·ld + len(k)]`, four columns at a time (one store per four
+/// multiply-adds). `len(k)` is `y.len()` for a full matrix, or the triangle's `k + 1`-row
+/// prefix when `upper` (entries below the diagonal must be stored as zeros).
+fn gemv_cols(a: &[f64], ld: usize, x: &[f64], y: &mut [f64], upper: bool) {
+    let rows = y.len();
+    let len = |k: usize| if upper { (k + 1).min(rows) } else { rows };
+    let mut k = 0;
+    while k + 4 <= x.len() {
+        let l = len(k + 3);
+        let (x0, x1, x2, x3) = (x[k], x[k + 1], x[k + 2], x[k + 3]);
+        let c0 = &a[k * ld..k * ld + l];
+        let c1 = &a[(k + 1) * ld..(k + 1) * ld + l];
+        let c2 = &a[(k + 2) * ld..(k + 2) * ld + l];
+        let c3 = &a[(k + 3) * ld..(k + 3) * ld + l];
+        for ((((yi, a0), a1), a2), a3) in y[..l].iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *yi += (x0 * a0 + x1 * a1) + (x2 * a2 + x3 * a3);
+        }
+        k += 4;
+    }
+    while k < x.len() {
+        let l = len(k);
+        axpy(x[k], &a[k * ld..k * ld + l], &mut y[..l]);
+        k += 1;
+    }
+}
+
+/// `outₖ = a[k·ld ..][..len]ᵀ v` for every column `k` (the transposed product of
+/// [`gemv_cols`]), four columns at a time so that each load of `v` serves four sums.
+fn gemv_cols_t(a: &[f64], ld: usize, v: &[f64], out: &mut [f64], upper: bool) {
+    let rows = v.len();
+    let len = |k: usize| if upper { (k + 1).min(rows) } else { rows };
+    let cols = out.len();
+    let mut k = 0;
+    while k + 4 <= cols {
+        let l = len(k + 3);
+        let c0 = &a[k * ld..k * ld + l];
+        let c1 = &a[(k + 1) * ld..(k + 1) * ld + l];
+        let c2 = &a[(k + 2) * ld..(k + 2) * ld + l];
+        let c3 = &a[(k + 3) * ld..(k + 3) * ld + l];
+        let mut acc = [[0.0; 2]; 4];
+        let pairs = l / 2;
+        for p in 0..pairs {
+            let (i, j) = (2 * p, 2 * p + 1);
+            let (vi, vj) = (v[i], v[j]);
+            acc[0][0] += c0[i] * vi;
+            acc[0][1] += c0[j] * vj;
+            acc[1][0] += c1[i] * vi;
+            acc[1][1] += c1[j] * vj;
+            acc[2][0] += c2[i] * vi;
+            acc[2][1] += c2[j] * vj;
+            acc[3][0] += c3[i] * vi;
+            acc[3][1] += c3[j] * vj;
+        }
+        let mut sums = [
+            acc[0][0] + acc[0][1],
+            acc[1][0] + acc[1][1],
+            acc[2][0] + acc[2][1],
+            acc[3][0] + acc[3][1],
+        ];
+        if l % 2 == 1 {
+            let i = l - 1;
+            sums[0] += c0[i] * v[i];
+            sums[1] += c1[i] * v[i];
+            sums[2] += c2[i] * v[i];
+            sums[3] += c3[i] * v[i];
+        }
+        out[k..k + 4].copy_from_slice(&sums);
+        k += 4;
+    }
+    while k < cols {
+        let l = len(k);
+        out[k] = dot(&a[k * ld..k * ld + l], &v[..l]);
+        k += 1;
+    }
+}
+
 /// Where a multiplier `lam` on its piece, moving at rate `delta`, reaches the piece's end:
 /// `(t, event, speed)` with `speed` the rate at which it would leave the piece past `t`.
 fn piece_limit(
@@ -327,6 +403,10 @@ struct Workspace {
     chol: Vec<f64>,
     /// `R⁻¹`, column `k` at `k n .. k n + k + 1` (upper triangle only).
     rinv: Vec<f64>,
+    /// `R⁻¹` by rows: row `l` at `l n .. l n + n`, zeros left of the diagonal.
+    rinv_rows: Vec<f64>,
+    /// Positions of the nonzeros of `arow`.
+    nz: Vec<usize>,
     xu: Vec<f64>,
     x: Vec<f64>,
     u: Vec<f64>,
@@ -379,6 +459,8 @@ impl Workspace {
             m,
             chol: vec![0.0; n * n],
             rinv: vec![0.0; n * n],
+            rinv_rows: vec![0.0; n * n],
+            nz: vec![0; n],
             xu: vec![0.0; n],
             x: vec![0.0; n],
             u: vec![0.0; n],
@@ -462,14 +544,17 @@ impl Workspace {
                 rinv[i * n + c] = z[i];
             }
         }
+        for l in 0..n {
+            for k in 0..n {
+                self.rinv_rows[l * n + k] = rinv[k * n + l];
+            }
+        }
         rinv.iter().all(|v| v.is_finite())
     }
 
     /// `out = R⁻ᵀ v`: `outₖ = Σ_{l≤k} R⁻¹[l][k] v_l`.
     fn rinv_t_mul(rinv: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
-        for k in 0..n {
-            out[k] = dot(&rinv[k * n..k * n + k + 1], &v[..k + 1]);
-        }
+        gemv_cols_t(rinv, n, &v[..n], &mut out[..n], true);
     }
 
     /// Makes `mᵢ` and `aᵢᵀx_u` current.
@@ -483,12 +568,34 @@ impl Workspace {
             self.arow[k] = a[k * m + i];
         }
         self.axu[i] = dot(&self.arow, &self.xu);
-        Self::rinv_t_mul(
-            &self.rinv,
-            n,
-            &self.arow,
-            &mut self.mrows[i * n..(i + 1) * n],
-        );
+        // mᵢ = R⁻ᵀaᵢ = Σ_l a_l (row l of R⁻¹), skipping zeros: the condensed MPC's rows are
+        // sparse (unit rows of the thrust box, one axis or two per state row). Four rows of
+        // R⁻¹ at a time over the first one's range (the others are zero there).
+        let mut cnt = 0;
+        for (l, &v) in self.arow.iter().enumerate() {
+            if v != 0.0 {
+                self.nz[cnt] = l;
+                cnt += 1;
+            }
+        }
+        let out = &mut self.mrows[i * n..(i + 1) * n];
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let (rr, av) = (&self.rinv_rows, &self.arow);
+        let mut g = 0;
+        while g + 4 <= cnt {
+            let l = [self.nz[g], self.nz[g + 1], self.nz[g + 2], self.nz[g + 3]];
+            let (v0, v1, v2, v3) = (av[l[0]], av[l[1]], av[l[2]], av[l[3]]);
+            let row = |k: usize| &rr[l[k] * n + l[0]..(l[k] + 1) * n];
+            let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+            for ((((o, a0), a1), a2), a3) in out[l[0]..].iter_mut().zip(r0).zip(r1).zip(r2).zip(r3)
+            {
+                *o += (v0 * a0 + v1 * a1) + (v2 * a2 + v3 * a3);
+            }
+            g += 4;
+        }
+        for &l in &self.nz[g..cnt] {
+            axpy(av[l], &rr[l * n + l..(l + 1) * n], &mut out[l..]);
+        }
         self.stamp[i] = self.epoch;
     }
 
@@ -620,18 +727,9 @@ impl Workspace {
             axpy(-self.lam[w], &self.mrows[w * n..(w + 1) * n], &mut self.u);
         }
         self.x.copy_from_slice(&self.xu);
-        for k in 0..n {
-            axpy(
-                self.u[k],
-                &self.rinv[k * n..k * n + k + 1],
-                &mut self.x[..k + 1],
-            );
-        }
+        gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
         self.ax.iter_mut().for_each(|v| *v = 0.0);
-        let a = qp.a.as_slice();
-        for k in 0..n {
-            axpy(self.x[k], &a[k * m..(k + 1) * m], &mut self.ax);
-        }
+        gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false);
         self.ax.iter().all(|v| v.is_finite())
     }
 
@@ -937,14 +1035,9 @@ impl Workspace {
         }
         // x_u = −R⁻¹ R⁻ᵀ f.
         Self::rinv_t_mul(&self.rinv, n, qp.f.as_slice(), &mut self.u);
+        self.u.iter_mut().for_each(|v| *v = -*v);
         self.xu.iter_mut().for_each(|v| *v = 0.0);
-        for k in 0..n {
-            axpy(
-                -self.u[k],
-                &self.rinv[k * n..k * n + k + 1],
-                &mut self.xu[..k + 1],
-            );
-        }
+        gemv_cols(&self.rinv, n, &self.u, &mut self.xu, true);
         self.epoch += 1;
         if warm {
             self.warm_start(set, qp);
