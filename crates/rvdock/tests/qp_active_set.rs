@@ -146,10 +146,20 @@ fn solve_as(qp: &QpProblem) -> (ActiveSetSolver, DVector<f64>, QpStatus, u32) {
     (s, x, out.status, out.iterations)
 }
 
+/// The reference: Clarabel at gap and feasibility tolerance 1e-12, or, where it stalls there
+/// (a few random problems), the tightest of 1e-11 and its default 1e-10 that solves. The
+/// default alone leaves `x` errors up to a few 1e-7 on some soft problems; see
+/// `clarabel_default_tolerance_is_the_looser_oracle`.
 fn solve_cl(qp: &QpProblem) -> (DVector<f64>, QpStatus) {
     let mut x = DVector::zeros(qp.n());
-    let out = ClarabelSolver::default().solve(qp, &mut x);
-    (x, out.status)
+    let mut status = QpStatus::NumericalError;
+    for tol in [1e-12, 1e-11, 1e-10] {
+        status = ClarabelSolver::with_tolerance(tol).solve(qp, &mut x).status;
+        if status == QpStatus::Solved {
+            break;
+        }
+    }
+    (x, status)
 }
 
 proptest! {
@@ -167,7 +177,11 @@ proptest! {
         prop_assert!(r <= 1e-8, "KKT residual {r:e}");
     }
 
-    /// Oracle 2: the same minimizer as Clarabel at tight tolerance.
+    /// Oracle 2: the same minimizer as Clarabel, `|x_as − x_cl|∞ ≤ 1e-7`. Where an interior
+    /// point stops short of that on a nearly degenerate row (a multiplier ~1e-7), the gap must
+    /// be Clarabel's own: the objective is λ_min(H)-strongly convex, so
+    /// `‖x_cl − x*‖₂ ≤ √(2 (J(x_cl) − J(x*)) / λ_min)`, and `J(x_as)` must not exceed `J(x_cl)`.
+    /// (A rare fallback: two seeds in several thousand cases needed it.)
     #[test]
     fn agrees_with_clarabel_on_random_problems(
         seed in any::<u64>(), n in 1usize..12, m in 0usize..30,
@@ -178,7 +192,17 @@ proptest! {
         prop_assert_eq!(sc, QpStatus::Solved);
         prop_assert_eq!(status, QpStatus::Solved);
         let d = (&x - &xc).amax();
-        prop_assert!(d <= 1e-7, "|x_as − x_cl|∞ = {d:e}");
+        if d > 1e-7 {
+            let (j, jc) = (qp.objective(&x), qp.objective(&xc));
+            prop_assert!(j <= jc + 1e-12 * (1.0 + jc.abs()), "J_as {j} > J_cl {jc}");
+            let lmin = nalgebra::SymmetricEigen::new(qp.h.clone()).eigenvalues.min();
+            let bound = (2.0 * (jc - j).max(0.0) / lmin).sqrt() * 1.01;
+            prop_assert!(
+                (&x - &xc).norm() <= bound,
+                "|x_as − x_cl|∞ = {d:e} and Clarabel's objective gap {:e} does not explain it",
+                jc - j
+            );
+        }
     }
 
     /// Oracle 4: a warm start from a neighbour's working set lands on the cold answer.
@@ -217,6 +241,50 @@ fn perturbed(qp: &QpProblem, seed: u64, eps: f64) -> QpProblem {
         }
     }
     p
+}
+
+/// Regression (a proptest case): with ρ₁ = 50, ρ₂ = 0.1 Clarabel at its default tolerance
+/// stops 2.7e-7 away from the minimizer; at 1e-13 it agrees with the active set to 3e-11, and
+/// the active-set objective is the lower one.
+#[test]
+fn clarabel_default_tolerance_is_the_looser_oracle() {
+    let qp = random_qp(14772452849995626399, 6, 3, FULL);
+    let (s, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!(kkt_residual(&qp, &x, s.multipliers()) < 1e-14);
+    let mut loose = DVector::zeros(6);
+    ClarabelSolver::default().solve(&qp, &mut loose);
+    let mut tight = DVector::zeros(6);
+    let out = ClarabelSolver::with_tolerance(1e-13).solve(&qp, &mut tight);
+    assert_eq!(out.status, QpStatus::Solved);
+    assert!((&x - &tight).amax() < 1e-9);
+    assert!((&x - &loose).amax() > 1e-7);
+    assert!(qp.objective(&x) <= qp.objective(&loose));
+}
+
+/// Regression (a proptest case): a row with multiplier 4e-7 is nearly degenerate, and
+/// Clarabel's `x` converges to ours only as its tolerance shrinks (4e-7 away at 1e-13), with
+/// its objective above ours at every tolerance.
+#[test]
+fn nearly_degenerate_row_clarabel_converges_to_active_set() {
+    let qp = random_qp(12951082124184124936, 11, 3, FULL);
+    let (s, x, status, _) = solve_as(&qp);
+    assert_eq!(status, QpStatus::Solved);
+    assert!(kkt_residual(&qp, &x, s.multipliers()) < 1e-14);
+    let mut last = f64::INFINITY;
+    for tol in [1e-9, 1e-11, 1e-13] {
+        let mut y = DVector::zeros(11);
+        assert_eq!(
+            ClarabelSolver::with_tolerance(tol)
+                .solve(&qp, &mut y)
+                .status,
+            QpStatus::Solved
+        );
+        let d = (&x - &y).amax();
+        assert!(d < last, "tol {tol:e}: {d:e}");
+        assert!(qp.objective(&x) <= qp.objective(&y));
+        last = d;
+    }
 }
 
 /// Oracle 3: min ½|x − c|² over a box is the clamp of `c`.
@@ -319,6 +387,43 @@ fn warm_start_sequence_is_cheaper_and_identical() {
         2 * it_warm < it_cold,
         "warm {it_warm} vs cold {it_cold} iterations"
     );
+}
+
+/// Oracle 4 on the reuse path: when only some rows of `A` change (and `f`, bounds, ρ₁ and ρ₂
+/// move), the factor rows of the unchanged ones are kept; the answers still equal cold ones.
+#[test]
+fn warm_start_with_partly_unchanged_rows_matches_cold() {
+    let mut qp = random_qp(21, 15, 60, FULL);
+    let mut warm = ActiveSetSolver::default();
+    let mut x = DVector::zeros(15);
+    let mut g = Rng(77);
+    for k in 0..40 {
+        let next = perturbed(&qp, 300 + k, 0.02);
+        // Only the last third of the rows takes the new A; f and the bounds all move.
+        qp.f.copy_from(&next.f);
+        qp.lb.copy_from(&next.lb);
+        qp.ub.copy_from(&next.ub);
+        for i in 40..60 {
+            for j in 0..15 {
+                qp.a[(i, j)] = next.a[(i, j)];
+            }
+        }
+        match k % 10 {
+            3 => qp.soft_l2_weight *= 2.0,
+            6 => qp.soft_l1_weight += g.range(0.0, 1.0),
+            9 => {
+                qp.h += DMatrix::identity(15, 15) * 0.01;
+                qp.h_version += 1;
+            }
+            _ => {}
+        }
+        let out = warm.solve(&qp, &mut x);
+        let (_, xc, sc, _) = solve_as(&qp);
+        assert_eq!(out.status, sc, "step {k}");
+        if sc == QpStatus::Solved {
+            assert!((&x - &xc).amax() < 1e-9, "step {k}");
+        }
+    }
 }
 
 /// Oracle 5: contradictory hard rows are infeasible, both as a crossed hard row and through
@@ -591,9 +696,6 @@ fn closed_loop_mpc_sequence_matches_clarabel() {
         let r = kkt_residual(qp, &xc, cold.multipliers());
         assert!(r <= 1e-8, "step {k}: KKT residual {r:e}");
         if k % 4 == 0 {
-            // These steps are degenerate (the velocity limit holds exactly at many future
-            // steps) and Clarabel's x is only good to ~1e-6 there; its objective is never
-            // below ours.
             let (xl, sl) = solve_cl(qp);
             assert_eq!(sl, QpStatus::Solved);
             let (j, jl) = (qp.objective(&x), qp.objective(&xl));
@@ -602,7 +704,8 @@ fn closed_loop_mpc_sequence_matches_clarabel() {
                 "step {k}: J {j} vs {jl}"
             );
             let d = (&x - &xl).amax();
-            assert!(d <= 1e-5, "step {k}: |x_as − x_cl|∞ = {d:e}");
+            println!("step {k}: |x_as − x_cl|∞ = {d:.1e}");
+            assert!(d <= 1e-7, "step {k}: |x_as − x_cl|∞ = {d:e}");
         }
         if k > 0 {
             assert!(out.iterations <= cold_iters, "step {k}");
@@ -634,7 +737,7 @@ fn timing_random_stress() {
 /// (the machine may be shared: the median is robust to preemption).
 fn report_timing(label: &str, seq: &[QpProblem]) {
     use std::time::Instant;
-    let reps = 5;
+    let reps = 10;
     let mut work = seq[0].clone();
     let mut x = DVector::zeros(work.n());
     let load = |work: &mut QpProblem, p: &QpProblem| {
@@ -653,7 +756,7 @@ fn report_timing(label: &str, seq: &[QpProblem]) {
         solver.solve(&work, &mut x);
         let (mut iters, mut active) = (0u64, 0usize);
         let mut times = Vec::with_capacity(reps * seq.len());
-        for _ in 0..reps {
+        for _ in 0..if warm_start { reps } else { 1 } {
             for p in seq {
                 load(&mut work, p);
                 if !warm_start {

@@ -69,11 +69,22 @@
 //!
 //! # Warm start
 //!
-//! The previous optimal working set (rows, sides, pieces, multipliers) is kept. On the next
-//! solve of the same size it is re-factored row by row: a row whose side is now infinite or
-//! that makes `K_W` singular is dropped (its multiplier set to zero), and each multiplier is
-//! clamped into its piece. Any such `λ` is a feasible start for the iteration above, and the
-//! first step of 1 removes the rows whose multipliers now have the wrong sign.
+//! The previous optimal working set (rows, sides, pieces, multipliers) and its factor are
+//! kept. On the next solve of the same size, a row whose side is now infinite is dropped, and
+//! each multiplier is clamped into its piece. A row whose `aᵢ` is bitwise unchanged (same
+//! `h_version`, same `ρ₂`, same piece) keeps its `mᵢ` and its part of `L D Lᵀ`; the others
+//! are removed from the factor (back to front) and appended again with the new data, and
+//! one that now makes `K_W` singular is dropped. In the condensed MPC the thrust-box and
+//! dynamics rows do not change between steps, so only the rows that move with the target are
+//! refactored. Any such `λ` is a feasible start for the iteration above, and the first step
+//! of 1 removes the rows whose multipliers now have the wrong sign.
+//!
+//! # Cost
+//!
+//! Per solve: `R⁻ᵀf` and `x_u` (`n²`); per changed working-set row `mᵢ` (`n²/2`, less for
+//! sparse rows) and its factor row (`|W| n + |W|²/2`); per iteration the dual solve (`|W|²`),
+//! `x` (`n²/2`) and the violation scan `Ax` (`m n`). Nothing is allocated once the workspace
+//! is sized for `(n, m)`.
 //!
 //! # Limits
 //!
@@ -417,11 +428,18 @@ struct Workspace {
     hi: Vec<f64>,
     rho1: Vec<f64>,
     flags: Vec<u8>,
-    /// `mᵢ = R⁻ᵀaᵢ` (row-wise, m×n) and `aᵢᵀx_u`, valid when `stamp[i] == epoch`.
+    /// `mᵢ = R⁻ᵀaᵢ` (row-wise, m×n), computed from the copy `asrc` of `aᵢ` with the factor
+    /// of epoch `mstamp[i]`; reused while `aᵢ` and the factor are unchanged (bitwise).
     mrows: Vec<f64>,
+    asrc: Vec<f64>,
+    mstamp: Vec<u64>,
+    fac_epoch: u64,
+    /// `aᵢᵀx_u`, current when `xstamp[i] == solve_epoch`.
     axu: Vec<f64>,
-    stamp: Vec<u64>,
-    epoch: u64,
+    xstamp: Vec<u64>,
+    solve_epoch: u64,
+    /// The `ρ₂` that the soft-piece diagonals of the factor were built with.
+    fac_rho2: f64,
     /// `Ax` of the last primal iterate.
     ax: Vec<f64>,
     // The working set: rows in factor order, per-row position, side, piece, multiplier.
@@ -442,7 +460,6 @@ struct Workspace {
     zvec: Vec<f64>,
     // The previous working set, for the warm start.
     warm_valid: bool,
-    prev_q: usize,
     prev_row: Vec<u32>,
     prev_sigma: Vec<f64>,
     prev_soft: Vec<bool>,
@@ -470,9 +487,10 @@ impl Workspace {
             rho1: vec![0.0; m],
             flags: vec![0; m],
             mrows: vec![0.0; m * n],
+            asrc: vec![0.0; m * n],
+            mstamp: vec![0; m],
             axu: vec![0.0; m],
-            stamp: vec![0; m],
-            epoch: 0,
+            xstamp: vec![0; m],
             ax: vec![0.0; m],
             w_row: vec![NONE; m],
             pos: vec![NONE; m],
@@ -549,6 +567,7 @@ impl Workspace {
                 self.rinv_rows[l * n + k] = rinv[k * n + l];
             }
         }
+        self.fac_epoch += 1;
         rinv.iter().all(|v| v.is_finite())
     }
 
@@ -557,10 +576,10 @@ impl Workspace {
         gemv_cols_t(rinv, n, &v[..n], &mut out[..n], true);
     }
 
-    /// Makes `mᵢ` and `aᵢᵀx_u` current.
-    fn load_row(&mut self, qp: &QpProblem, i: usize) {
-        if self.stamp[i] == self.epoch {
-            return;
+    /// Makes `mᵢ` and `aᵢᵀx_u` current; true if `mᵢ` had to be recomputed.
+    fn load_row(&mut self, qp: &QpProblem, i: usize) -> bool {
+        if self.xstamp[i] == self.solve_epoch && self.mstamp[i] == self.fac_epoch {
+            return false;
         }
         let (n, m) = (self.n, self.m);
         let a = qp.a.as_slice();
@@ -568,6 +587,12 @@ impl Workspace {
             self.arow[k] = a[k * m + i];
         }
         self.axu[i] = dot(&self.arow, &self.xu);
+        self.xstamp[i] = self.solve_epoch;
+        let src = &mut self.asrc[i * n..(i + 1) * n];
+        if self.mstamp[i] == self.fac_epoch && *src == self.arow[..] {
+            return false;
+        }
+        src.copy_from_slice(&self.arow);
         // mᵢ = R⁻ᵀaᵢ = Σ_l a_l (row l of R⁻¹), skipping zeros: the condensed MPC's rows are
         // sparse (unit rows of the thrust box, one axis or two per state row). Four rows of
         // R⁻¹ at a time over the first one's range (the others are zero there).
@@ -596,7 +621,8 @@ impl Workspace {
         for &l in &self.nz[g..cnt] {
             axpy(av[l], &rr[l * n + l..(l + 1) * n], &mut out[l..]);
         }
-        self.stamp[i] = self.epoch;
+        self.mstamp[i] = self.fac_epoch;
+        true
     }
 
     /// `d̃ᵢ` of the module docs for row `i` on its current side and piece.
@@ -934,41 +960,93 @@ impl Workspace {
         infeasible.then_some(Stop::Infeasible)
     }
 
-    /// Rebuilds the previous working set for the new data (module docs, warm start).
-    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem) {
-        for k in 0..self.prev_q {
-            let i = self.prev_row[k] as usize;
-            let fl = self.flags[i];
-            let mut sg = self.prev_sigma[k];
-            let mut lam = self.prev_lam[k];
-            let soft_row = fl & SOFT != 0;
-            let soft = self.prev_soft[k] && soft_row;
-            let rho1 = self.rho1[i];
-            if fl & EQ != 0 {
-                if soft {
-                    lam = sg * (sg * lam).max(rho1);
-                } else if soft_row {
-                    lam = lam.clamp(-rho1, rho1);
-                }
-            } else {
-                let need = if sg > 0.0 { HAS_HI } else { HAS_LO };
-                if fl & need == 0 {
-                    continue;
-                }
-                let mut a = (sg * lam).max(0.0);
-                if soft {
-                    a = a.max(rho1);
-                } else if soft_row {
-                    a = a.min(rho1);
-                }
-                lam = sg * a;
+    /// Empties the working set and its factor.
+    fn clear_working_set(&mut self) {
+        for r in 0..self.q {
+            let i = self.w_row[r] as usize;
+            self.pos[i] = NONE;
+            self.soft_on[i] = false;
+        }
+        self.q = 0;
+    }
+
+    /// The side, multiplier and piece that entry `k` of the previous working set takes in the
+    /// new data, or `None` if its side is gone (module docs, warm start).
+    fn warm_row(&self, k: usize) -> Option<(f64, f64, bool)> {
+        let i = self.prev_row[k] as usize;
+        let fl = self.flags[i];
+        let mut sg = self.prev_sigma[k];
+        let mut lam = self.prev_lam[k];
+        let soft_row = fl & SOFT != 0;
+        let soft = self.prev_soft[k] && soft_row;
+        let rho1 = self.rho1[i];
+        if fl & EQ != 0 {
+            if soft {
+                lam = sg * (sg * lam).max(rho1);
+            } else if soft_row {
+                lam = lam.clamp(-rho1, rho1);
             }
-            if !lam.is_finite() {
+        } else {
+            let need = if sg > 0.0 { HAS_HI } else { HAS_LO };
+            if fl & need == 0 {
+                return None;
+            }
+            let mut a = (sg * lam).max(0.0);
+            if soft {
+                a = a.max(rho1);
+            } else if soft_row {
+                a = a.min(rho1);
+            }
+            lam = sg * a;
+        }
+        if !lam.is_finite() {
+            return None;
+        }
+        if lam != 0.0 {
+            sg = lam.signum();
+        }
+        Some((sg, lam, soft))
+    }
+
+    /// Carries the previous working set over to the new data (module docs, warm start).
+    /// Rows whose `aᵢ` and piece are unchanged keep their part of the factor (`full` = false:
+    /// same `H` and `ρ₂`); the others are taken out and appended again with the new data.
+    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem, full: bool) {
+        let q0 = self.q;
+        for r in 0..q0 {
+            let i = self.w_row[r] as usize;
+            self.prev_row[r] = i as u32;
+            self.prev_sigma[r] = self.sigma[i];
+            self.prev_soft[r] = self.soft_on[i];
+            self.prev_lam[r] = self.lam[i];
+        }
+        if full {
+            self.clear_working_set();
+        } else {
+            // Back to front, so that removals leave the earlier positions in place.
+            for r in (0..q0).rev() {
+                let i = self.w_row[r] as usize;
+                let changed = self.load_row(qp, i);
+                match self.warm_row(r) {
+                    Some((sg, lam, soft)) if !changed && soft == self.soft_on[i] => {
+                        self.sigma[i] = sg;
+                        self.lam[i] = lam;
+                    }
+                    _ => {
+                        self.lam[i] = 0.0;
+                        self.remove(r);
+                    }
+                }
+            }
+        }
+        for k in 0..q0 {
+            let i = self.prev_row[k] as usize;
+            if self.pos[i] != NONE {
                 continue;
             }
-            if lam != 0.0 {
-                sg = lam.signum();
-            }
+            let Some((sg, lam, soft)) = self.warm_row(k) else {
+                continue;
+            };
             self.sigma[i] = sg;
             self.load_row(qp, i);
             if self.append(i, soft, set.singular_tol) {
@@ -997,28 +1075,22 @@ impl Workspace {
         self.resize(n, m);
         let warm = set.warm_start && self.warm_valid;
         self.warm_valid = false;
-        // Remember the previous working set, then clear it.
-        if warm {
-            self.prev_q = self.q;
-            for r in 0..self.q {
-                let i = self.w_row[r] as usize;
-                self.prev_row[r] = i as u32;
-                self.prev_sigma[r] = self.sigma[i];
-                self.prev_soft[r] = self.soft_on[i];
-                self.prev_lam[r] = self.lam[i];
-            }
-        } else {
-            self.prev_q = 0;
+        // The previous working set stays in place (with its factor) for the warm start.
+        if !warm {
+            self.clear_working_set();
         }
-        self.q = 0;
-        self.pos.iter_mut().for_each(|p| *p = NONE);
-        self.lam.iter_mut().for_each(|l| *l = 0.0);
-        self.soft_on.iter_mut().for_each(|s| *s = false);
+        for (l, &p) in self.lam.iter_mut().zip(&self.pos) {
+            if p == NONE {
+                *l = 0.0;
+            }
+        }
 
         if !qp.f.iter().all(|v| v.is_finite()) {
             return (QpStatus::NumericalError, 0);
         }
+        let mut refactored = false;
         if self.h_version != Some(qp.h_version) {
+            refactored = true;
             if self.h_failed == Some(qp.h_version) {
                 return (QpStatus::NumericalError, 0);
             }
@@ -1038,10 +1110,14 @@ impl Workspace {
         self.u.iter_mut().for_each(|v| *v = -*v);
         self.xu.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.xu, true);
-        self.epoch += 1;
+        self.solve_epoch += 1;
         if warm {
-            self.warm_start(set, qp);
+            let full = refactored || self.fac_rho2 != self.rho2;
+            self.warm_start(set, qp, full);
+        } else {
+            self.clear_working_set();
         }
+        self.fac_rho2 = self.rho2;
 
         let mut iter = 0u32;
         let result = self.iterate(set, qp, &mut iter);
@@ -1060,8 +1136,7 @@ impl Workspace {
                 (status, iter)
             }
             Err(stop) => {
-                self.q = 0;
-                self.pos.iter_mut().for_each(|p| *p = NONE);
+                self.clear_working_set();
                 (stop.status(), iter)
             }
         }
@@ -1211,7 +1286,7 @@ mod tests {
         ws.resize(n, m);
         assert!(ws.factor_h(&qp));
         ws.rho2 = 0.5;
-        ws.epoch = 1;
+        ws.solve_epoch = 1;
         for i in 0..m {
             ws.load_row(&qp, i);
         }
