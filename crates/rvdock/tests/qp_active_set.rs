@@ -187,10 +187,15 @@ proptest! {
         seed in any::<u64>(), n in 1usize..12, m in 0usize..30,
     ) {
         let qp = random_qp(seed, n, m, FULL);
-        let (_, x, status, _) = solve_as(&qp);
-        let (xc, sc) = solve_cl(&qp);
-        prop_assert_eq!(sc, QpStatus::Solved);
+        let (s, x, status, _) = solve_as(&qp);
         prop_assert_eq!(status, QpStatus::Solved);
+        let (xc, sc) = solve_cl(&qp);
+        if sc != QpStatus::Solved {
+            // The reference gave up (rare); the KKT oracle still applies.
+            let r = kkt_residual(&qp, &x, s.multipliers());
+            prop_assert!(r <= 1e-8, "Clarabel {sc:?}, KKT residual {r:e}");
+            return Ok(());
+        }
         let d = (&x - &xc).amax();
         if d > 1e-7 {
             let (j, jc) = (qp.objective(&x), qp.objective(&xc));
@@ -203,6 +208,57 @@ proptest! {
                 jc - j
             );
         }
+    }
+
+    /// Oracle 5: three hard rows a₁ᵀx ≤ u₁, a₂ᵀx ≤ u₂, (a₁ + a₂)ᵀx ≥ u₁ + u₂ + δ admit no
+    /// point (Farkas, with multipliers 1, 1, 1); hidden among random rows they must be found,
+    /// and Clarabel must agree.
+    #[test]
+    fn farkas_infeasible_rows_are_detected(
+        seed in any::<u64>(), n in 2usize..10, m in 0usize..20, delta in 0.01f64..1.0,
+    ) {
+        let base = random_qp(seed, n, m, FULL);
+        let mut g = Rng(seed ^ 0x5151);
+        let mut qp = QpProblem::zeros(n, m + 3);
+        qp.h = base.h.clone();
+        qp.f = base.f.clone();
+        qp.soft_l1_weight = base.soft_l1_weight;
+        qp.soft_l2_weight = base.soft_l2_weight;
+        // The contradiction goes to random positions among the rows.
+        let slots: Vec<usize> = {
+            let mut v: Vec<usize> = (0..m + 3).collect();
+            for k in (1..v.len()).rev() {
+                v.swap(k, g.below(k + 1));
+            }
+            v
+        };
+        for (k, &i) in slots[..m].iter().enumerate() {
+            qp.a.row_mut(i).copy_from(&base.a.row(k));
+            qp.lb[i] = base.lb[k];
+            qp.ub[i] = base.ub[k];
+            qp.soft[i] = base.soft[k];
+        }
+        let a1 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
+        let a2 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
+        let (u1, u2) = (g.range(-1.0, 1.0), g.range(-1.0, 1.0));
+        let (i1, i2, i3) = (slots[m], slots[m + 1], slots[m + 2]);
+        qp.a.row_mut(i1).copy_from(&a1.transpose());
+        qp.ub[i1] = u1;
+        qp.a.row_mut(i2).copy_from(&a2.transpose());
+        qp.ub[i2] = u2;
+        qp.a.row_mut(i3).copy_from(&(&a1 + &a2).transpose());
+        qp.lb[i3] = u1 + u2 + delta;
+        let (_, x, status, iters) = solve_as(&qp);
+        let mut xc = DVector::zeros(n);
+        if status != QpStatus::Infeasible {
+            let o = ClarabelSolver::default().solve(&qp, &mut xc);
+            println!("as {status:?} {iters} x {x} cl {:?}", o.status);
+            println!("lb {} ub {} soft {:?} rows {i1} {i2} {i3}", qp.lb, qp.ub, qp.soft);
+            let ax = &qp.a * &x;
+            println!("ax {}", ax);
+        }
+        prop_assert_eq!(status, QpStatus::Infeasible);
+        prop_assert_eq!(ClarabelSolver::default().solve(&qp, &mut xc).status, QpStatus::Infeasible);
     }
 
     /// Oracle 4: a warm start from a neighbour's working set lands on the cold answer.
@@ -778,5 +834,30 @@ fn report_timing(label: &str, seq: &[QpProblem]) {
             iters as f64 / solves,
             active as f64 / solves,
         );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Oracles 1 and 4 on larger problems (n up to 40, m up to 150, tens of active rows).
+    #[test]
+    fn kkt_and_warm_start_on_larger_problems(
+        seed in any::<u64>(), n in 10usize..40, m in 20usize..150,
+    ) {
+        let qp = random_qp(seed, n, m, FULL);
+        let (mut warm, x, status, iters) = solve_as(&qp);
+        prop_assert_eq!(status, QpStatus::Solved, "after {} iterations", iters);
+        let r = kkt_residual(&qp, &x, warm.multipliers());
+        prop_assert!(r <= 1e-8, "KKT residual {r:e}");
+        let next = perturbed(&qp, seed ^ 0xABCD, 0.05);
+        let mut xw = DVector::zeros(n);
+        let sw = warm.solve(&next, &mut xw).status;
+        let (_, xc, sc, _) = solve_as(&next);
+        prop_assert_eq!(sw, sc);
+        if sc == QpStatus::Solved {
+            let d = (&xw - &xc).amax();
+            prop_assert!(d <= 1e-8 * (1.0 + xc.amax()), "warm vs cold {d:e}");
+        }
     }
 }

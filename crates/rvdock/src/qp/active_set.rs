@@ -106,12 +106,12 @@ pub struct ActiveSetSettings {
     /// row's own units. Default `1e-9`.
     pub primal_tol: f64,
     /// A multiplier may leave its piece (`σλ < 0`, or the wrong side of `ρ₁`) by this much
-    /// before the working set changes, in units of the multipliers (cost per row unit).
-    /// Default `1e-11`.
+    /// times `max(1, ‖λ*‖∞)` before the working set changes, so that round-off in large
+    /// multipliers does not cycle. Dimensionless. Default `1e-11`.
     pub dual_tol: f64,
     /// A new row is linearly dependent on the working set when its LDLᵀ pivot falls below
-    /// this fraction of `‖mᵢ‖²` (the squared sine of its angle to the span). Dimensionless.
-    /// Default `1e-12`.
+    /// this fraction of `‖mᵢ‖²` (the squared sine of its angle to the span, in the metric of
+    /// `H⁻¹`), or when `n` rows are already on the hard piece. Dimensionless. Default `1e-10`.
     pub singular_tol: f64,
     /// Start from the previous optimal working set when the problem size is unchanged.
     /// Default `true`.
@@ -124,7 +124,7 @@ impl Default for ActiveSetSettings {
             max_iter: 500,
             primal_tol: 1e-9,
             dual_tol: 1e-11,
-            singular_tol: 1e-12,
+            singular_tol: 1e-10,
             warm_start: true,
         }
     }
@@ -194,7 +194,8 @@ impl ActiveSetSolver {
     }
 
     /// The signed multipliers of the last solve, one per row: `λᵢ > 0` upper side active,
-    /// `λᵢ < 0` lower side active, so that `Hx + f + Aᵀλ = 0`. Empty before the first solve.
+    /// `λᵢ < 0` lower side active, so that `Hx + f + Aᵀλ = 0`; a soft row's slack is
+    /// `(|λᵢ| − ρ₁)₊ / ρ₂`. Meaningful after [`QpStatus::Solved`]; empty before the first solve.
     pub fn multipliers(&self) -> &[f64] {
         &self.ws.lam
     }
@@ -444,6 +445,8 @@ struct Workspace {
     ax: Vec<f64>,
     // The working set: rows in factor order, per-row position, side, piece, multiplier.
     q: usize,
+    /// Rows of the working set on the hard piece.
+    n_hard: usize,
     w_row: Vec<u32>,
     pos: Vec<u32>,
     sigma: Vec<f64>,
@@ -659,10 +662,11 @@ impl Workspace {
             self.ldl[base + r] = l;
             piv -= y * l;
         }
+        // More than n hard-piece rows are dependent whatever the pivot's round-off says.
         let ok = if soft {
             piv > 0.0
         } else {
-            piv > singular_tol * kjj && kjj > 0.0
+            piv > singular_tol * kjj && kjj > 0.0 && self.n_hard < n
         };
         if !ok || !piv.is_finite() {
             return false;
@@ -671,6 +675,7 @@ impl Workspace {
         self.w_row[q] = i as u32;
         self.pos[i] = q as u32;
         self.soft_on[i] = soft;
+        self.n_hard += usize::from(!soft);
         self.q = q + 1;
         true
     }
@@ -699,6 +704,7 @@ impl Workspace {
             self.pos[self.w_row[r] as usize] = r as u32;
         }
         self.pos[removed] = NONE;
+        self.n_hard -= usize::from(!self.soft_on[removed]);
         self.soft_on[removed] = false;
         self.q = q - 1;
         let q = self.q;
@@ -784,7 +790,7 @@ impl Workspace {
             Event::ToHard => {
                 self.lam[i] = self.sigma[i] * self.rho1[i];
                 self.remove(p);
-                self.enter_hard(i, set, iter)?;
+                self.enter_hard(i, false, set, iter)?;
             }
         }
         Ok(())
@@ -792,10 +798,12 @@ impl Workspace {
 
     /// Brings row `j` (not in `W`, multiplier `lam[j]` on its hard piece, side `sigma[j]`)
     /// into the working set on the hard piece, taking null-space steps while it is linearly
-    /// dependent on `W` (module docs, step 3).
+    /// dependent on `W` (module docs, step 3). `entering`: `j` is a violated row at `λⱼ = 0`
+    /// (else it is leaving the soft piece at `σλⱼ = ρ₁`).
     fn enter_hard(
         &mut self,
         j: usize,
+        entering: bool,
         set: &ActiveSetSettings,
         iter: &mut u32,
     ) -> Result<(), Stop> {
@@ -830,7 +838,11 @@ impl Workspace {
             if !rate.is_finite() {
                 return Err(Stop::Numerical);
             }
-            let s = if rate < 0.0 {
+            // A violated row entering at λⱼ = 0 moves to its violated side (the exact rate
+            // is minus its violation); a row leaving the soft piece at λⱼ = σρ₁ moves down Φ.
+            let s = if entering {
+                self.sigma[j]
+            } else if rate < 0.0 {
                 1.0
             } else if rate > 0.0 {
                 -1.0
@@ -968,6 +980,25 @@ impl Workspace {
             self.soft_on[i] = false;
         }
         self.q = 0;
+        self.n_hard = 0;
+    }
+
+    /// Rebuilds `L D Lᵀ` from the working set's rows, in order, dropping (with a zero
+    /// multiplier) any row that is now found dependent: the cure for accumulated round-off.
+    fn refactor(&mut self, set: &ActiveSetSettings) {
+        let q0 = self.q;
+        for r in 0..q0 {
+            let i = self.w_row[r] as usize;
+            self.prev_row[r] = i as u32;
+            self.prev_soft[r] = self.soft_on[i];
+        }
+        self.clear_working_set();
+        for k in 0..q0 {
+            let i = self.prev_row[k] as usize;
+            if !self.append(i, self.prev_soft[k], set.singular_tol) {
+                self.lam[i] = 0.0;
+            }
+        }
     }
 
     /// The side, multiplier and piece that entry `k` of the previous working set takes in the
@@ -1142,6 +1173,22 @@ impl Workspace {
         }
     }
 
+    /// Whether every working-set row meets its equation `aᵢᵀx = bᵢ(σ) + σsᵢ` to
+    /// `10 primal_tol (1 + |bᵢ|)`, with `ax` current.
+    fn working_rows_hold(&self, set: &ActiveSetSettings) -> bool {
+        (0..self.q).all(|r| {
+            let i = self.w_row[r] as usize;
+            let sg = self.sigma[i];
+            let b = if sg > 0.0 { self.hi[i] } else { self.lo[i] };
+            let slack = if self.soft_on[i] {
+                (sg * self.lam[i] - self.rho1[i]) / self.rho2
+            } else {
+                0.0
+            };
+            (self.ax[i] - b - sg * slack).abs() <= 10.0 * set.primal_tol * (1.0 + b.abs())
+        })
+    }
+
     /// The main loop of the module docs. On `Ok`, `x` holds the solution.
     fn iterate(
         &mut self,
@@ -1149,6 +1196,7 @@ impl Workspace {
         qp: &QpProblem,
         iter: &mut u32,
     ) -> Result<(), Stop> {
+        let mut refactors = 0;
         loop {
             if *iter >= set.max_iter {
                 return Err(Stop::MaxIter);
@@ -1157,14 +1205,19 @@ impl Workspace {
             // 1. The minimizer of Φ on the working set's pieces, and the first boundary.
             self.solve_dual();
             let q = self.q;
+            let mut lmax: f64 = 1.0;
+            for &ls in &self.lstar[..q] {
+                if !ls.is_finite() {
+                    return Err(Stop::Numerical);
+                }
+                lmax = lmax.max(ls.abs());
+            }
+            let tol = set.dual_tol * lmax;
             let mut best: Option<(f64, usize)> = None;
             let mut event = Event::Zero;
             for r in 0..q {
                 let i = self.w_row[r] as usize;
                 let ls = self.lstar[r];
-                if !ls.is_finite() {
-                    return Err(Stop::Numerical);
-                }
                 let lam = self.lam[i];
                 if let Some((t, e, speed)) = piece_limit(
                     self.flags[i],
@@ -1174,7 +1227,7 @@ impl Workspace {
                     lam,
                     ls - lam,
                 ) {
-                    if t < 1.0 && (1.0 - t) * speed > set.dual_tol && best.is_none_or(|b| t < b.0) {
+                    if t < 1.0 && (1.0 - t) * speed > tol && best.is_none_or(|b| t < b.0) {
                         best = Some((t, i));
                         event = e;
                     }
@@ -1214,7 +1267,17 @@ impl Workspace {
                 }
             }
             if jbest == NONE {
-                return Ok(());
+                // The working set's own rows must hold as equations (slack included); if
+                // round-off in the updated factor says otherwise, refactor and go on.
+                if self.working_rows_hold(set) {
+                    return Ok(());
+                }
+                if refactors >= 2 {
+                    return Err(Stop::Numerical);
+                }
+                refactors += 1;
+                self.refactor(set);
+                continue;
             }
             // 3. Add it on the hard piece (straight to the soft piece when ρ₁ = 0).
             let j = jbest as usize;
@@ -1226,7 +1289,7 @@ impl Workspace {
                     return Err(Stop::Numerical);
                 }
             } else {
-                self.enter_hard(j, set, iter)?;
+                self.enter_hard(j, true, set, iter)?;
             }
         }
     }
