@@ -861,3 +861,28 @@ proptest! {
         }
     }
 }
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Oracle 1 with `H = Q diag(10^…) Qᵀ` of condition number 1e2 … 1e6 (at 1e8 the residual
+    /// reaches ~1e-8, as `ε cond(H)` predicts). Where the backend does not solve, Clarabel
+    /// must report the same status.
+    #[test]
+    fn kkt_holds_with_ill_conditioned_hessians(seed in any::<u64>(), n in 2usize..30, m in 1usize..90, dec in 2.0f64..6.0) {
+        let mut qp = random_qp(seed, n, m, FULL);
+        let mut g = Rng(seed ^ 99);
+        let b = DMatrix::from_fn(n, n, |_, _| g.range(-1.0, 1.0));
+        let qr = b.qr();
+        let q = qr.q();
+        let d = DVector::from_fn(n, |i, _| 10f64.powf(-dec / 2.0 + dec * i as f64 / (n.max(2) - 1) as f64));
+        qp.h = &q * DMatrix::from_diagonal(&d) * q.transpose();
+        let (s, x, status, iters) = solve_as(&qp);
+        if status != QpStatus::Solved {
+            let (_, sc) = solve_cl(&qp);
+            prop_assert_eq!(status, sc, "iters {}", iters);
+            return Ok(());
+        }
+        let r = kkt_residual(&qp, &x, s.multipliers());
+        prop_assert!(r <= 1e-8, "KKT residual {r:e} cond 1e{dec}");
+    }
+}
