@@ -157,6 +157,7 @@ impl ServicerAgent {
             soft_penalty_l1: controller.soft_penalty_l1,
             soft_penalty_l2: controller.soft_penalty_l2,
             solver: controller.solver,
+            reference_fallback: controller.reference_fallback,
         })
     }
 

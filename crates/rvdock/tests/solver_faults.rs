@@ -34,8 +34,10 @@ impl<F: Fn(u64) -> Option<QpStatus> + Send> QpSolver for Flaky<F> {
     }
 }
 
+/// The paper scenario, shortened, with the reference-solver rescue off unless asked.
 fn short_paper(duration_s: f64) -> Scenario {
     let mut sc = Scenario::paper();
+    sc.controller.reference_fallback = false;
     sc.sim.duration_s = duration_s;
     sc.sim.mpc_steps = (duration_s / sc.sim.mpc_dt_s).round() as usize;
     sc
@@ -120,4 +122,36 @@ fn a_solver_that_always_fails_leaves_the_inner_loop_alone() {
     // summary reports.
     assert!(s.saturated_steps > 0);
     assert!(run.samples.iter().all(|r| r.mpc_status == "fallback_zero"));
+}
+
+#[test]
+fn the_reference_solver_rescues_backend_failures() {
+    let mut sc = short_paper(2.0);
+    sc.controller.reference_fallback = true;
+    let run = run_with(&sc, |i| {
+        (i == 1).then(|| {
+            Box::new(Flaky {
+                inner: ClarabelSolver::default(),
+                k: 0,
+                fail: |k| (k % 3 == 0).then_some(QpStatus::MaxIterations),
+            }) as Box<dyn QpSolver>
+        })
+    })
+    .unwrap();
+    let s = &run.summary;
+    // Solves 0, 3, …, 18 of servicer 2 fail in the backend: 7 of 21.
+    assert_eq!(s.mpc.backend_failures, 7);
+    assert_eq!(s.mpc.reference_solves, 7);
+    assert_eq!(s.mpc.failures, 0);
+    let marked = run
+        .samples
+        .iter()
+        .filter(|r| r.mpc_status == "solved_reference")
+        .count();
+    assert_eq!(marked, 7);
+    assert!(run
+        .samples
+        .iter()
+        .filter(|r| r.mpc_status == "solved_reference")
+        .all(|r| r.id == 2));
 }

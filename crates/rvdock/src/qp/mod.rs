@@ -133,14 +133,22 @@ pub trait QpSolver: Send {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
-    /// The `clarabel` interior-point solver.
-    #[default]
+    /// The `clarabel` interior-point solver: the reference.
     Clarabel,
-    /// rvdock's dense dual active-set solver, [`ActiveSetSolver`].
+    /// rvdock's dense dual active-set solver, [`ActiveSetSolver`]: the default.
+    #[default]
     ActiveSet,
 }
 
 impl SolverKind {
+    /// The name used in scenario files and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverKind::Clarabel => "clarabel",
+            SolverKind::ActiveSet => "active_set",
+        }
+    }
+
     /// A fresh backend of this kind.
     pub fn build(self) -> Box<dyn QpSolver> {
         match self {

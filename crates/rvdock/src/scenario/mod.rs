@@ -119,6 +119,8 @@ pub struct ControllerConfig {
     pub constraint_margin: f64,
     /// Added keep-out distance inside the MPC (m).
     pub keep_out_margin_m: f64,
+    /// Re-solve with the reference solver when the backend fails.
+    pub reference_fallback: bool,
     /// `ρ₁`.
     pub soft_penalty_l1: f64,
     /// `ρ₂`.

@@ -244,7 +244,8 @@ pub struct ControllerSection {
     pub holding_radius_scale: f64,
     /// `η` (m). Default `sqrt(0.5)`.
     pub holding_radius_eval_distance_m: f64,
-    /// QP backend. Default `clarabel`.
+    /// QP backend, `active_set` (rvdock's own) or `clarabel` (the reference). Default
+    /// `active_set`.
     pub solver: crate::qp::SolverKind,
     /// Relative tightening of the force, torque, velocity and angular-velocity limits inside the
     /// MPC (the checks use the true limits). It covers the digital inner loop's departure from
@@ -252,6 +253,9 @@ pub struct ControllerSection {
     pub constraint_margin: f64,
     /// Distance added to every keep-out radius inside the MPC (m). Default 0.005.
     pub keep_out_margin_m: f64,
+    /// When the backend fails, re-solve once with the reference solver (Clarabel) before
+    /// falling back to the previous plan. Default true.
+    pub reference_fallback: bool,
     /// Exact (L1) penalty weight `ρ₁` on soft-constraint slack, per unit of the row's own
     /// unit (m, m/s, rad/s). Default 1e5.
     pub soft_penalty_l1: f64,
@@ -283,6 +287,7 @@ impl Default for ControllerSection {
             solver: crate::qp::SolverKind::default(),
             constraint_margin: 2.0e-3,
             keep_out_margin_m: 0.005,
+            reference_fallback: true,
             soft_penalty_l1: 1.0e5,
             soft_penalty_l2: 1.0e3,
         }

@@ -262,6 +262,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             m
         },
         keep_out_margin_m: c.non_negative("controller.keep_out_margin_m", k.keep_out_margin_m)?,
+        reference_fallback: k.reference_fallback,
         soft_penalty_l1: c.positive("controller.soft_penalty_l1", k.soft_penalty_l1)?,
         soft_penalty_l2: c.positive("controller.soft_penalty_l2", k.soft_penalty_l2)?,
     };

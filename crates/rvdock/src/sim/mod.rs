@@ -372,5 +372,5 @@ fn evaluate_state(sc: &Scenario, truth: &Truth, agents: &[ServicerAgent], acc: &
 
 /// `true` when `s` is a failed solve (for counting).
 pub(crate) fn is_failure(s: MpcStatus) -> bool {
-    s != MpcStatus::Solved
+    matches!(s, MpcStatus::FallbackShifted | MpcStatus::FallbackZero)
 }

@@ -78,8 +78,14 @@ pub struct ServicerSummary {
 pub struct MpcStats {
     /// QP solves attempted.
     pub solves: u64,
-    /// Solves that did not return `solved` (each fell back).
+    /// MPC steps whose correction came from no solved QP (a fallback to the shifted plan or to
+    /// `U = 0`).
     pub failures: u64,
+    /// Steps where the configured backend failed (including those the reference solver then
+    /// solved).
+    pub backend_failures: u64,
+    /// Steps the reference solver rescued.
+    pub reference_solves: u64,
     /// Fallbacks to the shifted previous plan.
     pub fallback_shifted: u64,
     /// Fallbacks to `U = 0`.
@@ -135,6 +141,8 @@ pub(super) struct MpcAccum {
     assembly_us: Vec<f64>,
     iterations: Vec<f64>,
     failures: u64,
+    backend_failures: u64,
+    reference: u64,
     shifted: u64,
     zero: u64,
     slack_events: u64,
@@ -149,7 +157,11 @@ impl MpcAccum {
         if is_failure(o.status) {
             self.failures += 1;
         }
+        if o.status != MpcStatus::Solved {
+            self.backend_failures += 1;
+        }
         match o.status {
+            MpcStatus::SolvedReference => self.reference += 1,
             MpcStatus::FallbackShifted => self.shifted += 1,
             MpcStatus::FallbackZero => self.zero += 1,
             MpcStatus::Solved => {
@@ -230,9 +242,7 @@ pub(super) fn summarize(
             max_abs_angular_velocity_radps: acc.max_angvel[i],
         });
     }
-    let solver = match sc.controller.solver {
-        crate::qp::SolverKind::Clarabel => "clarabel",
-    };
+    let solver = sc.controller.solver.as_str();
     Summary {
         scenario: sc.name.clone(),
         truth: match sc.sim.truth {
@@ -250,6 +260,8 @@ pub(super) fn summarize(
         mpc: MpcStats {
             solves: mpc.solve_us.len() as u64,
             failures: mpc.failures,
+            backend_failures: mpc.backend_failures,
+            reference_solves: mpc.reference,
             fallback_shifted: mpc.shifted,
             fallback_zero: mpc.zero,
             solve_us_median: quantile(&mpc.solve_us, 0.5),

@@ -30,7 +30,9 @@
 //!
 //! # Faults
 //!
-//! A solve that fails (any status but `Solved`) never stops the run: the previous plan is
+//! A solve that fails (any status but `Solved`) never stops the run. First the reference
+//! solver (Clarabel) re-solves the same QP, unless `reference_fallback` is off; if that fails
+//! too, the previous plan is
 //! shifted by one step and its next correction applied; once no plan is left, `U = 0`, which
 //! is the stabilizing inner loop alone. Each is reported in [`MpcOutcome::status`].
 
@@ -41,7 +43,7 @@ use super::inner::{InnerLoop, OwnState};
 use super::model::{ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
 use crate::math::so3;
-use crate::qp::{QpOutcome, QpProblem, QpSolver, QpStatus, SolverKind};
+use crate::qp::{ClarabelSolver, QpOutcome, QpProblem, QpSolver, QpStatus, SolverKind};
 use crate::scenario::Obstacle;
 
 /// What the MPC needs that does not change during a run.
@@ -79,6 +81,9 @@ pub struct MpcSetup {
     pub soft_penalty_l2: f64,
     /// QP backend.
     pub solver: SolverKind,
+    /// When the backend fails, re-solve with the reference (Clarabel) before falling back to the
+    /// shifted plan.
+    pub reference_fallback: bool,
 }
 
 /// A neighbour as servicer i knows it: its current relative state, sent to i, and its port.
@@ -98,6 +103,8 @@ pub struct NeighbourState {
 pub enum MpcStatus {
     /// The QP was solved; its first correction is applied.
     Solved,
+    /// The configured backend failed and the reference solver (Clarabel) solved the same QP.
+    SolvedReference,
     /// The QP failed; the previous plan, shifted, supplies the correction.
     FallbackShifted,
     /// The QP failed and no plan was left: `U = 0`.
@@ -109,6 +116,7 @@ impl MpcStatus {
     pub fn as_str(self) -> &'static str {
         match self {
             MpcStatus::Solved => "solved",
+            MpcStatus::SolvedReference => "solved_reference",
             MpcStatus::FallbackShifted => "fallback_shifted",
             MpcStatus::FallbackZero => "fallback_zero",
         }
@@ -159,6 +167,8 @@ pub struct Mpc {
     f_of_x0: DMatrix<f64>,
     qp: QpProblem,
     solver: Box<dyn QpSolver>,
+    /// The reference backend, built on first need.
+    reference: Option<Box<dyn QpSolver>>,
     /// The QP variable `U`.
     u: DVector<f64>,
     /// The current plan (last solution, shifted on fallback).
@@ -287,6 +297,7 @@ impl Mpc {
             f_of_x0,
             qp,
             solver,
+            reference: None,
             u: DVector::zeros(nu),
             plan: DVector::zeros(nu),
             plan_left: 0,
@@ -369,12 +380,29 @@ impl Mpc {
                 iterations: 0,
             }
         };
+        let mut solved = qp_out.status == QpStatus::Solved && self.u.iter().all(|v| v.is_finite());
+        let mut by_reference = false;
+        if !solved && self.setup.reference_fallback && x0.iter().all(|v| v.is_finite()) {
+            // The configured backend failed: try the reference interior-point solver once.
+            let reference = self
+                .reference
+                .get_or_insert_with(|| Box::new(ClarabelSolver::default()));
+            for i in 0..nu {
+                self.u[i] = if i + 6 < nu { self.plan[i + 6] } else { 0.0 };
+            }
+            let out = reference.solve(&self.qp, &mut self.u);
+            solved = out.status == QpStatus::Solved && self.u.iter().all(|v| v.is_finite());
+            by_reference = solved;
+        }
         let t2 = Instant::now();
-        let solved = qp_out.status == QpStatus::Solved && self.u.iter().all(|v| v.is_finite());
         let status = if solved {
             self.plan.copy_from(&self.u);
             self.plan_left = self.setup.horizon;
-            MpcStatus::Solved
+            if by_reference {
+                MpcStatus::SolvedReference
+            } else {
+                MpcStatus::Solved
+            }
         } else if self.plan_left > 1 {
             // Shift the plan by one step.
             for i in 0..nu {
