@@ -1,0 +1,494 @@
+//! End-to-end tests of `render_run` on synthetic run directories.
+//!
+//! The synthetic run is analytic: the target tumbles at a constant body rate, R_OI turns at a
+//! constant orbital rate, each servicer spirals in onto its docking reference `R_OT p_i` with a
+//! critically damped envelope, and its attitude slerps onto the target's. Set
+//! `RVDOCK_PLOT_KEEP=1` to keep the output directories (their paths are printed).
+
+use std::collections::HashSet;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rvdock::math::so3;
+
+use super::*;
+
+fn temp_dir(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    let d = std::env::temp_dir().join(format!(
+        "rvdock-plot-{name}-{}-{}-{nanos}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn cleanup(dir: &Path) {
+    if std::env::var_os("RVDOCK_PLOT_KEEP").is_some() {
+        eprintln!("kept {}", dir.display());
+    } else {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+pub(crate) fn paper_context() -> PlotContext {
+    PlotContext {
+        scenario_name: "synthetic".into(),
+        max_velocity_mps: 1.0,
+        max_angular_velocity_radps: 0.5,
+        max_force_n: 120.0,
+        max_torque_nm: 40.0,
+        servicer_safety_distance_m: 1.0,
+        obstacles: vec![
+            ([-6.1, 11.0, 11.2], 1.6),
+            ([-3.9, 7.1, 7.2], 1.2),
+            ([-2.2, 3.9, 4.0], 0.8),
+        ],
+        docking_ports_m: vec![[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]],
+        position_tol_m: 0.05,
+        velocity_tol_mps: 0.02,
+        attitude_tol_rad: 1f64.to_radians(),
+        angular_velocity_tol_radps: 0.01,
+        target_half_extents_m: [0.5; 3],
+    }
+}
+
+/// What to leave out of the synthetic files.
+#[derive(Clone, Copy, Default)]
+struct Synth {
+    n_servicers: usize,
+    duration_s: f64,
+    no_reference_columns: bool,
+    no_r_oi: bool,
+}
+
+fn v3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Writes `trajectory.csv` and `target.csv` of an analytic run into `dir`.
+fn write_synthetic_run(dir: &Path, cfg: Synth) {
+    let dt = 0.1;
+    let steps = (cfg.duration_s / dt).round() as usize;
+    let w_d = Vector3::new(0.4, 0.3, 0.2);
+    let r_d0 = so3::exp(&Vector3::new(2.3, -2.0, 0.0));
+    let n_orb = 1.1e-3 * 20.0; // exaggerated so that R_OI visibly turns
+    let r_oi0 = so3::exp(&Vector3::new(0.3, -0.5, 1.1));
+    let target_rot = |t: f64| r_d0 * so3::exp(&(w_d * t));
+    let r_oi = |t: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), -n_orb * t) * r_oi0;
+    let starts = [
+        ([-8.0, 15.0, 16.0], [0.0, 0.0, 0.0]),
+        ([-8.0, 17.0, 16.0], [0.4, 0.6, -0.3]),
+        ([-10.0, 15.0, 16.0], [1.0, -0.8, 0.2]),
+        ([6.0, -12.0, 9.0], [-0.5, 0.2, 0.9]),
+    ];
+    let ports = [
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let tau = 4.5;
+    let rd = |i: usize, t: f64| -> Vector3<f64> {
+        let p = Vector3::from(ports[i]);
+        r_oi(t) * target_rot(t) * p
+    };
+    let pos = |i: usize, t: f64| -> Vector3<f64> {
+        let e0 = Vector3::from(starts[i].0) - rd(i, 0.0);
+        let env = (1.0 + t / tau) * (-t / tau).exp();
+        let spiral = Vector3::new((0.7 * t).sin(), (0.7 * t).cos() - 1.0, 0.0)
+            * (2.0 * (i as f64 + 1.0) * t * (-t / 3.0).exp());
+        rd(i, t) + e0 * env + spiral * env
+    };
+    let att = |i: usize, t: f64| -> Rotation3<f64> {
+        let r0 = so3::exp(&Vector3::from(starts[i].1));
+        let s = 1.0 - (-t / 2.0).exp();
+        so3::exp(&(so3::log(&(target_rot(t) * r0.inverse())) * s)) * r0
+    };
+    let h = 1e-4;
+    let d1 = |f: &dyn Fn(f64) -> Vector3<f64>, t: f64| (f(t + h) - f(t - h)) / (2.0 * h);
+    let d2 = |f: &dyn Fn(f64) -> Vector3<f64>, t: f64| {
+        (f(t + 10.0 * h) - 2.0 * f(t) + f(t - 10.0 * h)) / (100.0 * h * h)
+    };
+
+    let mut traj = String::from(
+        "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,\
+         fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,\
+         pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,extra_col",
+    );
+    if !cfg.no_reference_columns {
+        traj.push_str(",xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps");
+    }
+    traj.push('\n');
+    let mut targ =
+        String::from("t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps");
+    if !cfg.no_r_oi {
+        targ.push_str(",r_oi_qw,r_oi_qx,r_oi_qy,r_oi_qz");
+    }
+    targ.push('\n');
+
+    let mut hold = vec![3.0f64; cfg.n_servicers];
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let rt = target_rot(t);
+        let q = UnitQuaternion::from_rotation_matrix(&rt);
+        let phi = so3::log(&rt);
+        write!(
+            targ,
+            "{t:.3},{},{},{},{},{},{},{},{},{},{}",
+            phi.x, phi.y, phi.z, q.w, q.i, q.j, q.k, w_d.x, w_d.y, w_d.z
+        )
+        .unwrap();
+        if !cfg.no_r_oi {
+            let qo = UnitQuaternion::from_rotation_matrix(&r_oi(t));
+            write!(targ, ",{},{},{},{}", qo.w, qo.i, qo.j, qo.k).unwrap();
+        }
+        targ.push('\n');
+
+        for (i, hold) in hold.iter_mut().enumerate() {
+            let r = pos(i, t);
+            let v = d1(&|s| pos(i, s), t);
+            let a = d2(&|s| pos(i, s), t);
+            let ri = att(i, t);
+            let phi_i = so3::log(&ri);
+            let w_i = so3::log(&(ri.inverse() * att(i, t + h))) / h;
+            let r_d = rd(i, t);
+            let v_d = d1(&|s| rd(i, s), t);
+            // Body force ~ m a, saturated at 120 N; torque a decaying wobble.
+            let f_cmd = (r_oi(t) * ri).inverse() * (a * 150.0 * 3.0);
+            let f = f_cmd.map(|c| c.clamp(-120.0, 120.0));
+            let tau_cmd = Vector3::new(55.0, -30.0, 12.0) * (-t / 2.0).exp() * (1.3 * t).cos();
+            let tq = tau_cmd.map(|c| c.clamp(-40.0, 40.0));
+            let att_err = so3::log(&(ri * rt.inverse())).norm();
+            let angvel_err = (rt * (w_i - w_d)).norm();
+            if r.norm() - *hold <= std::f64::consts::FRAC_1_SQRT_2 {
+                *hold = (0.95 * *hold).max(1.0);
+            }
+            let status = if k % 97 == 13 && i == 1 {
+                "fallback_shifted"
+            } else {
+                "solved"
+            };
+            write!(
+                traj,
+                "{t:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{status},x",
+                i + 1,
+                r.x, r.y, r.z, v.x, v.y, v.z, phi_i.x, phi_i.y, phi_i.z, w_i.x, w_i.y, w_i.z,
+                f_cmd.x, f_cmd.y, f_cmd.z, f.x, f.y, f.z,
+                tau_cmd.x, tau_cmd.y, tau_cmd.z, tq.x, tq.y, tq.z,
+                (r - r_d).norm(), (v - v_d).norm(), att_err, angvel_err, hold
+            )
+            .unwrap();
+            if !cfg.no_reference_columns {
+                let (a, b) = (v3(&r_d), v3(&v_d));
+                write!(
+                    traj,
+                    ",{},{},{},{},{},{}",
+                    a[0], a[1], a[2], b[0], b[1], b[2]
+                )
+                .unwrap();
+            }
+            traj.push('\n');
+        }
+    }
+    std::fs::write(dir.join("trajectory.csv"), traj).unwrap();
+    std::fs::write(dir.join("target.csv"), targ).unwrap();
+}
+
+fn expected_figures(n: usize) -> Vec<String> {
+    let mut v = Vec::new();
+    for id in 1..=n {
+        v.push(format!("tracking_s{id}"));
+        v.push(format!("inputs_s{id}"));
+    }
+    v.extend(["errors", "separations", "view3d"].map(String::from));
+    v
+}
+
+/// Decodes a PNG, checks its magic, size and that it is not blank; returns its dimensions.
+fn check_png(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    let dec = png::Decoder::new(std::io::Cursor::new(&bytes));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let px = &buf[..info.buffer_size()];
+    let colours: HashSet<&[u8]> = px.chunks_exact(3).collect();
+    assert!(
+        colours.len() > 100,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
+    let white = px.chunks_exact(3).filter(|p| *p == [255, 255, 255]).count();
+    let total = px.len() / 3;
+    assert!(
+        white < total * 97 / 100,
+        "{}: {white} of {total} pixels are white",
+        path.display()
+    );
+    (info.width, info.height)
+}
+
+fn check_svg(path: &Path) {
+    let s = std::fs::read_to_string(path).unwrap();
+    assert!(s.trim_start().starts_with("<svg"), "{}", path.display());
+    assert!(s.trim_end().ends_with("</svg>"), "{}", path.display());
+    assert!(s.len() > 20_000, "{}: {} bytes", path.display(), s.len());
+    assert!(
+        s.matches("<text").count() > 10,
+        "{}: too little text",
+        path.display()
+    );
+    assert!(
+        s.contains("<polyline") || s.contains("<path"),
+        "{}",
+        path.display()
+    );
+}
+
+/// Decodes the GIF: magic, size, frame count, colours of the first frame; returns frames.
+fn check_gif(path: &Path) -> usize {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(std::io::Cursor::new(&bytes)).unwrap();
+    assert_eq!((dec.width(), dec.height()), (640, 480));
+    let mut n = 0;
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        if n == 0 {
+            assert_eq!((f.width, f.height), (640, 480));
+            let colours: HashSet<&[u8]> = f.buffer.chunks_exact(4).collect();
+            assert!(
+                colours.len() > 30,
+                "first frame has {} colours",
+                colours.len()
+            );
+        }
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn renders_every_figure_and_the_animation() {
+    let dir = temp_dir("full");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 3,
+            duration_s: 10.0,
+            ..Default::default()
+        },
+    );
+    let opts = PlotOptions {
+        animation: true,
+        animation_fps: 15,
+        max_animation_frames: 60,
+    };
+    let rep = render_run(&dir, &paper_context(), &opts).unwrap();
+    let names = expected_figures(3);
+    assert_eq!(rep.files.len(), 2 * names.len() + 1);
+    for n in &names {
+        let png = dir.join("figures").join(format!("{n}.png"));
+        let svg = dir.join("figures").join(format!("{n}.svg"));
+        assert!(rep.files.contains(&png) && rep.files.contains(&svg), "{n}");
+        let (w, h) = check_png(&png);
+        assert!(
+            (1000..=2000).contains(&w) && (600..=1600).contains(&h),
+            "{n}: {w}×{h}"
+        );
+        check_svg(&svg);
+    }
+    let gif_path = dir.join("animation.gif");
+    assert!(rep.files.contains(&gif_path));
+    // 101 samples, at most 60 frames: stride 2 → 51 frames.
+    assert_eq!(check_gif(&gif_path), 51);
+    let size = std::fs::metadata(&gif_path).unwrap().len();
+    assert!(size < 5_000_000, "GIF of {size} bytes");
+    assert!(rep.figures_s > 0.0 && rep.animation_s > 0.0);
+    cleanup(&dir);
+}
+
+#[test]
+fn renders_without_optional_columns_and_with_one_servicer() {
+    let dir = temp_dir("minimal");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 1,
+            duration_s: 3.0,
+            no_reference_columns: true,
+            no_r_oi: true,
+        },
+    );
+    let mut ctx = paper_context();
+    ctx.obstacles.clear();
+    ctx.scenario_name.clear();
+    let opts = PlotOptions {
+        animation: true,
+        animation_fps: 10,
+        max_animation_frames: 5,
+    };
+    let rep = render_run(&dir, &ctx, &opts).unwrap();
+    for n in expected_figures(1) {
+        check_png(&dir.join("figures").join(format!("{n}.png")));
+        check_svg(&dir.join("figures").join(format!("{n}.svg")));
+    }
+    // 31 samples, at most 5 frames: stride 7 → t = 0, 0.7, …, 2.8 and the last sample.
+    assert_eq!(check_gif(&dir.join("animation.gif")), 6);
+    // The figures say that R_OI was assumed to be the identity.
+    let view = std::fs::read_to_string(dir.join("figures/view3d.svg")).unwrap();
+    assert!(view.contains("R_OI = I"));
+    assert_eq!(rep.files.len(), 2 * 5 + 1);
+    cleanup(&dir);
+}
+
+#[test]
+fn no_animation_when_disabled_and_nan_values_do_not_break_drawing() {
+    let dir = temp_dir("nan");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 2,
+            duration_s: 2.0,
+            ..Default::default()
+        },
+    );
+    // Poison a few cells with NaN / inf, as a diverged run might write them.
+    let p = dir.join("trajectory.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut out = String::new();
+    for (k, line) in text.lines().enumerate() {
+        if k == 5 || k == 9 {
+            let mut cells: Vec<&str> = line.split(',').collect();
+            cells[2] = "NaN";
+            cells[26] = "inf";
+            cells[16] = "-inf";
+            out.push_str(&cells.join(","));
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    std::fs::write(&p, out).unwrap();
+    let opts = PlotOptions {
+        animation: false,
+        ..Default::default()
+    };
+    let rep = render_run(&dir, &paper_context(), &opts).unwrap();
+    assert_eq!(rep.animation_s, 0.0);
+    assert!(!dir.join("animation.gif").exists());
+    assert_eq!(rep.files.len(), 2 * expected_figures(2).len());
+    cleanup(&dir);
+}
+
+#[test]
+fn a_missing_column_is_named() {
+    let dir = temp_dir("column");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 2,
+            duration_s: 1.0,
+            ..Default::default()
+        },
+    );
+    let p = dir.join("trajectory.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, text.replacen("att_err_rad", "attitude_error", 1)).unwrap();
+    let err = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap_err();
+    match &err {
+        PlotError::MissingColumn { path, column } => {
+            assert_eq!(path, &p);
+            assert_eq!(column, "att_err_rad");
+        }
+        e => panic!("unexpected error {e:?}"),
+    }
+    let msg = err.to_string();
+    assert!(
+        msg.contains("trajectory.csv") && msg.contains("att_err_rad"),
+        "{msg}"
+    );
+    cleanup(&dir);
+}
+
+#[test]
+fn a_missing_file_is_named() {
+    let dir = temp_dir("file");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 1,
+            duration_s: 1.0,
+            ..Default::default()
+        },
+    );
+    std::fs::remove_file(dir.join("target.csv")).unwrap();
+    let err = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap_err();
+    assert!(matches!(&err, PlotError::Io { path, .. } if path.ends_with("target.csv")));
+    let msg = err.to_string();
+    assert!(msg.contains("target.csv"), "{msg}");
+    // A bad number names the file, the line and the column.
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 1,
+            duration_s: 1.0,
+            ..Default::default()
+        },
+    );
+    let p = dir.join("target.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<&str> = lines[3].split(',').collect();
+    cells[1] = "abc"; // phi_x_rad
+    lines[3] = cells.join(",");
+    std::fs::write(&p, lines.join("\n")).unwrap();
+    let msg = render_run(&dir, &paper_context(), &PlotOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("target.csv") && msg.contains("line 4") && msg.contains("phi_x_rad"),
+        "{msg}"
+    );
+    cleanup(&dir);
+}
+
+/// The size of the paper's run: 3 servicers, 40 s at 10 Hz. Prints the timings; run with
+/// `cargo test --release -p rvdock-cli paper_sized -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing run; use --release"]
+fn paper_sized_run_timings() {
+    let dir = temp_dir("paper");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 3,
+            duration_s: 40.0,
+            ..Default::default()
+        },
+    );
+    let rep = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap();
+    let gif = std::fs::metadata(dir.join("animation.gif")).unwrap().len();
+    let frames = check_gif(&dir.join("animation.gif"));
+    eprintln!(
+        "figures {:.2} s, animation {:.2} s ({frames} frames), GIF {:.2} MB, dir {}",
+        rep.figures_s,
+        rep.animation_s,
+        gif as f64 / 1e6,
+        dir.display()
+    );
+    assert!(gif < 5_000_000);
+    cleanup(&dir);
+}

@@ -1,0 +1,798 @@
+//! The time-history figures: tracking (paper Fig. 4), distance and inputs (Fig. 5), error norms
+//! (Fig. 6) and separations (Fig. 7).
+
+use std::ops::Range;
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::data::{RunData, ServicerSeries};
+use super::style::{self, entry, LegendEntry, Mark};
+use super::{DrawErr, DrawResult, Figure, PlotContext};
+
+pub(crate) type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+pub(crate) const X_LABEL_AREA: u32 = 48;
+pub(crate) const Y_LABEL_AREA: u32 = 88;
+
+/// A linear chart with labelled, gridded axes.
+pub(crate) fn linear_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: Range<f64>,
+    y: Range<f64>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<Chart2d<'a, DB>, DrawErr> {
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(6)
+        .margin_right(22)
+        .margin_top(6)
+        .margin_bottom(4)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x.clone(), y.clone())?;
+    let fx = style::tick_fmt(x.end - x.start);
+    let fy = style::tick_fmt(y.end - y.start);
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(9)
+        .y_labels(7)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style(style::text(style::TICK_PX))
+        .axis_desc_style(style::text(style::AXIS_DESC_PX))
+        .light_line_style(style::GRID_LIGHT)
+        .bold_line_style(style::GRID_BOLD)
+        .draw()?;
+    Ok(chart)
+}
+
+/// A horizontal dashed limit line across the chart.
+fn hline<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    x: &Range<f64>,
+    y: f64,
+    color: RGBColor,
+) -> DrawResult {
+    chart.draw_series(DashedLineSeries::new(
+        vec![(x.start, y), (x.end, y)],
+        10,
+        6,
+        color.stroke_width(2),
+    ))?;
+    Ok(())
+}
+
+fn line<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    pts: Vec<(f64, f64)>,
+    style: ShapeStyle,
+) -> DrawResult {
+    if pts.len() >= 2 {
+        chart.draw_series(LineSeries::new(pts, style))?;
+    } else if let Some(&p) = pts.first() {
+        chart.draw_series(std::iter::once(Circle::new(p, 2, style.filled())))?;
+    }
+    Ok(())
+}
+
+fn dashed<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    pts: Vec<(f64, f64)>,
+    style: ShapeStyle,
+) -> DrawResult {
+    if pts.len() >= 2 {
+        chart.draw_series(DashedLineSeries::new(pts, 9, 6, style))?;
+    }
+    Ok(())
+}
+
+fn comp(v: &[[f64; 3]], i: usize) -> Vec<f64> {
+    v.iter().map(|x| x[i]).collect()
+}
+
+fn norm(v: &[f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+pub(crate) fn fmt_num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-3..1e4).contains(&a) {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+pub(crate) fn run_title(ctx: &PlotContext, what: &str) -> String {
+    if ctx.scenario_name.is_empty() {
+        what.to_string()
+    } else {
+        format!("{what} — scenario “{}”", ctx.scenario_name)
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Fig. 4: tracking
+
+/// Actual vs desired position, velocity, attitude and angular velocity of one servicer.
+pub(crate) struct Tracking {
+    title: String,
+    subtitle: String,
+    id: usize,
+    t: Vec<f64>,
+    /// [quantity][axis] series; quantity = position, velocity, attitude, angular velocity.
+    actual: [[Vec<f64>; 3]; 4],
+    desired: [Option<[Vec<f64>; 3]>; 4],
+    limit: [Option<f64>; 4],
+}
+
+impl Tracking {
+    pub(crate) fn new(run: &RunData, s: &ServicerSeries, ctx: &PlotContext) -> Self {
+        let tg = &run.target;
+        let idx: Vec<usize> = s.t.iter().map(|&t| tg.index_at(t)).collect();
+        let split = |v: &[[f64; 3]]| [comp(v, 0), comp(v, 1), comp(v, 2)];
+        let mut notes = Vec::new();
+        let (rd, vd) = match (&s.rd, &s.vd) {
+            (Some(rd), Some(vd)) => (Some(split(rd)), Some(split(vd))),
+            _ => match ctx.docking_ports_m.get(s.id - 1) {
+                // No reference columns: r_d = R_OT p_i, ṙ_d by central differences.
+                Some(p) => {
+                    let p = nalgebra::Vector3::new(p[0], p[1], p[2]);
+                    let rd: Vec<[f64; 3]> = idx
+                        .iter()
+                        .map(|&k| {
+                            let r = tg.r_ot(k) * p;
+                            [r.x, r.y, r.z]
+                        })
+                        .collect();
+                    let n = rd.len();
+                    let vd: Vec<[f64; 3]> = (0..n)
+                        .map(|k| {
+                            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                            let dt = s.t[b] - s.t[a];
+                            if dt > 0.0 {
+                                [0, 1, 2].map(|i| (rd[b][i] - rd[a][i]) / dt)
+                            } else {
+                                [0.0; 3]
+                            }
+                        })
+                        .collect();
+                    notes.push(if run.has_r_oi() {
+                        "r_d = R_OT p (no xd_m… columns), ṙ_d by finite differences"
+                    } else {
+                        "r_d = R_d p with R_OI = I assumed (no xd_m…, r_oi_q… columns)"
+                    });
+                    (Some(split(&rd)), Some(split(&vd)))
+                }
+                None => {
+                    notes.push("no docking reference in trajectory.csv");
+                    (None, None)
+                }
+            },
+        };
+        let phi_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.phi[k]).collect();
+        let w_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.w[k]).collect();
+        let mut subtitle = format!(
+            "solid: servicer {}   dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d)",
+            s.id
+        );
+        for n in notes {
+            subtitle.push_str("   [");
+            subtitle.push_str(n);
+            subtitle.push(']');
+        }
+        Self {
+            title: run_title(ctx, &format!("Servicer {} tracking", s.id)),
+            subtitle,
+            id: s.id,
+            t: s.t.clone(),
+            actual: [split(&s.r), split(&s.v), split(&s.phi), split(&s.w)],
+            desired: [rd, vd, Some(split(&phi_d)), Some(split(&w_d))],
+            limit: [
+                None,
+                Some(ctx.max_velocity_mps),
+                None,
+                Some(ctx.max_angular_velocity_radps),
+            ],
+        }
+    }
+}
+
+const QUANTITY: [(&str, &str, &str); 4] = [
+    ("Relative position (LVLH)", "", "m"),
+    ("Relative velocity (LVLH)", "v_", "m/s"),
+    ("Attitude φ (body→ECI)", "φ_", "rad"),
+    ("Angular velocity ω (body)", "ω_", "rad/s"),
+];
+
+impl Figure for Tracking {
+    fn size(&self) -> (u32, u32) {
+        (1900, 1150)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let body = style::figure_header(root, &self.title, "")?;
+        let color = style::servicer_color(self.id);
+        let mut legend = vec![
+            entry(format!("servicer {} (actual)", self.id), color, Mark::Line),
+            entry("desired", style::DESIRED, Mark::Dashed),
+        ];
+        if let Some(v) = self.limit[1] {
+            legend.push(entry(
+                format!("±v_max = {} m/s", fmt_num(v)),
+                style::LIMIT,
+                Mark::Dashed,
+            ));
+        }
+        if let Some(w) = self.limit[3] {
+            legend.push(entry(
+                format!("±ω_max = {} rad/s", fmt_num(w)),
+                style::LIMIT,
+                Mark::Dashed,
+            ));
+        }
+        let lh = style::legend_height(&body, &legend) as i32;
+        let (leg, rest) = body.split_vertically(lh);
+        style::draw_legend(&leg, &legend)?;
+        let (rest, foot) = rest.split_vertically(rest.dim_in_pixel().1 as i32 - 26);
+        foot.draw(&Text::new(
+            self.subtitle.clone(),
+            (foot.dim_in_pixel().0 as i32 / 2, 2),
+            style::text(style::SUBTITLE_PX - 2)
+                .color(&style::NOTE)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))?;
+        let panels = rest.split_evenly((3, 4));
+        let x = style::padded_range(self.t.iter().copied(), &[]);
+        let x = self.t.first().copied().unwrap_or(x.start)..self.t.last().copied().unwrap_or(x.end);
+        let x = if x.end > x.start {
+            x
+        } else {
+            x.start..x.start + 1.0
+        };
+        for (k, area) in panels.iter().enumerate() {
+            let (row, q) = (k / 4, k % 4);
+            let (qname, prefix, unit) = QUANTITY[q];
+            let a = &self.actual[q][row];
+            let d = self.desired[q].as_ref().map(|d| &d[row]);
+            let lim = self.limit[q];
+            let mut extra = Vec::new();
+            if let Some(l) = lim {
+                extra.extend([l, -l]);
+            }
+            let y = style::padded_range(a.iter().chain(d.into_iter().flatten()).copied(), &extra);
+            let title = if row == 0 { qname } else { "" };
+            let area = style::panel(area, title, &[])?;
+            let axis = style::COMPONENT_NAME[row];
+            let y_desc = if prefix.is_empty() {
+                format!("{axis} ({unit})")
+            } else {
+                format!("{prefix}{axis} ({unit})")
+            };
+            let x_desc = if row == 2 { "time t (s)" } else { "" };
+            let mut chart = linear_chart(&area, x.clone(), y, x_desc, &y_desc)?;
+            // Attitude: break the line where the rotation vector wraps (|Δφ| > π).
+            let jump = if q == 2 { 3.0 } else { f64::INFINITY };
+            if let Some(l) = lim {
+                hline(&mut chart, &x, l, style::LIMIT)?;
+                hline(&mut chart, &x, -l, style::LIMIT)?;
+            }
+            for seg in style::segments(&self.t, a, jump) {
+                line(&mut chart, seg, color.stroke_width(2))?;
+            }
+            if let Some(d) = d {
+                for seg in style::segments(&self.t, d, jump) {
+                    dashed(&mut chart, seg, style::DESIRED.stroke_width(2))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Fig. 5: distance and inputs
+
+/// Distance to the target with the holding radius, and the body force and torque.
+pub(crate) struct Inputs {
+    title: String,
+    id: usize,
+    t: Vec<f64>,
+    dist: Vec<f64>,
+    hold: Vec<f64>,
+    fallback_t: Vec<f64>,
+    force: [Vec<f64>; 3],
+    force_cmd: Option<[Vec<f64>; 3]>,
+    torque: [Vec<f64>; 3],
+    torque_cmd: Option<[Vec<f64>; 3]>,
+    f_max: f64,
+    tau_max: f64,
+}
+
+/// Commanded series, when it differs visibly from the applied one.
+fn differs(applied: &[[f64; 3]], cmd: &[[f64; 3]], limit: f64) -> Option<[Vec<f64>; 3]> {
+    let tol = 1e-6 * limit.abs().max(1.0);
+    let d = applied
+        .iter()
+        .zip(cmd)
+        .any(|(a, c)| (0..3).any(|i| (a[i] - c[i]).abs() > tol));
+    d.then(|| [comp(cmd, 0), comp(cmd, 1), comp(cmd, 2)])
+}
+
+impl Inputs {
+    pub(crate) fn new(_run: &RunData, s: &ServicerSeries, ctx: &PlotContext) -> Self {
+        let fallback_t =
+            s.t.iter()
+                .zip(&s.status)
+                .filter(|(_, st)| st.as_str() != "solved")
+                .map(|(&t, _)| t)
+                .collect();
+        Self {
+            title: run_title(ctx, &format!("Servicer {}: distance and inputs", s.id)),
+            id: s.id,
+            t: s.t.clone(),
+            dist: s.r.iter().map(norm).collect(),
+            hold: s.holding_radius.clone(),
+            fallback_t,
+            force: [comp(&s.f, 0), comp(&s.f, 1), comp(&s.f, 2)],
+            force_cmd: differs(&s.f, &s.f_cmd, ctx.max_force_n),
+            torque: [comp(&s.tau, 0), comp(&s.tau, 1), comp(&s.tau, 2)],
+            torque_cmd: differs(&s.tau, &s.tau_cmd, ctx.max_torque_nm),
+            f_max: ctx.max_force_n,
+            tau_max: ctx.max_torque_nm,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn input_panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        x: &Range<f64>,
+        title: &str,
+        sym: &str,
+        unit: &str,
+        applied: &[Vec<f64>; 3],
+        cmd: &Option<[Vec<f64>; 3]>,
+        limit: f64,
+    ) -> DrawResult {
+        let mut legend: Vec<LegendEntry> = (0..3)
+            .map(|i| {
+                entry(
+                    format!("{sym}_{}", style::COMPONENT_NAME[i]),
+                    style::COMPONENT[i],
+                    Mark::Line,
+                )
+            })
+            .collect();
+        if cmd.is_some() {
+            legend.push(entry("commanded", style::LIMIT, Mark::Thin));
+        }
+        legend.push(entry(
+            format!("±{sym}_max = {} {unit}", fmt_num(limit)),
+            style::LIMIT,
+            Mark::Dashed,
+        ));
+        let area = style::panel(area, title, &legend)?;
+        let all = applied
+            .iter()
+            .chain(cmd.iter().flatten())
+            .flat_map(|v| v.iter().copied());
+        let y = style::padded_range(all, &[limit, -limit]);
+        let mut chart = linear_chart(
+            &area,
+            x.clone(),
+            y,
+            "time t (s)",
+            &format!("{sym} ({unit})"),
+        )?;
+        hline(&mut chart, x, limit, style::LIMIT)?;
+        hline(&mut chart, x, -limit, style::LIMIT)?;
+        if let Some(c) = cmd {
+            for (i, v) in c.iter().enumerate() {
+                for seg in style::segments(&self.t, v, f64::INFINITY) {
+                    line(
+                        &mut chart,
+                        seg,
+                        style::COMPONENT[i].mix(0.9).stroke_width(1),
+                    )?;
+                }
+            }
+        }
+        for (i, v) in applied.iter().enumerate() {
+            for seg in style::segments(&self.t, v, f64::INFINITY) {
+                line(&mut chart, seg, style::COMPONENT[i].stroke_width(2))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Figure for Inputs {
+    fn size(&self) -> (u32, u32) {
+        (1900, 640)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let body = style::figure_header(
+            root,
+            &self.title,
+            "force and torque in the servicer body frame; applied (solid), commanded before saturation (thin) where it differs",
+        )?;
+        let panels = body.split_evenly((1, 3));
+        let x = match (self.t.first(), self.t.last()) {
+            (Some(&a), Some(&b)) if b > a => a..b,
+            (Some(&a), _) => a..a + 1.0,
+            _ => 0.0..1.0,
+        };
+
+        // (a) distance and holding radius
+        let color = style::servicer_color(self.id);
+        let mut legend = vec![
+            entry("‖r‖", color, Mark::Line),
+            entry("holding radius r_hold", style::KEEP_OUT, Mark::Line),
+        ];
+        if !self.fallback_t.is_empty() {
+            legend.push(entry(
+                format!("MPC fallback ({} steps)", self.fallback_t.len()),
+                style::KEEP_OUT,
+                Mark::Cross,
+            ));
+        }
+        let area = style::panel(&panels[0], "Distance to target centre", &legend)?;
+        let y = style::padded_range(self.dist.iter().chain(&self.hold).copied(), &[0.0]);
+        let y = 0.0f64.min(y.start)..y.end;
+        let y0 = y.start + 0.03 * (y.end - y.start);
+        let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
+        line(
+            &mut chart,
+            style::staircase(&self.t, &self.hold),
+            style::KEEP_OUT.stroke_width(2),
+        )?;
+        for seg in style::segments(&self.t, &self.dist, f64::INFINITY) {
+            line(&mut chart, seg, color.stroke_width(2))?;
+        }
+        chart.draw_series(
+            self.fallback_t
+                .iter()
+                .map(|&t| Cross::new((t, y0), 5, style::KEEP_OUT.stroke_width(2))),
+        )?;
+
+        self.input_panel(
+            &panels[1],
+            &x,
+            "Body force",
+            "f",
+            "N",
+            &self.force,
+            &self.force_cmd,
+            self.f_max,
+        )?;
+        self.input_panel(
+            &panels[2],
+            &x,
+            "Body torque",
+            "τ",
+            "N·m",
+            &self.torque,
+            &self.torque_cmd,
+            self.tau_max,
+        )?;
+        Ok(())
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Fig. 6: error norms
+
+/// Norms of the four tracking errors of every servicer, on log axes.
+pub(crate) struct Errors {
+    title: String,
+    series: Vec<(usize, Vec<f64>, [Vec<f64>; 4])>,
+    tol: [f64; 4],
+    t_range: Range<f64>,
+}
+
+impl Errors {
+    pub(crate) fn new(run: &RunData, ctx: &PlotContext) -> Self {
+        let (a, b) = run.t_range();
+        Self {
+            title: run_title(ctx, "Tracking error norms"),
+            series: run
+                .servicers
+                .iter()
+                .map(|s| {
+                    (
+                        s.id,
+                        s.t.clone(),
+                        [
+                            s.pos_err.clone(),
+                            s.vel_err.clone(),
+                            s.att_err.clone(),
+                            s.angvel_err.clone(),
+                        ],
+                    )
+                })
+                .collect(),
+            tol: [
+                ctx.position_tol_m,
+                ctx.velocity_tol_mps,
+                ctx.attitude_tol_rad,
+                ctx.angular_velocity_tol_radps,
+            ],
+            t_range: a..b,
+        }
+    }
+}
+
+const ERRORS: [(&str, &str, &str); 4] = [
+    ("Position error", "‖Δr‖ (m)", "m"),
+    ("Velocity error", "‖Δṙ‖ (m/s)", "m/s"),
+    ("Attitude error", "‖Δφ‖ (rad)", "rad"),
+    ("Angular velocity error", "‖Δω‖ (rad/s)", "rad/s"),
+];
+
+impl Figure for Errors {
+    fn size(&self) -> (u32, u32) {
+        (1500, 1050)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let body = style::figure_header(root, &self.title, "")?;
+        let mut legend: Vec<LegendEntry> = self
+            .series
+            .iter()
+            .map(|(id, _, _)| {
+                entry(
+                    format!("servicer {id}"),
+                    style::servicer_color(*id),
+                    Mark::Line,
+                )
+            })
+            .collect();
+        legend.push(entry("success tolerance", style::LIMIT, Mark::Dashed));
+        let lh = style::legend_height(&body, &legend) as i32;
+        let (leg, rest) = body.split_vertically(lh);
+        style::draw_legend(&leg, &legend)?;
+        let x = self.t_range.clone();
+        for (q, area) in rest.split_evenly((2, 2)).iter().enumerate() {
+            let (title, y_desc, unit) = ERRORS[q];
+            let tol = self.tol[q];
+            let title = format!("{title} (tolerance {} {unit})", fmt_num(tol));
+            let area = style::panel(area, &title, &[])?;
+            // Values at or below zero are drawn at the bottom of the axis.
+            let y = style::log_range(
+                self.series
+                    .iter()
+                    .flat_map(|(_, _, e)| e[q].iter().copied()),
+                &[tol],
+                1e-9,
+            );
+            let floor = y.start;
+            let mut chart = ChartBuilder::on(&area)
+                .margin_left(6)
+                .margin_right(22)
+                .margin_top(6)
+                .margin_bottom(4)
+                .x_label_area_size(X_LABEL_AREA)
+                .y_label_area_size(Y_LABEL_AREA)
+                .build_cartesian_2d(x.clone(), y.log_scale())?;
+            let fx = style::tick_fmt(x.end - x.start);
+            chart
+                .configure_mesh()
+                .x_desc("time t (s)")
+                .y_desc(y_desc)
+                .x_labels(9)
+                .y_labels(12)
+                .x_label_formatter(&fx)
+                .y_label_formatter(&style::log_tick)
+                .label_style(style::text(style::TICK_PX))
+                .axis_desc_style(style::text(style::AXIS_DESC_PX))
+                .light_line_style(style::GRID_LIGHT)
+                .bold_line_style(style::GRID_BOLD)
+                .draw()?;
+            chart.draw_series(DashedLineSeries::new(
+                vec![(x.start, tol), (x.end, tol)],
+                10,
+                6,
+                style::LIMIT.stroke_width(2),
+            ))?;
+            for (id, t, e) in &self.series {
+                let clamped: Vec<f64> = e[q]
+                    .iter()
+                    .map(|&v| if v.is_finite() { v.max(floor) } else { v })
+                    .collect();
+                for seg in style::segments(t, &clamped, f64::INFINITY) {
+                    if seg.len() >= 2 {
+                        chart.draw_series(LineSeries::new(
+                            seg,
+                            style::servicer_color(*id).stroke_width(2),
+                        ))?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Fig. 7: separations
+
+/// (servicer id, t, value)
+type IdSeries = (usize, Vec<f64>, Vec<f64>);
+
+/// Servicer–servicer distances with r_CAS, and servicer–obstacle-centre distances with ρ_o.
+pub(crate) struct Separations {
+    title: String,
+    t_range: Range<f64>,
+    r_cas: f64,
+    pairs: Vec<(usize, usize, Vec<f64>, Vec<f64>)>,
+    /// per obstacle: (radius, per servicer (id, t, distance to centre))
+    obstacles: Vec<([f64; 3], f64, Vec<IdSeries>)>,
+}
+
+impl Separations {
+    pub(crate) fn new(run: &RunData, ctx: &PlotContext) -> Self {
+        let (a, b) = run.t_range();
+        let ss = &run.servicers;
+        let mut pairs = Vec::new();
+        for i in 0..ss.len() {
+            for j in i + 1..ss.len() {
+                // Match samples by time (both files are on the MPC grid).
+                let (si, sj) = (&ss[i], &ss[j]);
+                let mut t = Vec::new();
+                let mut d = Vec::new();
+                let mut kj = 0;
+                for (ki, &ti) in si.t.iter().enumerate() {
+                    while kj + 1 < sj.len() && (sj.t[kj + 1] - ti).abs() <= (sj.t[kj] - ti).abs() {
+                        kj += 1;
+                    }
+                    if kj < sj.len() && (sj.t[kj] - ti).abs() < 1e-6 * (1.0 + ti.abs()) {
+                        let (p, q) = (si.r[ki], sj.r[kj]);
+                        t.push(ti);
+                        d.push(norm(&[p[0] - q[0], p[1] - q[1], p[2] - q[2]]));
+                    }
+                }
+                pairs.push((si.id, sj.id, t, d));
+            }
+        }
+        let obstacles = ctx
+            .obstacles
+            .iter()
+            .map(|&(c, rho)| {
+                let per = ss
+                    .iter()
+                    .map(|s| {
+                        let d =
+                            s.r.iter()
+                                .map(|p| norm(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]))
+                                .collect();
+                        (s.id, s.t.clone(), d)
+                    })
+                    .collect();
+                (c, rho, per)
+            })
+            .collect();
+        Self {
+            title: run_title(ctx, "Separation distances"),
+            t_range: a..b,
+            r_cas: ctx.servicer_safety_distance_m,
+            pairs,
+            obstacles,
+        }
+    }
+
+    fn n_panels(&self) -> usize {
+        1 + self.obstacles.len()
+    }
+
+    fn grid(&self) -> (usize, usize) {
+        let n = self.n_panels();
+        if n == 1 {
+            (1, 1)
+        } else {
+            (n.div_ceil(2), 2)
+        }
+    }
+}
+
+impl Figure for Separations {
+    fn size(&self) -> (u32, u32) {
+        let (rows, cols) = self.grid();
+        (if cols == 1 { 1000 } else { 1500 }, 90 + 470 * rows as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let body = style::figure_header(root, &self.title, "")?;
+        let (rows, cols) = self.grid();
+        let panels = body.split_evenly((rows, cols));
+        let x = self.t_range.clone();
+
+        // (a) pairs
+        let mut legend: Vec<LegendEntry> = self
+            .pairs
+            .iter()
+            .enumerate()
+            .map(|(k, (i, j, _, _))| {
+                entry(format!("‖r_{i} − r_{j}‖"), style::pair_color(k), Mark::Line)
+            })
+            .collect();
+        legend.push(entry(
+            format!("r_CAS = {} m", fmt_num(self.r_cas)),
+            style::KEEP_OUT,
+            Mark::Dashed,
+        ));
+        let area = style::panel(&panels[0], "Servicer–servicer distance", &legend)?;
+        let y = style::padded_range(
+            self.pairs.iter().flat_map(|p| p.3.iter().copied()),
+            &[0.0, self.r_cas],
+        );
+        let y = 0.0f64.min(y.start)..y.end;
+        let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
+        hline(&mut chart, &x, self.r_cas, style::KEEP_OUT)?;
+        for (k, (_, _, t, d)) in self.pairs.iter().enumerate() {
+            for seg in style::segments(t, d, f64::INFINITY) {
+                line(&mut chart, seg, style::pair_color(k).stroke_width(2))?;
+            }
+        }
+        if self.pairs.is_empty() {
+            area.draw(&Text::new(
+                "one servicer: no pairs",
+                (
+                    area.dim_in_pixel().0 as i32 / 2,
+                    area.dim_in_pixel().1 as i32 / 2,
+                ),
+                style::text(style::PANEL_TITLE_PX)
+                    .color(&style::NOTE)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            ))?;
+        }
+
+        // (b)… obstacles
+        for (o, (c, rho, per)) in self.obstacles.iter().enumerate() {
+            let mut legend: Vec<LegendEntry> = per
+                .iter()
+                .map(|(id, _, _)| {
+                    entry(
+                        format!("servicer {id}"),
+                        style::servicer_color(*id),
+                        Mark::Line,
+                    )
+                })
+                .collect();
+            legend.push(entry(
+                format!("radius ρ = {} m", fmt_num(*rho)),
+                style::KEEP_OUT,
+                Mark::Dashed,
+            ));
+            let title = format!(
+                "Distance to obstacle {} centre ({}, {}, {}) m",
+                o + 1,
+                fmt_num(c[0]),
+                fmt_num(c[1]),
+                fmt_num(c[2])
+            );
+            let area = style::panel(&panels[o + 1], &title, &legend)?;
+            let y = style::padded_range(per.iter().flat_map(|p| p.2.iter().copied()), &[0.0, *rho]);
+            let y = 0.0f64.min(y.start)..y.end;
+            let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
+            hline(&mut chart, &x, *rho, style::KEEP_OUT)?;
+            for (id, t, d) in per {
+                for seg in style::segments(t, d, f64::INFINITY) {
+                    line(&mut chart, seg, style::servicer_color(*id).stroke_width(2))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
