@@ -20,7 +20,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::data::{mat_to_rows, rot_from_phi, RunData};
 use super::raster::GifWriter;
-use super::scene::{self, BoxLook, Camera, Cube, Prim, Scene, V3};
+use super::scene::{self, Bounds, BoxLook, Camera, Prim, Scene, V3};
 use super::style;
 use super::timeseries::fmt_num;
 use super::view3d::{AZIMUTH, ELEVATION, OBSTACLE_COLOR, TARGET_COLOR};
@@ -38,8 +38,8 @@ const SERVICER_HALF_M: f64 = 0.3;
 struct Anim<'a> {
     run: &'a RunData,
     title: String,
-    cube: Cube,
-    close: Cube,
+    cube: Bounds,
+    close: Bounds,
     obstacles: Vec<(V3, f64)>,
     target_half: V3,
     r_oi_note: bool,
@@ -196,7 +196,7 @@ impl Figure for FrameFig<'_> {
         let (sw, _) = side.dim_in_pixel();
         let (cu, info) = side.split_vertically(sw as i32);
         cu.draw(&Text::new(
-            format!("close-up ±{} m", fmt_num(a.close.half)),
+            format!("close-up ±{} m", fmt_num(a.close.half[0])),
             (sw as i32 / 2, 2),
             style::text(12).pos(Pos::new(HPos::Center, VPos::Top)),
         ))?;
@@ -349,11 +349,8 @@ pub(crate) fn render(
         } else {
             format!("rvdock — {}", ctx.scenario_name)
         },
-        cube: Cube::around(pts, 0.04),
-        close: Cube {
-            centre: [0.0; 3],
-            half: (close_half * 2.0).round() / 2.0,
-        },
+        cube: Bounds::around(pts, 0.04),
+        close: Bounds::cube([0.0; 3], (close_half * 2.0).round() / 2.0),
         obstacles: ctx.obstacles.clone(),
         target_half: ctx.target_half_extents_m,
         r_oi_note: !run.has_r_oi(),
@@ -370,7 +367,10 @@ pub(crate) fn render(
             })
     };
     let n = frames.len();
-    let samples = [draw(frames[0])?, draw(frames[n / 2])?, draw(frames[n - 1])?];
+    let samples = [0, n / 4, n / 2, 3 * n / 4, n - 1]
+        .iter()
+        .map(|&k| draw(frames[k]))
+        .collect::<Result<Vec<_>, _>>()?;
     let refs: Vec<&[u8]> = samples.iter().map(|s| s.as_slice()).collect();
     let mut gif = GifWriter::new(path, WIDTH, HEIGHT, &refs)?;
 

@@ -20,6 +20,7 @@
 //! the 3D view and the animation say so.
 
 mod animation;
+mod backend;
 mod data;
 mod raster;
 mod scene;
@@ -267,7 +268,8 @@ pub(crate) fn rasterize<F: Figure>(fig: &F) -> Result<(Vec<u8>, u32, u32), DrawE
     let (w, h) = fig.size();
     let mut buf = vec![255u8; w as usize * h as usize * 3];
     guarded(|| {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let root = backend::Clean::new(BitMapBackend::with_buffer(&mut buf, (w, h)), true)
+            .into_drawing_area();
         root.fill(&WHITE)?;
         fig.draw(&root)?;
         root.present()?;
@@ -288,7 +290,8 @@ fn emit<F: Figure>(dir: &Path, name: &str, fig: &F) -> Result<Vec<PathBuf>, Plot
     let svg_path = dir.join(format!("{name}.svg"));
     let mut svg = String::new();
     guarded(|| {
-        let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+        let root = backend::Clean::new(SVGBackend::with_string(&mut svg, fig.size()), false)
+            .into_drawing_area();
         root.fill(&WHITE)?;
         fig.draw(&root)?;
         root.present()?;

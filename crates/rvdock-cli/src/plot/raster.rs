@@ -1,7 +1,9 @@
 //! Encoding RGB buffers: PNG files, and an animated GIF with one global palette.
 //!
-//! The GIF palette is learned once (NeuQuant) from a few sample frames; every frame is then
-//! mapped through a lazily filled 6-bit-per-channel lookup table, and only the pixels that
+//! The GIF palette is white (exact, the background) plus 254 colours learned once (NeuQuant)
+//! from the non-white pixels of a few sample frames, so that thin lines, trails and text get
+//! the palette rather than the background. Every frame is then mapped to the nearest palette
+//! entry through a lazily filled 6-bit-per-channel lookup table, and only the pixels that
 //! changed since the previous frame are stored (the rest are transparent, disposal "keep"),
 //! inside the bounding box of the change. That keeps a few hundred 640×480 frames at a few MB.
 
@@ -39,6 +41,22 @@ pub(crate) fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), P
     writer.finish().map_err(|e| enc_err(path, e))
 }
 
+const WHITE: [u8; 3] = [255, 255, 255];
+
+/// The palette entry (0..=254) nearest to `p`.
+fn nearest(palette: &[u8], p: &[u8]) -> u8 {
+    let mut best = (u32::MAX, 0u8);
+    for (k, c) in palette.chunks_exact(3).take(255).enumerate() {
+        let d: u32 = (0..3)
+            .map(|i| (c[i] as i32 - p[i] as i32).unsigned_abs().pow(2))
+            .sum();
+        if d < best.0 {
+            best = (d, k as u8);
+        }
+    }
+    best.1
+}
+
 /// Palette index reserved for "unchanged since the previous frame".
 const TRANSPARENT: u8 = 255;
 const LUT_EMPTY: u8 = 255;
@@ -49,7 +67,8 @@ pub(crate) struct GifWriter {
     enc: gif::Encoder<BufWriter<File>>,
     w: usize,
     h: usize,
-    nq: NeuQuant,
+    /// 256 RGB entries: 0 is white, 255 the transparent slot.
+    palette: Vec<u8>,
     /// RGB quantized to 6 bits per channel → palette index (LUT_EMPTY until first used).
     lut: Vec<u8>,
     prev: Option<Vec<u8>>,
@@ -64,22 +83,25 @@ impl GifWriter {
         if w == 0 || h == 0 || w > u16::MAX as u32 || h > u16::MAX as u32 {
             return Err(enc_err(path, format!("bad GIF size {w}×{h}")));
         }
-        let mut rgba = Vec::with_capacity(samples.len() * wu * hu * 4);
+        let mut rgba = Vec::new();
         for s in samples {
             if s.len() != wu * hu * 3 {
                 return Err(enc_err(path, "sample frame of the wrong size"));
             }
             for p in s.chunks_exact(3) {
-                rgba.extend_from_slice(&[p[0], p[1], p[2], 255]);
+                if p != WHITE {
+                    rgba.extend_from_slice(&[p[0], p[1], p[2], 255]);
+                }
             }
         }
         if rgba.is_empty() {
-            rgba.extend_from_slice(&[255, 255, 255, 255]);
+            rgba.extend_from_slice(&[0, 0, 0, 255]);
         }
-        // 255 colours + the transparent slot.
-        let nq = NeuQuant::new(10, 255, &rgba);
-        let mut palette = nq.color_map_rgb();
-        palette.resize(256 * 3, 0);
+        // White, 254 learned colours, the transparent slot.
+        let nq = NeuQuant::new(10, 254, &rgba);
+        let mut palette = WHITE.to_vec();
+        palette.extend(nq.color_map_rgb());
+        palette.resize(256 * 3, 255);
         let file = File::create(path).map_err(|e| io_err(path, e))?;
         let mut enc = gif::Encoder::new(BufWriter::new(file), w as u16, h as u16, &palette)
             .map_err(|e| enc_err(path, e))?;
@@ -90,7 +112,7 @@ impl GifWriter {
             enc,
             w: wu,
             h: hu,
-            nq,
+            palette,
             lut: vec![LUT_EMPTY; 1 << 18],
             prev: None,
             idx: vec![0; wu * hu],
@@ -99,13 +121,15 @@ impl GifWriter {
 
     fn quantize(&mut self, rgb: &[u8]) {
         for (o, p) in self.idx.iter_mut().zip(rgb.chunks_exact(3)) {
+            if p == WHITE {
+                *o = 0;
+                continue;
+            }
             let key =
                 ((p[0] as usize >> 2) << 12) | ((p[1] as usize >> 2) << 6) | (p[2] as usize >> 2);
             let mut v = self.lut[key];
             if v == LUT_EMPTY {
-                // Look up the centre of the 6-bit cell.
-                let c = |x: u8| (x & 0xFC) | 0x02;
-                v = self.nq.index_of(&[c(p[0]), c(p[1]), c(p[2]), 255]) as u8;
+                v = nearest(&self.palette, p);
                 self.lut[key] = v;
             }
             *o = v;

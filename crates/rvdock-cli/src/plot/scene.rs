@@ -30,15 +30,24 @@ pub(crate) fn scale(a: &V3, s: f64) -> V3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
-/// An axis-aligned cube `centre ± half` holding the scene.
+/// An axis-aligned box `centre ± half` holding the scene (drawn with one scale on all axes).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Cube {
+pub(crate) struct Bounds {
     pub centre: V3,
-    pub half: f64,
+    pub half: V3,
 }
 
-impl Cube {
-    /// The smallest cube around the finite points, enlarged by `pad` (relative), never empty.
+impl Bounds {
+    /// A cube `centre ± half`.
+    pub(crate) fn cube(centre: V3, half: f64) -> Self {
+        Self {
+            centre,
+            half: [half; 3],
+        }
+    }
+
+    /// The smallest box around the finite points, enlarged by `pad` (relative); no side is
+    /// shorter than a quarter of the longest one (nor than 1 m), so a flat scene keeps depth.
     pub(crate) fn around(points: impl IntoIterator<Item = V3>, pad: f64) -> Self {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -51,24 +60,22 @@ impl Cube {
             }
         }
         if !lo[0].is_finite() {
-            return Self {
-                centre: [0.0; 3],
-                half: 1.0,
-            };
+            return Self::cube([0.0; 3], 1.0);
         }
         let centre = [0, 1, 2].map(|i| 0.5 * (lo[i] + hi[i]));
-        let half = (0..3).map(|i| 0.5 * (hi[i] - lo[i])).fold(0.0, f64::max);
+        let half = [0, 1, 2].map(|i| 0.5 * (hi[i] - lo[i]) * (1.0 + pad));
+        let longest = half.iter().fold(0.5f64, |a, b| a.max(*b));
         Self {
             centre,
-            half: (half * (1.0 + pad)).max(0.5),
+            half: half.map(|h| h.max(0.25 * longest).max(0.5)),
         }
     }
 
     fn lo(&self, i: usize) -> f64 {
-        self.centre[i] - self.half
+        self.centre[i] - self.half[i]
     }
     fn hi(&self, i: usize) -> f64 {
-        self.centre[i] + self.half
+        self.centre[i] + self.half[i]
     }
     fn corner(&self, s: [bool; 3]) -> V3 {
         [0, 1, 2].map(|i| if s[i] { self.hi(i) } else { self.lo(i) })
@@ -93,7 +100,7 @@ impl Camera {
     /// Looks at `cube` from azimuth `az` and elevation `el` (rad) and fits the cube's projection
     /// into `(x, y, w, h)` pixels less `margin` on every side.
     pub(crate) fn fit(
-        cube: &Cube,
+        cube: &Bounds,
         az: f64,
         el: f64,
         rect: (f64, f64, f64, f64),
@@ -197,11 +204,13 @@ fn fmt_tick(v: f64, ticks: &[f64]) -> String {
     } else {
         1.0
     };
-    let dec = if step >= 1.0 {
-        0
-    } else {
-        (-(step.log10().floor()) as usize).min(6)
-    };
+    // As many decimals as the step needs (2.5 → 1, 0.25 → 2, 5 → 0).
+    let dec = (0..7)
+        .find(|&d| {
+            let m = step * 10f64.powi(d);
+            (m - m.round()).abs() < 1e-6 * m.max(1.0)
+        })
+        .unwrap_or(6) as usize;
     format!("{v:.dec$}")
 }
 
@@ -209,7 +218,7 @@ fn fmt_tick(v: f64, ticks: &[f64]) -> String {
 pub(crate) fn draw_axes<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     cam: &Camera,
-    cube: &Cube,
+    cube: &Bounds,
     titles: [&str; 3],
     label_px: u32,
     n_ticks: usize,
@@ -265,6 +274,7 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
     }
 
     // Tick labels on one silhouette edge per axis.
+    let mut placed: Vec<(f64, f64, f64, f64)> = Vec::new();
     let (ccx, ccy) = cam.project_f(&cube.centre);
     let font = style::text(label_px);
     for a in 0..3 {
@@ -301,7 +311,16 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
             nx = -nx;
             ny = -ny;
         }
-        let off = label_px as f64 * 1.3;
+        let tick_len = 0.45 * label_px as f64;
+        let gap = 0.3 * label_px as f64;
+        let size = |t: &str| {
+            area.estimate_text_size(t, &font)
+                .map(|(w, h)| (w as f64, h as f64))
+                .unwrap_or((0.6 * label_px as f64 * t.len() as f64, label_px as f64))
+        };
+        // Half the extent of a w × h label along the outward normal.
+        let along_n = |(w, h): (f64, f64)| 0.5 * (nx.abs() * w + ny.abs() * h);
+        let mut reach: f64 = 0.0;
         for &t in &ticks[a] {
             let mut p = p0;
             p[a] = t;
@@ -309,24 +328,73 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
             area.draw(&PathElement::new(
                 vec![
                     (clamp_px(x), clamp_px(y)),
-                    (clamp_px(x + 0.35 * off * nx), clamp_px(y + 0.35 * off * ny)),
+                    (clamp_px(x + tick_len * nx), clamp_px(y + tick_len * ny)),
                 ],
                 RGBColor(110, 110, 110).stroke_width(1),
             ))?;
+            let label = fmt_tick(t, &ticks[a]);
+            let ext = size(&label);
+            let d = tick_len + gap + along_n(ext);
+            reach = reach.max(d + along_n(ext));
+            let (lx, ly) = clamp_in(area, (x + d * nx, y + d * ny), ext);
+            // Skip a label that would overlap one already drawn (e.g. at a shared corner).
+            let rect = (
+                lx as f64 - ext.0 / 2.0 - 2.0,
+                ly as f64 - ext.1 / 2.0 - 1.0,
+                lx as f64 + ext.0 / 2.0 + 2.0,
+                ly as f64 + ext.1 / 2.0 + 1.0,
+            );
+            if placed.iter().any(|q: &(f64, f64, f64, f64)| {
+                rect.0 < q.2 && q.0 < rect.2 && rect.1 < q.3 && q.1 < rect.3
+            }) {
+                continue;
+            }
+            placed.push(rect);
             area.draw(&Text::new(
-                fmt_tick(t, &ticks[a]),
-                (clamp_px(x + off * nx), clamp_px(y + off * ny)),
+                label,
+                (lx, ly),
                 font.pos(Pos::new(HPos::Center, VPos::Center)),
             ))?;
         }
-        let toff = off * 2.6;
+        // The title beyond the tick labels; along a near-vertical edge it is turned upright.
+        let vertical = ey.abs() > ex.abs();
+        let (w, h) = size(titles[a]);
+        let ext = if vertical { (h, w) } else { (w, h) };
+        let d = reach.max(tick_len) + gap + along_n(ext);
+        let (tx, ty) = clamp_in(area, (mx + d * nx, my + d * ny), ext);
+        let tfont = if vertical {
+            font.transform(FontTransform::Rotate270)
+        } else {
+            font.clone()
+        };
         area.draw(&Text::new(
             titles[a].to_string(),
-            (clamp_px(mx + toff * nx), clamp_px(my + toff * ny)),
-            font.pos(Pos::new(HPos::Center, VPos::Center)),
+            (tx, ty),
+            tfont.pos(Pos::new(HPos::Center, VPos::Center)),
         ))?;
     }
     Ok(())
+}
+
+/// `p` moved so that a centred label of size `ext` stays inside `area`.
+fn clamp_in<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: (f64, f64),
+    ext: (f64, f64),
+) -> (i32, i32) {
+    let (w, h) = area.dim_in_pixel();
+    let fit = |v: f64, half: f64, lim: f64| {
+        let (lo, hi) = (half + 2.0, lim - half - 2.0);
+        if lo > hi {
+            lim / 2.0
+        } else {
+            v.clamp(lo, hi)
+        }
+    };
+    (
+        clamp_px(fit(p.0, ext.0 / 2.0, w as f64)),
+        clamp_px(fit(p.1, ext.1 / 2.0, h as f64)),
+    )
 }
 
 /// Colour, opacity and edge line of a box.
@@ -466,9 +534,9 @@ impl Scene {
 
     /// Keeps only what lies inside `cube`: segments are clipped, other primitives are kept when
     /// all their points are inside.
-    pub(crate) fn clip_to(&mut self, cube: &Cube) {
+    pub(crate) fn clip_to(&mut self, cube: &Bounds) {
         let inside =
-            |p: &V3| (0..3).all(|i| (p[i] - cube.centre[i]).abs() <= cube.half * (1.0 + 1e-9));
+            |p: &V3| (0..3).all(|i| (p[i] - cube.centre[i]).abs() <= cube.half[i] * (1.0 + 1e-9));
         let prims = std::mem::take(&mut self.prims);
         for p in prims {
             match p {
@@ -488,7 +556,7 @@ impl Scene {
                     }
                 }
                 Prim::Disc(c, r, _) => {
-                    if inside(&c) && r < cube.half {
+                    if inside(&c) && cube.half.iter().all(|h| r < *h) {
                         self.prims.push(p);
                     }
                 }
@@ -565,7 +633,7 @@ impl Scene {
 }
 
 /// The part of segment `a b` inside `cube` (Liang–Barsky).
-pub(crate) fn clip_segment(a: &V3, b: &V3, cube: &Cube) -> Option<(V3, V3)> {
+pub(crate) fn clip_segment(a: &V3, b: &V3, cube: &Bounds) -> Option<(V3, V3)> {
     let d = sub(b, a);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for i in 0..3 {
@@ -595,14 +663,21 @@ mod tests {
 
     #[test]
     fn segments_are_clipped_to_the_cube() {
-        let cube = Cube {
-            centre: [0.0; 3],
-            half: 1.0,
-        };
+        let cube = Bounds::cube([0.0; 3], 1.0);
         let (a, b) = clip_segment(&[-3.0, 0.0, 0.0], &[0.5, 0.0, 0.0], &cube).unwrap();
         assert!((a[0] + 1.0).abs() < 1e-12 && (b[0] - 0.5).abs() < 1e-12);
         assert!(clip_segment(&[2.0, 2.0, 0.0], &[3.0, 2.0, 0.0], &cube).is_none());
         assert!(clip_segment(&[-2.0, 1.5, 0.0], &[2.0, 1.5, 0.0], &cube).is_none());
+    }
+
+    #[test]
+    fn tick_labels_show_the_step() {
+        let t = nice_ticks(-10.5, 0.5, 5);
+        assert_eq!(t, vec![-10.0, -7.5, -5.0, -2.5, 0.0]);
+        assert_eq!(fmt_tick(-7.5, &t), "-7.5");
+        assert_eq!(fmt_tick(-10.0, &t), "-10.0");
+        let t = nice_ticks(0.0, 10.0, 5);
+        assert_eq!(fmt_tick(4.0, &t), "4");
     }
 
     #[test]
@@ -619,9 +694,9 @@ mod tests {
     #[test]
     fn camera_is_a_proper_rotation() {
         // Right-handed screen frame: right × up = toward.
-        let cube = Cube {
+        let cube = Bounds {
             centre: [1.0, 2.0, 3.0],
-            half: 2.0,
+            half: [2.0, 1.0, 3.0],
         };
         let cam = Camera::fit(&cube, -1.0, 0.4, (0.0, 0.0, 400.0, 300.0), 10.0);
         let (r, u, t) = (cam.right, cam.up, cam.toward);

@@ -60,8 +60,14 @@ pub(crate) const COMPONENT: [RGBColor; 3] = [
 pub(crate) const COMPONENT_NAME: [&str; 3] = ["x", "y", "z"];
 
 pub(crate) const ACTUAL: RGBColor = RGBColor(31, 119, 180);
-pub(crate) const DESIRED: RGBColor = RGBColor(255, 127, 14);
-pub(crate) const LIMIT: RGBColor = RGBColor(80, 80, 80);
+/// Desired (reference) curves: black, short dashes ([`Mark::Dashed`]).
+pub(crate) const DESIRED: RGBColor = RGBColor(0, 0, 0);
+/// Limits and tolerances: grey, long dashes ([`Mark::LongDash`]).
+pub(crate) const LIMIT: RGBColor = RGBColor(120, 120, 120);
+/// Dash and gap of limit lines, px.
+pub(crate) const LONG_DASH: (u32, u32) = (16, 7);
+/// Dash and gap of desired curves, px.
+pub(crate) const SHORT_DASH: (u32, u32) = (7, 5);
 pub(crate) const KEEP_OUT: RGBColor = RGBColor(214, 39, 40);
 pub(crate) const GRID_LIGHT: RGBColor = RGBColor(232, 232, 232);
 pub(crate) const GRID_BOLD: RGBColor = RGBColor(200, 200, 200);
@@ -167,6 +173,7 @@ pub(crate) enum Mark {
     Line,
     Thin,
     Dashed,
+    LongDash,
     Cross,
 }
 
@@ -184,7 +191,7 @@ pub(crate) fn entry(label: impl Into<String>, color: RGBColor, mark: Mark) -> Le
     }
 }
 
-const SAMPLE_W: i32 = 34;
+const SAMPLE_W: i32 = 40;
 const GAP_W: i32 = 22;
 
 /// Height a legend strip of `entries` needs in `width` pixels.
@@ -252,11 +259,16 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
                         e.color.stroke_width(1),
                     ))?;
                 }
-                Mark::Dashed => {
+                Mark::Dashed | Mark::LongDash => {
+                    let (d, g) = if e.mark == Mark::Dashed {
+                        SHORT_DASH
+                    } else {
+                        LONG_DASH
+                    };
                     area.draw(&plotters::element::DashedPathElement::new(
                         vec![(x0, y), (x1, y)],
-                        8,
-                        5,
+                        d,
+                        g,
                         e.color.stroke_width(2),
                     ))?;
                 }
@@ -318,16 +330,17 @@ pub(crate) fn panel<DB: DrawingBackend>(
     entries: &[LegendEntry],
 ) -> Result<DrawingArea<DB, Shift>, super::DrawErr> {
     let (w, _) = area.dim_in_pixel();
+    // 12 px of air above the title separates the panel from the one above.
     let th = if title.is_empty() {
-        0
+        6
     } else {
-        PANEL_TITLE_PX as i32 + 10
+        PANEL_TITLE_PX as i32 + 20
     };
     let (head, rest) = area.split_vertically(th);
     if !title.is_empty() {
         head.draw(&Text::new(
             title.to_string(),
-            (w as i32 / 2, 4),
+            (w as i32 / 2, 12),
             text(PANEL_TITLE_PX).pos(Pos::new(HPos::Center, VPos::Top)),
         ))?;
     }
@@ -340,14 +353,20 @@ pub(crate) fn panel<DB: DrawingBackend>(
     Ok(chart)
 }
 
-/// Tick label formatter with a sensible number of decimals for the axis span.
-pub(crate) fn tick_fmt(span: f64) -> impl Fn(&f64) -> String {
+/// Tick labels with as many decimals as the tick step needs. plotters puts at most `n` ticks
+/// on a linear axis at a step of 1, 2 or 5 × 10^k; the same step is found here.
+pub(crate) fn tick_fmt(span: f64, n: usize) -> impl Fn(&f64) -> String {
     let decimals = if !span.is_finite() || span <= 0.0 {
         2
     } else {
-        // about 5–10 ticks: the tick step is ~span/8.
-        let step = span / 8.0;
-        (-(step.log10().floor()) as i32).clamp(0, 6) as usize
+        let raw = span / n.max(1) as f64;
+        let mag = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * mag)
+            .find(|s| *s >= raw * (1.0 - 1e-9))
+            .unwrap_or(10.0 * mag);
+        (-(step.log10() + 1e-9).floor()).clamp(0.0, 9.0) as usize
     };
     move |v: &f64| {
         let s = format!("{:.*}", decimals, v);
@@ -410,11 +429,15 @@ mod tests {
 
     #[test]
     fn tick_labels() {
-        let f = tick_fmt(40.0);
+        let f = tick_fmt(40.0, 9);
         assert_eq!(f(&10.0), "10");
-        let f = tick_fmt(0.2);
+        let f = tick_fmt(7.5, 7);
+        assert_eq!(f(&6.0), "6");
+        let f = tick_fmt(0.2, 7);
         assert_eq!(f(&0.05), "0.05");
         assert_eq!(f(&-0.0001), "0.00");
+        let f = tick_fmt(3.0, 7);
+        assert_eq!(f(&1.5), "1.5");
         assert_eq!(log_tick(&0.01), "0.01");
         assert_eq!(log_tick(&1e-5), "1e-5");
         assert_eq!(log_tick(&100.0), "100");

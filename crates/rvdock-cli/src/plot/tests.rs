@@ -162,7 +162,7 @@ fn write_synthetic_run(dir: &Path, cfg: Synth) {
             let r_d = rd(i, t);
             let v_d = d1(&|s| rd(i, s), t);
             // Body force ~ m a, saturated at 120 N; torque a decaying wobble.
-            let f_cmd = (r_oi(t) * ri).inverse() * (a * 150.0 * 3.0);
+            let f_cmd = (r_oi(t) * ri).inverse() * (a * 150.0);
             let f = f_cmd.map(|c| c.clamp(-120.0, 120.0));
             let tau_cmd = Vector3::new(55.0, -30.0, 12.0) * (-t / 2.0).exp() * (1.3 * t).cos();
             let tq = tau_cmd.map(|c| c.clamp(-40.0, 40.0));
@@ -243,7 +243,7 @@ fn check_svg(path: &Path) {
     let s = std::fs::read_to_string(path).unwrap();
     assert!(s.trim_start().starts_with("<svg"), "{}", path.display());
     assert!(s.trim_end().ends_with("</svg>"), "{}", path.display());
-    assert!(s.len() > 20_000, "{}: {} bytes", path.display(), s.len());
+    assert!(s.len() > 8_000, "{}: {} bytes", path.display(), s.len());
     assert!(
         s.matches("<text").count() > 10,
         "{}: too little text",

@@ -33,8 +33,8 @@ pub(crate) fn linear_chart<'a, DB: DrawingBackend>(
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(x.clone(), y.clone())?;
-    let fx = style::tick_fmt(x.end - x.start);
-    let fy = style::tick_fmt(y.end - y.start);
+    let fx = style::tick_fmt(x.end - x.start, 9);
+    let fy = style::tick_fmt(y.end - y.start, 7);
     chart
         .configure_mesh()
         .x_desc(x_desc)
@@ -45,6 +45,7 @@ pub(crate) fn linear_chart<'a, DB: DrawingBackend>(
         .y_label_formatter(&fy)
         .label_style(style::text(style::TICK_PX))
         .axis_desc_style(style::text(style::AXIS_DESC_PX))
+        .max_light_lines(4)
         .light_line_style(style::GRID_LIGHT)
         .bold_line_style(style::GRID_BOLD)
         .draw()?;
@@ -60,8 +61,8 @@ fn hline<DB: DrawingBackend>(
 ) -> DrawResult {
     chart.draw_series(DashedLineSeries::new(
         vec![(x.start, y), (x.end, y)],
-        10,
-        6,
+        style::LONG_DASH.0,
+        style::LONG_DASH.1,
         color.stroke_width(2),
     ))?;
     Ok(())
@@ -86,7 +87,12 @@ fn dashed<DB: DrawingBackend>(
     style: ShapeStyle,
 ) -> DrawResult {
     if pts.len() >= 2 {
-        chart.draw_series(DashedLineSeries::new(pts, 9, 6, style))?;
+        chart.draw_series(DashedLineSeries::new(
+            pts,
+            style::SHORT_DASH.0,
+            style::SHORT_DASH.1,
+            style,
+        ))?;
     }
     Ok(())
 }
@@ -231,14 +237,14 @@ impl Figure for Tracking {
             legend.push(entry(
                 format!("±v_max = {} m/s", fmt_num(v)),
                 style::LIMIT,
-                Mark::Dashed,
+                Mark::LongDash,
             ));
         }
         if let Some(w) = self.limit[3] {
             legend.push(entry(
                 format!("±ω_max = {} rad/s", fmt_num(w)),
                 style::LIMIT,
-                Mark::Dashed,
+                Mark::LongDash,
             ));
         }
         let lh = style::legend_height(&body, &legend) as i32;
@@ -375,12 +381,12 @@ impl Inputs {
             })
             .collect();
         if cmd.is_some() {
-            legend.push(entry("commanded", style::LIMIT, Mark::Thin));
+            legend.push(entry("commanded (thin)", style::LIMIT, Mark::Thin));
         }
         legend.push(entry(
             format!("±{sym}_max = {} {unit}", fmt_num(limit)),
             style::LIMIT,
-            Mark::Dashed,
+            Mark::LongDash,
         ));
         let area = style::panel(area, title, &legend)?;
         let all = applied
@@ -559,7 +565,7 @@ impl Figure for Errors {
                 )
             })
             .collect();
-        legend.push(entry("success tolerance", style::LIMIT, Mark::Dashed));
+        legend.push(entry("success tolerance", style::LIMIT, Mark::LongDash));
         let lh = style::legend_height(&body, &legend) as i32;
         let (leg, rest) = body.split_vertically(lh);
         style::draw_legend(&leg, &legend)?;
@@ -586,7 +592,7 @@ impl Figure for Errors {
                 .x_label_area_size(X_LABEL_AREA)
                 .y_label_area_size(Y_LABEL_AREA)
                 .build_cartesian_2d(x.clone(), y.log_scale())?;
-            let fx = style::tick_fmt(x.end - x.start);
+            let fx = style::tick_fmt(x.end - x.start, 9);
             chart
                 .configure_mesh()
                 .x_desc("time t (s)")
@@ -597,13 +603,14 @@ impl Figure for Errors {
                 .y_label_formatter(&style::log_tick)
                 .label_style(style::text(style::TICK_PX))
                 .axis_desc_style(style::text(style::AXIS_DESC_PX))
+                .max_light_lines(4)
                 .light_line_style(style::GRID_LIGHT)
                 .bold_line_style(style::GRID_BOLD)
                 .draw()?;
             chart.draw_series(DashedLineSeries::new(
                 vec![(x.start, tol), (x.end, tol)],
-                10,
-                6,
+                style::LONG_DASH.0,
+                style::LONG_DASH.1,
                 style::LIMIT.stroke_width(2),
             ))?;
             for (id, t, e) in &self.series {
@@ -730,7 +737,7 @@ impl Figure for Separations {
         legend.push(entry(
             format!("r_CAS = {} m", fmt_num(self.r_cas)),
             style::KEEP_OUT,
-            Mark::Dashed,
+            Mark::LongDash,
         ));
         let area = style::panel(&panels[0], "Servicer–servicer distance", &legend)?;
         let y = style::padded_range(
@@ -773,7 +780,7 @@ impl Figure for Separations {
             legend.push(entry(
                 format!("radius ρ = {} m", fmt_num(*rho)),
                 style::KEEP_OUT,
-                Mark::Dashed,
+                Mark::LongDash,
             ));
             let title = format!(
                 "Distance to obstacle {} centre ({}, {}, {}) m",

@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::data::{mat_to_rows, RunData};
-use super::scene::{self, BoxLook, Camera, Cube, Prim, Scene, V3};
+use super::scene::{self, Bounds, BoxLook, Camera, Prim, Scene, V3};
 use super::style::{self, entry, Mark};
 use super::timeseries::{fmt_num, linear_chart, run_title, X_LABEL_AREA, Y_LABEL_AREA};
 use super::{DrawResult, Figure, PlotContext};
@@ -105,14 +105,15 @@ impl View3d {
     }
 
     fn draw_3d<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
+        let area = &style::panel(area, "3D view (azimuth −60°, elevation 25°)", &[])?;
         let (w, h) = area.dim_in_pixel();
-        let cube = Cube::around(self.all_points(), 0.04);
+        let cube = Bounds::around(self.all_points(), 0.04);
         let cam = Camera::fit(
             &cube,
             AZIMUTH,
             ELEVATION,
             (0.0, 0.0, w as f64, h as f64),
-            78.0,
+            62.0,
         );
         scene::draw_axes(area, &cam, &cube, AXIS_TITLES, style::TICK_PX, 6)?;
         let mut sc = Scene::default();
