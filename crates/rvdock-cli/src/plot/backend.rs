@@ -10,6 +10,7 @@
 //! translucent paths stay even). Everything else is forwarded unchanged.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
@@ -37,10 +38,33 @@ fn dedup(path: impl IntoIterator<Item = BackendCoord>) -> Vec<BackendCoord> {
     v
 }
 
+/// A fast hasher for pixel coordinates (FxHash's multiply-rotate); SipHash dominated stroking.
+#[derive(Default)]
+struct PixelHasher(u64);
+
+impl Hasher for PixelHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_i32(&mut self, v: i32) {
+        self.write_u64(v as u32 as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type PixelMap = HashMap<(i32, i32), f64, BuildHasherDefault<PixelHasher>>;
+
 /// Per-pixel coverage of a polyline of width `w` (anti-aliased, round joins and caps).
-fn coverage(pts: &[BackendCoord], w: u32) -> HashMap<(i32, i32), f64> {
+fn coverage(pts: &[BackendCoord], w: u32) -> PixelMap {
     let r = (w.max(1) as f64) / 2.0;
-    let mut cov: HashMap<(i32, i32), f64> = HashMap::new();
+    let mut cov = PixelMap::default();
     let mut put = |x: i32, y: i32, c: f64| {
         if c > 0.0 {
             let e = cov.entry((x, y)).or_insert(0.0);

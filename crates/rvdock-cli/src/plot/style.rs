@@ -354,18 +354,27 @@ pub(crate) fn panel<DB: DrawingBackend>(
 }
 
 /// Tick labels with as many decimals as the tick step needs. plotters puts at most `n` ticks
-/// on a linear axis at a step of 1, 2 or 5 × 10^k; the same step is found here.
-pub(crate) fn tick_fmt(span: f64, n: usize) -> impl Fn(&f64) -> String {
+/// on a linear axis at the finest step of 1, 2 or 5 × 10^k that gives no more than `n`
+/// multiples inside the range; the same step is found here.
+pub(crate) fn tick_fmt(range: &Range<f64>, n: usize) -> impl Fn(&f64) -> String {
+    let (lo, hi) = (range.start, range.end);
+    let span = hi - lo;
     let decimals = if !span.is_finite() || span <= 0.0 {
         2
     } else {
-        let raw = span / n.max(1) as f64;
-        let mag = 10f64.powf(raw.log10().floor());
-        let step = [1.0, 2.0, 5.0, 10.0]
-            .iter()
-            .map(|m| m * mag)
-            .find(|s| *s >= raw * (1.0 - 1e-9))
-            .unwrap_or(10.0 * mag);
+        let mut mag = 10f64.powf(span.log10().floor() - 3.0);
+        let mut step = span;
+        'search: for _ in 0..8 {
+            for m in [1.0, 2.0, 5.0] {
+                let s = m * mag;
+                let count = (hi / s).floor() - (lo / s).ceil() + 1.0;
+                if count <= n as f64 {
+                    step = s;
+                    break 'search;
+                }
+            }
+            mag *= 10.0;
+        }
         (-(step.log10() + 1e-9).floor()).clamp(0.0, 9.0) as usize
     };
     move |v: &f64| {
@@ -429,15 +438,16 @@ mod tests {
 
     #[test]
     fn tick_labels() {
-        let f = tick_fmt(40.0, 9);
+        let f = tick_fmt(&(0.0..40.0), 9);
         assert_eq!(f(&10.0), "10");
-        let f = tick_fmt(7.5, 7);
+        let f = tick_fmt(&(-0.5..7.0), 7);
         assert_eq!(f(&6.0), "6");
-        let f = tick_fmt(0.2, 7);
+        let f = tick_fmt(&(-0.1..0.1), 7);
         assert_eq!(f(&0.05), "0.05");
         assert_eq!(f(&-0.0001), "0.00");
-        let f = tick_fmt(3.0, 7);
-        assert_eq!(f(&1.5), "1.5");
+        // 7 multiples of 0.5 fit in [-2.8, 0.85]: plotters labels every 0.5.
+        let f = tick_fmt(&(-2.8..0.85), 7);
+        assert_eq!(f(&-1.5), "-1.5");
         assert_eq!(log_tick(&0.01), "0.01");
         assert_eq!(log_tick(&1e-5), "1e-5");
         assert_eq!(log_tick(&100.0), "100");

@@ -33,8 +33,8 @@ pub(crate) fn linear_chart<'a, DB: DrawingBackend>(
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(x.clone(), y.clone())?;
-    let fx = style::tick_fmt(x.end - x.start, 9);
-    let fy = style::tick_fmt(y.end - y.start, 7);
+    let fx = style::tick_fmt(&x, 9);
+    let fy = style::tick_fmt(&y, 7);
     chart
         .configure_mesh()
         .x_desc(x_desc)
@@ -575,13 +575,18 @@ impl Figure for Errors {
             let tol = self.tol[q];
             let title = format!("{title} (tolerance {} {unit})", fmt_num(tol));
             let area = style::panel(area, &title, &[])?;
-            // Values at or below zero are drawn at the bottom of the axis.
             let y = style::log_range(
                 self.series
                     .iter()
                     .flat_map(|(_, _, e)| e[q].iter().copied()),
                 &[tol],
-                1e-9,
+                // Four decades below the tolerance is detail enough; smaller values sit on
+                // the bottom of the axis.
+                if tol > 0.0 && tol.is_finite() {
+                    tol * 1e-4
+                } else {
+                    1e-9
+                },
             );
             let floor = y.start;
             let mut chart = ChartBuilder::on(&area)
@@ -592,7 +597,7 @@ impl Figure for Errors {
                 .x_label_area_size(X_LABEL_AREA)
                 .y_label_area_size(Y_LABEL_AREA)
                 .build_cartesian_2d(x.clone(), y.log_scale())?;
-            let fx = style::tick_fmt(x.end - x.start, 9);
+            let fx = style::tick_fmt(&x, 9);
             chart
                 .configure_mesh()
                 .x_desc("time t (s)")
