@@ -61,8 +61,46 @@ impl Hasher for PixelHasher {
 
 type PixelMap = HashMap<(i32, i32), f64, BuildHasherDefault<PixelHasher>>;
 
-/// Per-pixel coverage of a polyline of width `w` (anti-aliased, round joins and caps).
-fn coverage(pts: &[BackendCoord], w: u32) -> PixelMap {
+/// Anti-aliased, round joins and caps.
+/// The part of segment `a b` inside `[x0, x1] × [y0, y1]` (Liang–Barsky).
+fn clip2(
+    a: (f64, f64),
+    b: (f64, f64),
+    r: (f64, f64, f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - r.0),
+        (dx, r.2 - a.0),
+        (-dy, a.1 - r.1),
+        (dy, r.3 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
+/// Per-pixel coverage of a polyline of width `w`, within an image of `size` (segments are
+/// clipped to the image first, so far-away coordinates cost nothing).
+fn coverage(pts: &[BackendCoord], w: u32, size: (u32, u32)) -> PixelMap {
     let r = (w.max(1) as f64) / 2.0;
     let mut cov = PixelMap::default();
     let mut put = |x: i32, y: i32, c: f64| {
@@ -78,8 +116,14 @@ fn coverage(pts: &[BackendCoord], w: u32) -> PixelMap {
     } else {
         pts.windows(2).map(|s| (s[0], s[1])).collect()
     };
+    let m = r + 2.0;
+    let rect = (-m, -m, size.0 as f64 + m, size.1 as f64 + m);
     for (a, b) in segs {
-        let (ax, ay, bx, by) = (a.0 as f64, a.1 as f64, b.0 as f64, b.1 as f64);
+        let Some(((ax, ay), (bx, by))) =
+            clip2((a.0 as f64, a.1 as f64), (b.0 as f64, b.1 as f64), rect)
+        else {
+            continue;
+        };
         let (dx, dy) = (bx - ax, by - ay);
         let l2 = dx * dx + dy * dy;
         let dist = |px: f64, py: f64| {
@@ -137,7 +181,7 @@ impl<DB: DrawingBackend> Clean<DB> {
             return Ok(());
         }
         let (iw, ih) = self.inner.get_size();
-        for ((x, y), c) in coverage(pts, w) {
+        for ((x, y), c) in coverage(pts, w, (iw, ih)) {
             if x >= 0 && y >= 0 && (x as u32) < iw && (y as u32) < ih {
                 self.inner.draw_pixel(
                     (x, y),
@@ -274,9 +318,19 @@ mod tests {
     }
 
     #[test]
+    fn far_away_segments_are_clipped() {
+        let c = coverage(&[(10, 10), (10, i32::MAX)], 2, (50, 40));
+        assert!(c
+            .keys()
+            .all(|&(x, y)| (6..=14).contains(&x) && (6..=44).contains(&y)));
+        assert!(c.contains_key(&(10, 39)));
+        assert!(coverage(&[(-500, -500), (-400, -900)], 3, (50, 40)).is_empty());
+    }
+
+    #[test]
     fn coverage_is_even_along_a_line() {
         // A 2-px horizontal line: rows 9..=11 around y = 10, full in the middle of the run.
-        let c = coverage(&[(0, 10), (20, 10)], 2);
+        let c = coverage(&[(0, 10), (20, 10)], 2, (100, 100));
         for x in 2..18 {
             assert_eq!(c.get(&(x, 10)), Some(&1.0));
             let side =
@@ -288,7 +342,7 @@ mod tests {
         let pts: Vec<BackendCoord> = (0..40)
             .map(|k| (k, (k as f64 * 0.37).round() as i32))
             .collect();
-        let c = coverage(&dedup(pts), 1);
+        let c = coverage(&dedup(pts), 1, (100, 100));
         for x in 0..40 {
             let col: f64 = c
                 .iter()

@@ -159,6 +159,7 @@ pub fn render_run(
     opts: &PlotOptions,
 ) -> Result<PlotReport, PlotError> {
     register_fonts()?;
+    let ctx = &sanitized(ctx);
     let run = data::read_run(dir)?;
     let fig_dir = dir.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| PlotError::Io {
@@ -203,6 +204,19 @@ pub fn render_run(
         figures_s,
         animation_s,
     })
+}
+
+/// The context with what cannot be drawn removed: obstacles with a non-finite centre or
+/// radius are dropped, and a non-finite or negative target half extent becomes 0.5 m.
+/// (Non-finite limits and tolerances are simply not drawn.)
+fn sanitized(ctx: &PlotContext) -> PlotContext {
+    let mut c = ctx.clone();
+    c.obstacles
+        .retain(|(p, r)| p.iter().all(|v| v.is_finite()) && r.is_finite() && *r >= 0.0);
+    c.target_half_extents_m =
+        c.target_half_extents_m
+            .map(|h| if h.is_finite() && h >= 0.0 { h } else { 0.5 });
+    c
 }
 
 static FONT_DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");

@@ -226,7 +226,16 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
     let tw = cam.toward();
     let panel_fill = RGBColor(246, 246, 248);
     let grid = style::GRID_BOLD.stroke_width(1);
-    let ticks: [Vec<f64>; 3] = [0, 1, 2].map(|i| nice_ticks(cube.lo(i), cube.hi(i), n_ticks));
+    // Fewer ticks on an axis that is short on the screen (about 4 label heights per tick).
+    let ticks: [Vec<f64>; 3] = [0, 1, 2].map(|i| {
+        let (mut p0, mut p1) = (cube.centre, cube.centre);
+        p0[i] = cube.lo(i);
+        p1[i] = cube.hi(i);
+        let (a, b) = (cam.project_f(&p0), cam.project_f(&p1));
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        let n = ((len / (4.0 * label_px as f64)) as usize).clamp(2, n_ticks.max(2));
+        nice_ticks(cube.lo(i), cube.hi(i), n)
+    });
     // Face (axis a, side s): outward normal ±e_a; a back face has normal·toward < 0.
     let is_back = |a: usize, s: bool| (if s { tw[a] } else { -tw[a] }) < 0.0;
     for a in 0..3 {
@@ -623,7 +632,10 @@ impl Scene {
                     ))?;
                 }
                 Prim::Disc(c, r, st) => {
-                    let rp = (r * cam.px_per_m).round().clamp(0.0, 1e5) as i32;
+                    if !(c.iter().all(|v| v.is_finite()) && r.is_finite()) {
+                        continue;
+                    }
+                    let rp = (r * cam.px_per_m).round().clamp(0.0, 1e4) as i32;
                     area.draw(&Circle::new(cam.project(c), rp, *st))?;
                 }
             }

@@ -355,7 +355,7 @@ fn renders_without_optional_columns_and_with_one_servicer() {
 }
 
 #[test]
-fn no_animation_when_disabled_and_nan_values_do_not_break_drawing() {
+fn nan_values_do_not_break_drawing_and_the_animation_can_be_disabled() {
     let dir = temp_dir("nan");
     write_synthetic_run(
         &dir,
@@ -383,6 +383,19 @@ fn no_animation_when_disabled_and_nan_values_do_not_break_drawing() {
     }
     std::fs::write(&p, out).unwrap();
     let opts = PlotOptions {
+        animation: true,
+        animation_fps: 15,
+        max_animation_frames: 8,
+    };
+    let rep = render_run(&dir, &paper_context(), &opts).unwrap();
+    assert!(rep.animation_s > 0.0);
+    check_gif(&dir.join("animation.gif"));
+    for n in expected_figures(2) {
+        check_png(&dir.join("figures").join(format!("{n}.png")));
+    }
+    // Without the animation nothing else changes.
+    std::fs::remove_file(dir.join("animation.gif")).unwrap();
+    let opts = PlotOptions {
         animation: false,
         ..Default::default()
     };
@@ -390,6 +403,43 @@ fn no_animation_when_disabled_and_nan_values_do_not_break_drawing() {
     assert_eq!(rep.animation_s, 0.0);
     assert!(!dir.join("animation.gif").exists());
     assert_eq!(rep.files.len(), 2 * expected_figures(2).len());
+    cleanup(&dir);
+}
+
+#[test]
+fn a_single_sample_and_a_degenerate_context_still_render() {
+    let dir = temp_dir("degenerate");
+    write_synthetic_run(
+        &dir,
+        Synth {
+            n_servicers: 3,
+            duration_s: 0.0,
+            ..Default::default()
+        },
+    );
+    let ctx = PlotContext {
+        scenario_name: "degenerate ünïcödé".into(),
+        max_velocity_mps: 0.0,
+        max_angular_velocity_radps: f64::NAN,
+        max_force_n: f64::INFINITY,
+        max_torque_nm: -1.0,
+        servicer_safety_distance_m: 0.0,
+        obstacles: vec![([f64::NAN, 0.0, 0.0], 1.0), ([1.0, 2.0, 3.0], 0.0)],
+        docking_ports_m: vec![],
+        position_tol_m: 0.0,
+        velocity_tol_mps: -1.0,
+        attitude_tol_rad: f64::NAN,
+        angular_velocity_tol_radps: 1e300,
+        target_half_extents_m: [0.0, 0.5, f64::NAN],
+    };
+    let opts = PlotOptions {
+        animation: true,
+        animation_fps: 0,
+        max_animation_frames: 0,
+    };
+    let rep = render_run(&dir, &ctx, &opts).unwrap();
+    assert_eq!(rep.files.len(), 2 * expected_figures(3).len() + 1);
+    assert_eq!(check_gif(&dir.join("animation.gif")), 1);
     cleanup(&dir);
 }
 

@@ -59,6 +59,9 @@ fn hline<DB: DrawingBackend>(
     y: f64,
     color: RGBColor,
 ) -> DrawResult {
+    if !y.is_finite() {
+        return Ok(());
+    }
     chart.draw_series(DashedLineSeries::new(
         vec![(x.start, y), (x.end, y)],
         style::LONG_DASH.0,
@@ -612,12 +615,14 @@ impl Figure for Errors {
                 .light_line_style(style::GRID_LIGHT)
                 .bold_line_style(style::GRID_BOLD)
                 .draw()?;
-            chart.draw_series(DashedLineSeries::new(
-                vec![(x.start, tol), (x.end, tol)],
-                style::LONG_DASH.0,
-                style::LONG_DASH.1,
-                style::LIMIT.stroke_width(2),
-            ))?;
+            if tol.is_finite() && tol > 0.0 {
+                chart.draw_series(DashedLineSeries::new(
+                    vec![(x.start, tol), (x.end, tol)],
+                    style::LONG_DASH.0,
+                    style::LONG_DASH.1,
+                    style::LIMIT.stroke_width(2),
+                ))?;
+            }
             for (id, t, e) in &self.series {
                 let clamped: Vec<f64> = e[q]
                     .iter()
