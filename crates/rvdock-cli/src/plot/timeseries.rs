@@ -192,11 +192,11 @@ impl Tracking {
         let phi_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.phi[k]).collect();
         let w_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.w[k]).collect();
         let mut subtitle = format!(
-            "solid: servicer {}   dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d)",
+            "solid: servicer {}; dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d)",
             s.id
         );
         for n in notes {
-            subtitle.push_str("   [");
+            subtitle.push_str("; [");
             subtitle.push_str(n);
             subtitle.push(']');
         }
