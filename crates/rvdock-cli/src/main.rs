@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod plot;
+
 use clap::{Parser, Subcommand};
 use rvdock::scenario::{Scenario, PAPER_TOML};
 
@@ -43,6 +45,14 @@ enum Cmd {
     },
     /// Print the default (paper) scenario as TOML.
     Scenario,
+    /// Redraw the figures and the animation of a finished run from its CSV files.
+    Plot {
+        /// The run's output directory (holding trajectory.csv, target.csv, scenario.toml).
+        dir: PathBuf,
+        /// Skip the animation.
+        #[arg(long)]
+        no_animation: bool,
+    },
 }
 
 fn load(path: Option<&Path>) -> Result<Scenario, String> {
@@ -62,6 +72,7 @@ fn main() -> ExitCode {
             no_animation,
         } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
+        Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
         Cmd::Scenario => {
             print!("{PAPER_TOML}");
             Ok(())
@@ -76,13 +87,76 @@ fn main() -> ExitCode {
     }
 }
 
+/// What the figures need from a scenario.
+fn plot_context(sc: &Scenario) -> plot::PlotContext {
+    let s0 = &sc.servicers[0];
+    let c = &sc.controller;
+    plot::PlotContext {
+        scenario_name: sc.name.clone(),
+        max_velocity_mps: c.max_velocity_mps,
+        max_angular_velocity_radps: c.max_angular_velocity_radps,
+        max_force_n: s0.max_force_n,
+        max_torque_nm: s0.max_torque_nm,
+        servicer_safety_distance_m: c.servicer_safety_distance_m,
+        obstacles: sc
+            .obstacles
+            .iter()
+            .map(|o| (o.center_m.into(), o.radius_m))
+            .collect(),
+        docking_ports_m: sc
+            .servicers
+            .iter()
+            .map(|s| s.docking_port_m.into())
+            .collect(),
+        position_tol_m: sc.success.position_tol_m,
+        velocity_tol_mps: sc.success.velocity_tol_mps,
+        attitude_tol_rad: sc.success.attitude_tol_rad,
+        angular_velocity_tol_radps: sc.success.angular_velocity_tol_radps,
+        // The paper gives no target dimensions: a box inside the minimum holding radius.
+        target_half_extents_m: [0.5 * c.holding_radius_min_m; 3],
+    }
+}
+
+fn report(r: &plot::PlotReport) {
+    println!(
+        "figures: {} files in {:.2} s (figures {:.2} s, animation {:.2} s)",
+        r.files.len(),
+        r.figures_s + r.animation_s,
+        r.figures_s,
+        r.animation_s
+    );
+}
+
+/// Draw the figures of the run in `dir`. A failure to draw is reported, never fatal: the data
+/// are already written.
+fn draw(dir: &Path, sc: &Scenario, animation: bool) {
+    let opts = plot::PlotOptions {
+        animation,
+        ..Default::default()
+    };
+    match plot::render_run(dir, &plot_context(sc), &opts) {
+        Ok(r) => report(&r),
+        Err(e) => eprintln!("warning: figures not drawn ({e}); the run's data are written"),
+    }
+}
+
+fn cmd_plot(dir: &Path, animation: bool) -> Result<(), String> {
+    let sc = Scenario::from_file(&dir.join("scenario.toml")).map_err(|e| e.to_string())?;
+    let opts = plot::PlotOptions {
+        animation,
+        ..Default::default()
+    };
+    let r = plot::render_run(dir, &plot_context(&sc), &opts).map_err(|e| e.to_string())?;
+    report(&r);
+    Ok(())
+}
+
 fn cmd_run(
     scenario: Option<&Path>,
     out: Option<PathBuf>,
     figures: bool,
     animation: bool,
 ) -> Result<(), String> {
-    let _ = (figures, animation);
     let sc = load(scenario)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
@@ -118,6 +192,9 @@ fn cmd_run(
         s.mpc.solves, s.mpc.failures, s.mpc.solve_us_median, s.mpc.solve_us_p99, s.mpc.max_slack
     );
     println!("wrote {}", dir.display());
+    if figures {
+        draw(&dir, &sc, animation);
+    }
     Ok(())
 }
 
