@@ -40,12 +40,21 @@ struct Mix {
     equalities: bool,
     /// Allow soft rows with `lb > ub`.
     crossed_soft: bool,
+    /// Soft rows are centred up to this far from `a·x₀` (0: they hold at `x₀` like hard ones).
+    soft_shift: f64,
+    /// The unconstrained minimizer lies up to this far from the origin (or from `x₀`, with
+    /// `pull_from_x0`), per coordinate.
+    pull: f64,
+    pull_from_x0: bool,
 }
 
 const FULL: Mix = Mix {
     soft: 0.33,
     equalities: true,
     crossed_soft: true,
+    soft_shift: 1.5,
+    pull: 4.0,
+    pull_from_x0: false,
 };
 
 /// A random strictly convex QP whose hard rows hold at a random point `x₀`; soft rows are
@@ -58,7 +67,10 @@ fn random_qp(seed: u64, n: usize, m: usize, mix: Mix) -> QpProblem {
     qp.h = b.transpose() * &b / n as f64 + DMatrix::identity(n, n) * g.range(0.05, 1.0);
     qp.h_version = seed;
     let x0 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
-    let xt = DVector::from_fn(n, |_, _| g.range(-4.0, 4.0));
+    let mut xt = DVector::from_fn(n, |_, _| g.range(-mix.pull, mix.pull));
+    if mix.pull_from_x0 {
+        xt += &x0;
+    }
     qp.f = -(&qp.h * &xt);
     qp.a = DMatrix::from_fn(m, n, |_, _| g.range(-1.0, 1.0));
     let r0 = &qp.a * &x0;
@@ -68,7 +80,7 @@ fn random_qp(seed: u64, n: usize, m: usize, mix: Mix) -> QpProblem {
         qp.soft[i] = soft;
         // Soft rows sit anywhere near r0; hard ones contain it.
         let c = if soft {
-            r0[i] + g.range(-1.5, 1.5)
+            r0[i] + g.range(-mix.soft_shift, mix.soft_shift)
         } else {
             r0[i]
         };
@@ -579,7 +591,8 @@ fn max_iter_is_reported() {
     .is_err());
 }
 
-/// A problem of the MPC's size: n = 66, m = 250, a third of the rows soft.
+/// A problem of the MPC's size: n = 66, m = 250, a third of the rows soft, most of those
+/// violated (a stress case: ~90 active rows).
 fn mpc_sized(seed: u64) -> QpProblem {
     random_qp(
         seed,
@@ -589,6 +602,27 @@ fn mpc_sized(seed: u64) -> QpProblem {
             soft: 0.33,
             equalities: false,
             crossed_soft: false,
+            soft_shift: 1.5,
+            pull: 4.0,
+            pull_from_x0: false,
+        },
+    )
+}
+
+/// The same size with soft rows that hold at `x₀` and a milder pull: ~20 active rows, as in
+/// an MPC away from saturation.
+fn mpc_sized_moderate(seed: u64) -> QpProblem {
+    random_qp(
+        seed,
+        66,
+        250,
+        Mix {
+            soft: 0.33,
+            equalities: false,
+            crossed_soft: false,
+            soft_shift: 0.2,
+            pull: 0.06,
+            pull_from_x0: true,
         },
     )
 }
@@ -777,15 +811,20 @@ fn timing_mpc_sequence() {
     report_timing("closed-loop MPC n=66 m=220", &mpc_sequence(400));
 }
 
-/// Timing on the random `n = 66, m = 250` stress sequence (a large active set).
+/// Timing on random `n = 66, m = 250` sequences where every entry of `A`, `f` and the bounds
+/// moves by up to 0.2 % between solves: a moderate (~20 active) and a stress (~90) case.
 #[test]
 #[ignore = "timing report, run in release"]
-fn timing_random_stress() {
-    let base = mpc_sized(99);
-    let random: Vec<QpProblem> = (0..400)
-        .map(|k| perturbed(&base, 5000 + k as u64, 0.002))
-        .collect();
-    report_timing("random stress n=66 m=250", &random);
+fn timing_random_sequences() {
+    for (label, base) in [
+        ("random n=66 m=250, moderate", mpc_sized_moderate(98)),
+        ("random n=66 m=250, stress", mpc_sized(99)),
+    ] {
+        let seq: Vec<QpProblem> = (0..400)
+            .map(|k| perturbed(&base, 5000 + k as u64, 0.002))
+            .collect();
+        report_timing(label, &seq);
+    }
 }
 
 /// Per-solve time with the data hot in cache, as in the MPC loop, which writes `A`, `f` and
@@ -884,5 +923,53 @@ proptest! {
         }
         let r = kkt_residual(&qp, &x, s.multipliers());
         prop_assert!(r <= 1e-8, "KKT residual {r:e} cond 1e{dec}");
+    }
+}
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// Never a panic: entries of every field replaced by NaN, ±∞, 0, huge or tiny values,
+    /// zero rows, an indefinite `H`, extreme weights; repeated solves on one solver (warm).
+    #[test]
+    fn never_panics_on_hostile_data(seed in any::<u64>(), n in 1usize..8, m in 0usize..16) {
+        let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, 1e300, -1e300, 1e-300];
+        let mut g = Rng(seed);
+        let mut solver = ActiveSetSolver::default();
+        let mut x = DVector::zeros(n);
+        let mut qp = random_qp(seed, n, m, FULL);
+        for round in 0..6 {
+            let mut spoil = |v: &mut f64, g: &mut Rng| {
+                if g.unif() < 0.08 {
+                    *v = specials[g.below(specials.len())];
+                }
+            };
+            match round % 3 {
+                0 => qp.a.iter_mut().for_each(|v| spoil(v, &mut g)),
+                1 => {
+                    qp.f.iter_mut().for_each(|v| spoil(v, &mut g));
+                    qp.lb.iter_mut().for_each(|v| spoil(v, &mut g));
+                    qp.ub.iter_mut().for_each(|v| spoil(v, &mut g));
+                }
+                _ => {
+                    qp.h.iter_mut().for_each(|v| spoil(v, &mut g));
+                    qp.h_version += 1;
+                    spoil(&mut qp.soft_l1_weight, &mut g);
+                    spoil(&mut qp.soft_l2_weight, &mut g);
+                }
+            }
+            if m > 0 && g.unif() < 0.3 {
+                let i = g.below(m);
+                qp.a.row_mut(i).fill(0.0);
+            }
+            let out = solver.solve(&qp, &mut x);
+            if out.status == QpStatus::Solved {
+                prop_assert!(x.iter().all(|v| v.is_finite()));
+            }
+            // A fresh, clean problem still solves afterwards.
+            if round == 5 {
+                let clean = random_qp(seed, n, m, FULL);
+                prop_assert_eq!(solver.solve(&clean, &mut x).status, QpStatus::Solved);
+            }
+        }
     }
 }
