@@ -938,7 +938,7 @@ proptest! {
         let mut x = DVector::zeros(n);
         let mut qp = random_qp(seed, n, m, FULL);
         for round in 0..6 {
-            let mut spoil = |v: &mut f64, g: &mut Rng| {
+            let spoil = |v: &mut f64, g: &mut Rng| {
                 if g.unif() < 0.08 {
                     *v = specials[g.below(specials.len())];
                 }
