@@ -419,7 +419,8 @@ struct Workspace {
     rinv_rows: Vec<f64>,
     /// Positions of the nonzeros of `arow`.
     nz: Vec<usize>,
-    xu: Vec<f64>,
+    /// `w = R⁻ᵀf`, so that `x_u = −R⁻¹w` and `aᵢᵀx_u = −mᵢᵀw`.
+    wf: Vec<f64>,
     x: Vec<f64>,
     u: Vec<f64>,
     arow: Vec<f64>,
@@ -481,7 +482,7 @@ impl Workspace {
             rinv: vec![0.0; n * n],
             rinv_rows: vec![0.0; n * n],
             nz: vec![0; n],
-            xu: vec![0.0; n],
+            wf: vec![0.0; n],
             x: vec![0.0; n],
             u: vec![0.0; n],
             arow: vec![0.0; n],
@@ -554,7 +555,7 @@ impl Workspace {
         // of R⁻¹, row c.
         let rinv = &mut self.rinv;
         rinv.iter_mut().for_each(|v| *v = 0.0);
-        let z = &mut self.xu; // scratch of length n, overwritten below anyway
+        let z = &mut self.wf; // scratch of length n, overwritten by every solve
         for c in 0..n {
             for i in c..n {
                 let mut s = if i == c { 1.0 } else { 0.0 };
@@ -589,10 +590,10 @@ impl Workspace {
         for k in 0..n {
             self.arow[k] = a[k * m + i];
         }
-        self.axu[i] = dot(&self.arow, &self.xu);
         self.xstamp[i] = self.solve_epoch;
         let src = &mut self.asrc[i * n..(i + 1) * n];
         if self.mstamp[i] == self.fac_epoch && *src == self.arow[..] {
+            self.axu[i] = -dot(&self.mrows[i * n..(i + 1) * n], &self.wf);
             return false;
         }
         src.copy_from_slice(&self.arow);
@@ -624,6 +625,7 @@ impl Workspace {
         for &l in &self.nz[g..cnt] {
             axpy(av[l], &rr[l * n + l..(l + 1) * n], &mut out[l..]);
         }
+        self.axu[i] = -dot(out, &self.wf);
         self.mstamp[i] = self.fac_epoch;
         true
     }
@@ -750,7 +752,8 @@ impl Workspace {
         Self::ldl_solve(&self.ldl, &self.dpiv, self.q, &mut self.lstar);
     }
 
-    /// `x = x_u − R⁻¹M_Wᵀλ_W` and `ax = A x`; false if `Ax` is not finite.
+    /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x`; false if `Ax` is
+    /// not finite.
     fn primal(&mut self, qp: &QpProblem) -> bool {
         let (n, m) = (self.n, self.m);
         self.u.iter_mut().for_each(|v| *v = 0.0);
@@ -758,7 +761,10 @@ impl Workspace {
             let w = self.w_row[r] as usize;
             axpy(-self.lam[w], &self.mrows[w * n..(w + 1) * n], &mut self.u);
         }
-        self.x.copy_from_slice(&self.xu);
+        for (u, w) in self.u.iter_mut().zip(&self.wf) {
+            *u -= w;
+        }
+        self.x.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
         self.ax.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false);
@@ -1136,11 +1142,8 @@ impl Workspace {
         if let Some(stop) = self.load_rows(qp) {
             return (stop.status(), 0);
         }
-        // x_u = −R⁻¹ R⁻ᵀ f.
-        Self::rinv_t_mul(&self.rinv, n, qp.f.as_slice(), &mut self.u);
-        self.u.iter_mut().for_each(|v| *v = -*v);
-        self.xu.iter_mut().for_each(|v| *v = 0.0);
-        gemv_cols(&self.rinv, n, &self.u, &mut self.xu, true);
+        // w = R⁻ᵀf (x_u = −R⁻¹w is never formed).
+        Self::rinv_t_mul(&self.rinv, n, qp.f.as_slice(), &mut self.wf);
         self.solve_epoch += 1;
         if warm {
             let full = refactored || self.fac_rho2 != self.rho2;
