@@ -1,14 +1,16 @@
 //! rvdock's own backend: a dense dual active-set method for the QP of [`super`], after
-//! Goldfarb & Idnani (1983) and the DAQP method of Arnström, Bemporad & Axehill, "A dual
-//! active-set solver for embedded quadratic programming using recursive LDLᵀ updates",
-//! IEEE TAC 67(8), 2022 (*DAQP* below), including its elimination of soft-constraint slacks.
+//! Goldfarb & Idnani, "A numerically stable dual method for solving strictly convex quadratic
+//! programs", Math. Programming 27, 1983, and the DAQP method of Arnström, Bemporad &
+//! Axehill, "A dual active-set solver for embedded quadratic programming using recursive
+//! LDLᵀ updates", IEEE TAC 67(8), 2022 (*DAQP* below), including its elimination of the
+//! slacks of soft constraints. Written from the published algorithms.
 //!
 //! # The dual problem
 //!
 //! Factor `H = RᵀR` once per `h_version` (`R` upper triangular) and keep `R⁻¹`. With the
 //! unconstrained minimizer `x_u = −H⁻¹f` and `x = x_u + R⁻¹u`, the cost becomes
 //! `½‖u‖² + const` and row `i` reads `aᵢᵀx = mᵢᵀu + aᵢᵀx_u` with `mᵢ = R⁻ᵀaᵢ`
-//! (DAQP eq. 5, the rows of `M = AR⁻¹`). Only the rows that enter the working set are ever
+//! (DAQP's change of variables; the rows of `M = AR⁻¹`). Only the rows that enter the working set are ever
 //! transformed: `A` changes every MPC step, and forming all of `M` would cost `m n²`.
 //!
 //! One signed multiplier `λᵢ` per row stands for both sides: `λᵢ > 0` means the upper side
@@ -18,7 +20,8 @@
 //!
 //! For a soft row, minimizing the Lagrangian over its slack,
 //! `min_{s≥0} ρ₁s + ½ρ₂s² − |λᵢ|s = −(|λᵢ| − ρ₁)₊² / (2ρ₂)`, attained at
-//! `sᵢ = (|λᵢ| − ρ₁)₊ / ρ₂`, eliminates `sᵢ` (DAQP §6, soft constraints). The dual is then
+//! `sᵢ = (|λᵢ| − ρ₁)₊ / ρ₂`, eliminates `sᵢ` (DAQP eliminates the slacks of its quadratic
+//! soft-constraint penalty in the same way; the L1 part adds the cap `ρ₁`). The dual is then
 //!
 //! ```text
 //!   minimize  Φ(λ) = ½‖Mᵀλ‖² + Σᵢ dᵢ(σᵢ) λᵢ + Σ_{i soft} (|λᵢ| − ρ₁)₊² / (2ρ₂)
@@ -42,26 +45,32 @@
 //! optimal exactly when row `i` holds: primal feasibility of the dual iterate is the dual's
 //! optimality test.
 //!
-//! # The iteration (a primal active-set method on Φ, DAQP Algorithm 1)
+//! # The iteration (a primal active-set method on Φ, as DAQP is on its dual)
 //!
 //! 1. Solve the system above for `λ*`. If a multiplier of `λ*` leaves its piece by more than
-//!    `dual_tol`, step `λ ← λ + α(λ* − λ)` to the first piece boundary and act on the row
+//!    `dual_tol · max(1, ‖λ*‖∞)`, step `λ ← λ + α(λ* − λ)` to the first piece boundary and act on the row
 //!    that reached it: a multiplier at zero leaves `W`; at `ρ₁` from below the row switches
 //!    to the soft piece, from above back to the hard piece. Repeat.
 //! 2. Otherwise `λ = λ*`; form `x` and `Ax`. If no row outside `W` is violated by more than
-//!    `primal_tol`, `(x, λ)` satisfies the KKT conditions: done.
+//!    `primal_tol`, `(x, λ)` satisfies the KKT conditions: done, once the rows of `W` are seen
+//!    to hold as equations (slack included); if round-off in the updated factor has made them
+//!    drift, the factor is rebuilt from its rows (at most twice per solve) and the loop goes on.
 //! 3. Add the most violated row `j` on the violated side, on the hard piece, with `λⱼ = 0`.
-//!    If `mⱼ` depends linearly on the hard-piece rows of `W` (the new LDLᵀ pivot vanishes),
+//!    If `mⱼ` depends linearly on the hard-piece rows of `W` (the new LDLᵀ pivot falls below
+//!    `singular_tol ‖mⱼ‖²`, or `n` rows are already on the hard piece),
 //!    `v = (−K_W⁻¹ k, 1)`, `k = M_W mⱼ`, is a null vector of the enlarged matrix: moving `λ`
 //!    along `±v` leaves `u` unchanged and changes Φ at the constant rate `±(d̃ⱼ − d̃_Wᵀ K_W⁻¹k)`.
-//!    Move in the descending direction until a multiplier reaches a piece boundary (act on it
-//!    as in 1, then add `j`); if none ever does, Φ is unbounded below and the hard rows are
-//!    infeasible (Farkas), as in Goldfarb–Idnani's step 2(c).
+//!    Move in the descending direction (for the entering `j`, towards its violated side)
+//!    until a multiplier reaches a piece boundary (act on it as in 1, then add `j`); if none
+//!    ever does, Φ is unbounded below and the hard rows are infeasible (Farkas), as in
+//!    Goldfarb–Idnani's infeasibility test. A row switching back from the soft to the hard
+//!    piece is re-entered the same way.
 //!
 //! `K_W = M_W M_Wᵀ + D_W = L D Lᵀ` is kept factored: adding a row appends one row of `L`
 //! (`O(|W| n + |W|²)`), removing row `p` deletes it and restores the trailing block by the
-//! rank-one update `L₃₃D₃L₃₃ᵀ + D_pp l lᵀ` (Gill, Golub, Murray & Saunders 1974, method C1;
-//! DAQP §4), which is a positive update and stable.
+//! rank-one update `L₃₃D₃L₃₃ᵀ + D_pp l lᵀ` (Gill, Golub, Murray & Saunders, "Methods for
+//! modifying matrix factorizations", Math. Comp. 28, 1974, method C1), a positive update and
+//! stable. A switch of piece is a removal followed by an append.
 //!
 //! A soft row with `lb > ub` forces `s ≥ w = (lb − ub)/2`; with `c = (lb + ub)/2` and
 //! `t = aᵀx − c` its penalty is `const + (ρ₁ + ρ₂w)|t| + ½ρ₂t²`, so it is solved as a soft
@@ -81,7 +90,7 @@
 //!
 //! # Cost
 //!
-//! Per solve: `R⁻ᵀf` and `x_u` (`n²`); per changed working-set row `mᵢ` (`n²/2`, less for
+//! Per solve: `w = R⁻ᵀf` (`n²/2`; `x_u = −R⁻¹w` is never formed, `aᵢᵀx_u = −mᵢᵀw`); per changed working-set row `mᵢ` (`n²/2`, less for
 //! sparse rows) and its factor row (`|W| n + |W|²/2`); per iteration the dual solve (`|W|²`),
 //! `x` (`n²/2`) and the violation scan `Ax` (`m n`). Nothing is allocated once the workspace
 //! is sized for `(n, m)`.
@@ -100,7 +109,8 @@ use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
 /// Settings of [`ActiveSetSolver`], plain data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActiveSetSettings {
-    /// Cap on iterations (working-set changes plus optimality checks). Default `500`.
+    /// Cap on iterations (working-set changes plus optimality checks). Default `500` (a cold
+    /// start of the random n = 66, m = 250 stress problem with ~90 active rows takes ~370).
     pub max_iter: u32,
     /// A row counts as violated when `aᵢᵀx` lies more than this outside `[lbᵢ, ubᵢ]`, in the
     /// row's own units. Default `1e-9`.
