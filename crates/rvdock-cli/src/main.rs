@@ -62,6 +62,14 @@ fn load(path: Option<&Path>) -> Result<Scenario, String> {
     }
 }
 
+/// `println!` that tolerates a closed stdout (`rvdock run | head`).
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
@@ -74,7 +82,10 @@ fn main() -> ExitCode {
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
         Cmd::Scenario => {
-            print!("{PAPER_TOML}");
+            {
+                use std::io::Write as _;
+                let _ = std::io::stdout().write_all(PAPER_TOML.as_bytes());
+            }
             Ok(())
         }
     };
@@ -118,7 +129,7 @@ fn plot_context(sc: &Scenario) -> plot::PlotContext {
 }
 
 fn report(r: &plot::PlotReport) {
-    println!(
+    say!(
         "figures: {} files in {:.2} s (figures {:.2} s, animation {:.2} s)",
         r.files.len(),
         r.figures_s + r.animation_s,
@@ -162,13 +173,16 @@ fn cmd_run(
     let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
     rvdock::sim::write_run(&dir, &sc, &run).map_err(|e| e.to_string())?;
     let s = &run.summary;
-    println!(
+    say!(
         "scenario {} ({} truth): docked_all = {}, wall {:.3} s",
-        s.scenario, s.truth, s.docked_all, s.wall_s
+        s.scenario,
+        s.truth,
+        s.docked_all,
+        s.wall_s
     );
     for v in &s.servicers {
         let t = |x: Option<f64>| x.map_or("never".to_owned(), |t| format!("{t:.1} s"));
-        println!(
+        say!(
             "  servicer {}: docked {}  pos {}  vel {}  att {}  rate {}  dv {:.3} m/s  |f|max {:.1} N  |v|max {:.3} m/s  |w|max {:.3} rad/s",
             v.id,
             v.docked,
@@ -182,16 +196,22 @@ fn cmd_run(
             v.max_abs_angular_velocity_radps
         );
     }
-    println!(
+    say!(
         "  min separation {:?} m, obstacle clearance {:?} m, target clearance {:.4} m",
-        s.min_servicer_separation_m, s.min_obstacle_clearance_m, s.min_target_clearance_m
+        s.min_servicer_separation_m,
+        s.min_obstacle_clearance_m,
+        s.min_target_clearance_m
     );
-    println!("  violations {:?}", s.violations);
-    println!(
+    say!("  violations {:?}", s.violations);
+    say!(
         "  mpc: {} solves, {} failures, solve median {:.1} µs p99 {:.1} µs; max slack {:.2e}",
-        s.mpc.solves, s.mpc.failures, s.mpc.solve_us_median, s.mpc.solve_us_p99, s.mpc.max_slack
+        s.mpc.solves,
+        s.mpc.failures,
+        s.mpc.solve_us_median,
+        s.mpc.solve_us_p99,
+        s.mpc.max_slack
     );
-    println!("wrote {}", dir.display());
+    say!("wrote {}", dir.display());
     if figures {
         draw(&dir, &sc, animation);
     }
@@ -229,6 +249,6 @@ fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
         "P": rows(&|i, j| model.p[(i, j)], 12, 12),
         "servicers": refs,
     });
-    println!("{}", serde_json::to_string_pretty(&j).expect("json"));
+    say!("{}", serde_json::to_string_pretty(&j).expect("json"));
     Ok(())
 }

@@ -79,7 +79,10 @@ impl QpProblem {
 
     /// The slack a soft row needs at `x`: how far `aᵢᵀx` lies outside `[lbᵢ, ubᵢ]` (0 inside).
     pub fn row_violation(&self, i: usize, x: &DVector<f64>) -> f64 {
-        let ax = self.a.row(i).dot(&x.transpose());
+        let mut ax = 0.0;
+        for j in 0..x.len() {
+            ax += self.a[(i, j)] * x[j];
+        }
         (self.lb[i] - ax).max(ax - self.ub[i]).max(0.0)
     }
 

@@ -161,8 +161,8 @@ pub struct Mpc {
     layout: Layout,
     /// `A_d^k`, k = 0 … N+1.
     pow: Vec<Mat12>,
-    /// `Γ` (12N × 6N).
-    gamma: DMatrix<f64>,
+    /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
+    markov: Vec<f64>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
     qp: QpProblem,
@@ -185,6 +185,7 @@ pub struct Mpc {
     refs: Vec<DockingReference>,
     x0_buf: DVector<f64>,
     f_buf: DVector<f64>,
+    ax_buf: DVector<f64>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -242,6 +243,15 @@ impl Mpc {
         }
         let h = 0.5 * (&h + h.transpose());
         let f_of_x0 = 2.0 * gamma.transpose() * &qphi;
+        let mut markov = vec![0.0; n * 72];
+        for d in 0..n {
+            let blk = pow[d] * m.bd;
+            for i in 0..12 {
+                for c in 0..6 {
+                    markov[(d * 12 + i) * 6 + c] = blk[(i, c)];
+                }
+            }
+        }
 
         let nb = setup.neighbours;
         let no = setup.obstacles.len();
@@ -293,7 +303,7 @@ impl Mpc {
         Self {
             layout,
             pow,
-            gamma,
+            markov,
             f_of_x0,
             qp,
             solver,
@@ -309,6 +319,7 @@ impl Mpc {
             refs: vec![zero_ref; n + 2],
             x0_buf: DVector::zeros(12),
             f_buf: DVector::zeros(nu),
+            ax_buf: DVector::zeros(rows),
             setup,
         }
     }
@@ -418,10 +429,15 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            (0..self.layout.rows)
-                .filter(|&r| self.qp.soft[r])
-                .map(|r| self.qp.row_violation(r, &self.u))
-                .fold(0.0, f64::max)
+            self.ax_buf.gemv(1.0, &self.qp.a, &self.u, 0.0);
+            let mut worst: f64 = 0.0;
+            for r in 0..self.layout.rows {
+                if self.qp.soft[r] {
+                    let ax = self.ax_buf[r];
+                    worst = worst.max(self.qp.lb[r] - ax).max(ax - self.qp.ub[r]);
+                }
+            }
+            worst
         } else {
             f64::NAN
         };
@@ -697,14 +713,32 @@ impl Mpc {
         for &(i, c) in coeffs {
             constant += c * self.free[k][i];
         }
-        for col in 0..nu {
-            let mut v = 0.0;
-            if k > 0 && col < 6 * k {
+        // Row of Γ_k combined: block j < k is cᵀ A^{k−1−j} B, read from the Markov parameters.
+        // The error model is block-diagonal, so translational rows touch only the Δα columns
+        // and rotational rows only the Δβ columns; the other half of every block stays zero.
+        let m = self.layout.rows;
+        let cols = if coeffs.iter().all(|&(i, _)| i < 6) {
+            0..3
+        } else {
+            3..6
+        };
+        let a = self.qp.a.as_mut_slice();
+        for j in 0..k.min(nu / 6) {
+            let d = k - 1 - j;
+            let blk = &self.markov[d * 72..d * 72 + 72];
+            for col in cols.clone() {
+                let mut v = 0.0;
                 for &(i, c) in coeffs {
-                    v += c * self.gamma[(12 * (k - 1) + i, col)];
+                    v += c * blk[i * 6 + col];
                 }
+                a[(6 * j + col) * m + row] = v;
             }
-            self.qp.a[(row, col)] = v;
+        }
+        // Block k holds the direct input term of a row at the start of its hold interval.
+        if k < nu / 6 {
+            for col in 0..6 {
+                a[(6 * k + col) * m + row] = 0.0;
+            }
         }
         self.qp.lb[row] = lb - constant;
         self.qp.ub[row] = ub - constant;
