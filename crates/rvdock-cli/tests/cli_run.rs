@@ -203,3 +203,95 @@ fn model_json_has_the_prediction_model() {
     assert!((n - (3.986004418e14f64 / 7178160.0f64.powi(3)).sqrt()).abs() < 1e-15);
     assert_eq!(j["servicers"].as_array().unwrap().len(), 3);
 }
+
+/// Bytes of a file, with a message naming it if it is missing.
+fn bytes(p: &std::path::Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// PNG width and height from the IHDR chunk.
+fn png_size(b: &[u8]) -> (u32, u32) {
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    assert_eq!(&b[12..16], b"IHDR");
+    let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(b[20..24].try_into().unwrap());
+    (w, h)
+}
+
+#[test]
+fn run_draws_every_figure_and_the_animation() {
+    let dir = tmp("figs");
+    let sc = short_scenario(&dir, 3.0, "control = \"mpc\"");
+    let out_dir = dir.join("out");
+    let out = bin()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("figures:"), "{stdout}");
+    let mut names: Vec<String> = vec!["errors".into(), "separations".into(), "view3d".into()];
+    for id in 1..=3 {
+        names.push(format!("tracking_s{id}"));
+        names.push(format!("inputs_s{id}"));
+    }
+    for n in &names {
+        let png = bytes(&out_dir.join("figures").join(format!("{n}.png")));
+        let (w, h) = png_size(&png);
+        assert!(w >= 600 && h >= 400, "{n}.png is {w}×{h}");
+        assert!(
+            png.len() > 20_000,
+            "{n}.png is only {} bytes: blank?",
+            png.len()
+        );
+        let svg =
+            String::from_utf8(bytes(&out_dir.join("figures").join(format!("{n}.svg")))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("</svg>"),
+            "{n}.svg is not an SVG"
+        );
+        assert!(
+            svg.len() > 20_000 && svg.matches("<text").count() > 10,
+            "{n}.svg looks empty"
+        );
+    }
+    let gif = bytes(&out_dir.join("animation.gif"));
+    assert!(gif.starts_with(b"GIF89a"), "not a GIF");
+    let (w, h) = (
+        u16::from_le_bytes([gif[6], gif[7]]),
+        u16::from_le_bytes([gif[8], gif[9]]),
+    );
+    assert!(w >= 320 && h >= 240, "GIF {w}×{h}");
+    // One frame per MPC step at least: 31 image descriptors (0x2C) after graphic controls.
+    let frames = gif.windows(2).filter(|p| p == &[0x21, 0xF9]).count();
+    assert!(frames >= 31, "{frames} frames");
+    assert!(
+        gif.len() > 50_000 && gif.len() < 5_000_000,
+        "GIF of {} bytes",
+        gif.len()
+    );
+
+    // `rvdock plot DIR` redraws from the CSV files alone.
+    std::fs::remove_dir_all(out_dir.join("figures")).unwrap();
+    let out = bin()
+        .arg("plot")
+        .arg(&out_dir)
+        .arg("--no-animation")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for n in &names {
+        png_size(&bytes(&out_dir.join("figures").join(format!("{n}.png"))));
+    }
+}
