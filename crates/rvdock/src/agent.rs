@@ -70,7 +70,7 @@ pub struct ServicerAgent {
     id: usize,
     port_m: Vector3<f64>,
     inner: InnerLoop,
-    mpc: Mpc,
+    pub(crate) mpc: Mpc,
     correction: Input6,
     holding: HoldingRadius,
     /// `Δφ` at the last MPC step, the branch the inner loop keeps until the next one.

@@ -163,6 +163,9 @@ pub struct Mpc {
     pow: Vec<Mat12>,
     /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
     markov: Vec<f64>,
+    /// When every Markov block is `[α_d I; β_d I]` per subsystem (scalar gains, SPEC §3):
+    /// `α[s][d]`, `β[s][d]` for s = translation, rotation.
+    scalar_markov: Option<([Vec<f64>; 2], [Vec<f64>; 2])>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
     qp: QpProblem,
@@ -243,6 +246,7 @@ impl Mpc {
         }
         let h = 0.5 * (&h + h.transpose());
         let f_of_x0 = 2.0 * gamma.transpose() * &qphi;
+        let scalar_markov = scalar_markov(&pow, &m.bd, n);
         let mut markov = vec![0.0; n * 72];
         for d in 0..n {
             let blk = pow[d] * m.bd;
@@ -304,6 +308,7 @@ impl Mpc {
             layout,
             pow,
             markov,
+            scalar_markov,
             f_of_x0,
             qp,
             solver,
@@ -717,21 +722,36 @@ impl Mpc {
         // The error model is block-diagonal, so translational rows touch only the Δα columns
         // and rotational rows only the Δβ columns; the other half of every block stays zero.
         let m = self.layout.rows;
-        let cols = if coeffs.iter().all(|&(i, _)| i < 6) {
-            0..3
-        } else {
-            3..6
-        };
+        let rotational = coeffs.iter().any(|&(i, _)| i >= 6);
         let a = self.qp.a.as_mut_slice();
-        for j in 0..k.min(nu / 6) {
-            let d = k - 1 - j;
-            let blk = &self.markov[d * 72..d * 72 + 72];
-            for col in cols.clone() {
-                let mut v = 0.0;
-                for &(i, c) in coeffs {
-                    v += c * blk[i * 6 + col];
+        let kk = k.min(nu / 6);
+        if let Some((alpha, beta)) = &self.scalar_markov {
+            // K_p = k_p I etc.: each Markov block is [α_d I; β_d I], so with the row's
+            // coefficients p (on Δr or Δφ) and q (on Δṙ or Δω) block j is α_d p + β_d q.
+            let (off, sub) = if rotational { (3, 1) } else { (0, 0) };
+            let mut pq = [0.0; 6];
+            for &(i, c) in coeffs {
+                pq[i - 6 * sub] += c;
+            }
+            for j in 0..kk {
+                let d = k - 1 - j;
+                let (al, be) = (alpha[sub][d], beta[sub][d]);
+                for col in 0..3 {
+                    a[(6 * j + off + col) * m + row] = al * pq[col] + be * pq[3 + col];
                 }
-                a[(6 * j + col) * m + row] = v;
+            }
+        } else {
+            let cols = if rotational { 3..6 } else { 0..3 };
+            for j in 0..kk {
+                let d = k - 1 - j;
+                let blk = &self.markov[d * 72..d * 72 + 72];
+                for col in cols.clone() {
+                    let mut v = 0.0;
+                    for &(i, c) in coeffs {
+                        v += c * blk[i * 6 + col];
+                    }
+                    a[(6 * j + col) * m + row] = v;
+                }
             }
         }
         // Block k holds the direct input term of a row at the start of its hold interval.
@@ -752,6 +772,52 @@ impl Mpc {
     }
 }
 
+/// `α_d`, `β_d` when each subsystem's Markov block `A_d^d B_d` is `[α_d I; β_d I]` (and zero
+/// across subsystems), to a relative 1e-14; `None` otherwise.
+fn scalar_markov(
+    pow: &[Mat12],
+    bd: &super::model::Mat12x6,
+    n: usize,
+) -> Option<([Vec<f64>; 2], [Vec<f64>; 2])> {
+    let mut alpha = [vec![0.0; n], vec![0.0; n]];
+    let mut beta = [vec![0.0; n], vec![0.0; n]];
+    for d in 0..n {
+        let blk = pow[d] * bd;
+        let scale = blk.amax().max(f64::MIN_POSITIVE);
+        for sub in 0..2 {
+            let (r0, c0) = (6 * sub, 3 * sub);
+            let (al, be) = (blk[(r0, c0)], blk[(r0 + 3, c0)]);
+            for i in 0..12 {
+                for c in 0..6 {
+                    let want = if c / 3 != sub || i / 6 != sub {
+                        continue;
+                    } else if i - r0 == c - c0 {
+                        al
+                    } else if i - r0 == c - c0 + 3 {
+                        be
+                    } else {
+                        0.0
+                    };
+                    if (blk[(i, c)] - want).abs() > 1e-14 * scale {
+                        return None;
+                    }
+                }
+            }
+            // Nothing across subsystems.
+            for i in 0..12 {
+                for c in 0..6 {
+                    if i / 6 != c / 3 && blk[(i, c)].abs() > 1e-14 * scale {
+                        return None;
+                    }
+                }
+            }
+            alpha[sub][d] = al;
+            beta[sub][d] = be;
+        }
+    }
+    Some((alpha, beta))
+}
+
 fn unit_or(v: &Vector3<f64>, fallback: &Vector3<f64>) -> Vector3<f64> {
     let n = v.norm();
     if n > 1e-9 {
@@ -762,6 +828,62 @@ fn unit_or(v: &Vector3<f64>, fallback: &Vector3<f64>) -> Vector3<f64> {
             fallback / f
         } else {
             Vector3::x()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::{Observation, ServicerAgent};
+    use crate::scenario::Scenario;
+    use crate::sim::{measure, truth::Truth};
+
+    /// The scalar-gain fast path of the row assembly gives the same QP as the general path.
+    #[test]
+    fn scalar_markov_path_matches_general_path() {
+        let sc = Scenario::paper();
+        let truth = Truth::new(&sc);
+        let n = truth.orbit.mean_motion_radps();
+        let mut agent =
+            ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 2, n, 0.1).unwrap();
+        let slots: Vec<Option<NeighbourState>> = (1..3)
+            .map(|j| {
+                Some(measure::neighbour_message(
+                    &truth,
+                    j,
+                    &sc.servicers[j].docking_port_m,
+                ))
+            })
+            .collect();
+        let obs = Observation {
+            time_s: 0.0,
+            own: measure::own_state(&truth, 0),
+            target: measure::target_view(&truth),
+            neighbours: &slots,
+        };
+        agent.plan(&obs);
+        agent.plan(&obs);
+        let fast = agent.mpc().last_qp().clone();
+        assert!(
+            agent.mpc().scalar_markov.is_some(),
+            "paper gains are scalar"
+        );
+        let mut general =
+            ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 2, n, 0.1).unwrap();
+        general.mpc.scalar_markov = None;
+        general.plan(&obs);
+        general.plan(&obs);
+        let slow = general.mpc().last_qp();
+        let da = (&fast.a - &slow.a).amax();
+        assert!(da < 1e-12 * fast.a.amax(), "A differs by {da}");
+        for i in 0..fast.m() {
+            for (x, y) in [(fast.lb[i], slow.lb[i]), (fast.ub[i], slow.ub[i])] {
+                assert!(
+                    x == y || (x - y).abs() < 1e-12 * x.abs().max(1.0),
+                    "row {i}: {x} vs {y}"
+                );
+            }
         }
     }
 }
