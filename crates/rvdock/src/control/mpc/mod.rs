@@ -165,7 +165,7 @@ pub struct Mpc {
     markov: Vec<f64>,
     /// When every Markov block is `[α_d I; β_d I]` per subsystem (scalar gains, SPEC §3):
     /// `α[s][d]`, `β[s][d]` for s = translation, rotation.
-    scalar_markov: Option<([Vec<f64>; 2], [Vec<f64>; 2])>,
+    scalar_markov: Option<ScalarMarkov>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
     qp: QpProblem,
@@ -772,13 +772,16 @@ impl Mpc {
     }
 }
 
+/// `(α, β)`: `α[s][d]`, `β[s][d]` per subsystem s (translation, rotation) and lag d.
+type ScalarMarkov = ([Vec<f64>; 2], [Vec<f64>; 2]);
+
 /// `α_d`, `β_d` when each subsystem's Markov block `A_d^d B_d` is `[α_d I; β_d I]` (and zero
 /// across subsystems), to a relative 1e-14; `None` otherwise.
 fn scalar_markov(
     pow: &[Mat12],
     bd: &super::model::Mat12x6,
     n: usize,
-) -> Option<([Vec<f64>; 2], [Vec<f64>; 2])> {
+) -> Option<ScalarMarkov> {
     let mut alpha = [vec![0.0; n], vec![0.0; n]];
     let mut beta = [vec![0.0; n], vec![0.0; n]];
     for d in 0..n {
