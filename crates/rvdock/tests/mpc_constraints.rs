@@ -266,20 +266,7 @@ fn check(s: &Step) -> Report {
     let torque = |ks: usize, ku: usize| -> Vector3<f64> {
         let own = own_at(ks, attitude_lin(ks));
         let db = s.u[ku].fixed_rows::<3>(3).into_owned();
-        let mut x = s.x[ks];
-        if ks == 1 && ku == 0 {
-            // The MPC's end-of-hold row of the applied interval uses the first-order
-            // kinematics Δφ_1 ≈ Δφ_0 + J_r⁻¹(Δφ_½)(Δφ_1 − Δφ_0), Δφ_½ from the linearization.
-            let phi0 = seg3(&s.x[0], 6);
-            let jr = so3::right_jacobian_inv(&(0.5 * (phi0 + seg3(&lin[1], 6))));
-            let phi1 = phi0 + jr * (seg3(&x, 6) - phi0);
-            x.fixed_rows_mut::<3>(6).copy_from(&phi1);
-        }
-        // ω is unchanged: it comes from Δω.
-        let mut own = own;
-        own.angular_velocity_radps =
-            views[ks].attitude.inverse() * seg3(&x, 9) + views[ks].angular_velocity_radps;
-        inner.torque_body(&own, &views[ks], &x, &db)
+        inner.torque_body(&own, &views[ks], &s.x[ks], &db)
     };
 
     let mut r = Report {

@@ -640,21 +640,9 @@ impl Mpc {
         let rd_t = rd_t.matrix();
         let wd = v.angular_velocity_radps;
         let g_w = -(l_hat + j * so3::hat(&wd) + kw * j) * rd_t;
-        let mut g_phi = -kc * j * rd_t;
+        let g_phi = -kc * j * rd_t;
         let g_beta = j * rd_t;
-        let mut tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
-        if ks == 1 && ku == 0 {
-            // End of the first hold interval, whose correction is the one applied: the model's
-            // Δφ̇ = Δω holds only for small Δφ; the kinematics are Δφ̇ = J_r⁻¹(Δφ) Δω. To first
-            // order over the interval, Δφ_1 ≈ Δφ_0 + J_r⁻¹(Δφ_½) (Δφ_1,LTI − Δφ_0), with
-            // Δφ_½ from the linearization. That keeps the row affine in U and the torque at the
-            // end of the applied interval accurate for large attitude errors.
-            let phi0 = self.free[0].fixed_rows::<3>(6).into_owned();
-            let phi_half = 0.5 * (phi0 + self.lin[1].fixed_rows::<3>(6));
-            let jr_inv = so3::right_jacobian_inv(&phi_half);
-            tau0 += g_phi * ((Matrix3::identity() - jr_inv) * phi0);
-            g_phi *= jr_inv;
-        }
+        let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
         for a in 0..3 {
             let coeffs = [
                 (6, g_phi[(a, 0)]),
@@ -789,7 +777,11 @@ type ScalarMarkov = ([Vec<f64>; 2], [Vec<f64>; 2]);
 
 /// `α_d`, `β_d` when each subsystem's Markov block `A_d^d B_d` is `[α_d I; β_d I]` (and zero
 /// across subsystems), to a relative 1e-14; `None` otherwise.
-fn scalar_markov(pow: &[Mat12], bd: &super::model::Mat12x6, n: usize) -> Option<ScalarMarkov> {
+fn scalar_markov(
+    pow: &[Mat12],
+    bd: &super::model::Mat12x6,
+    n: usize,
+) -> Option<ScalarMarkov> {
     let mut alpha = [vec![0.0; n], vec![0.0; n]];
     let mut beta = [vec![0.0; n], vec![0.0; n]];
     for d in 0..n {
