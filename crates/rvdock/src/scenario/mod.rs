@@ -5,12 +5,13 @@
 //! every field is checked: a bad value is a [`ScenarioError::Invalid`] naming the file, the TOML
 //! path of the field, the value and the reason. Nothing downstream re-checks.
 
+pub mod dispersion;
 mod error;
 pub mod schema;
 mod validate;
 
 pub use error::ScenarioError;
-pub use schema::{ControlKind, MotionKind, ScenarioFile, TruthKind};
+pub use schema::{ControlKind, DispersionSection, MotionKind, ScenarioFile, TruthKind};
 
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};

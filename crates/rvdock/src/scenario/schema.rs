@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::dispersion::DispersionSection;
+
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -354,6 +356,10 @@ pub struct ScenarioFile {
     /// `[success]`.
     #[serde(default)]
     pub success: SuccessSection,
+    /// `[dispersion]`: Monte Carlo uncertainties, all 0 (none) by default. Left out of the
+    /// TOML written back when all are 0.
+    #[serde(default, skip_serializing_if = "DispersionSection::is_zero")]
+    pub dispersion: DispersionSection,
 }
 
 fn default_name() -> String {

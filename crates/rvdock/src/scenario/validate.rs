@@ -463,6 +463,9 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         )?,
     };
 
+    // [dispersion]
+    super::dispersion::check(&file.dispersion, source)?;
+
     Ok(Scenario {
         name: file.name.clone(),
         source: source.to_path_buf(),
