@@ -2,7 +2,8 @@
 //!
 //! Assumption 1 of the paper: relative position and velocity of the target and of the other
 //! servicers are available from on-board navigation. The functions here build what a servicer
-//! measures from the truth; everything a controller sees passes through them.
+//! measures from the truth; everything a controller sees passes through them. With navigation
+//! noise on (Monte Carlo), [`super::Sensors`] adds it on top of these exact measurements.
 
 use crate::control::{NeighbourState, OwnState, TargetView};
 use crate::sim::truth::Truth;

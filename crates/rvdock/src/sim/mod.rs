@@ -10,19 +10,24 @@
 
 pub mod measure;
 mod output;
+pub mod perturb;
+pub mod sensors;
 mod summary;
 pub mod truth;
 
+pub(crate) use output::write_atomic;
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
+pub use perturb::{Perturbations, ServicerPerturbation};
+pub use sensors::{NavigationNoise, Sensors};
 pub use summary::{MpcStats, ServicerSummary, Summary, Violations};
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use std::time::Instant;
 
 use crate::agent::{Observation, ServicerAgent};
 use crate::control::inner::tracking_error;
 use crate::control::model::ModelError;
-use crate::control::{MpcStatus, NeighbourState};
+use crate::control::{MpcStatus, NeighbourState, OwnState, TargetView};
 use crate::math::so3;
 use crate::qp::QpSolver;
 use crate::scenario::{ControlKind, Scenario};
@@ -114,6 +119,14 @@ pub enum SimError {
         /// The cause.
         source: ModelError,
     },
+    /// The perturbations do not match the scenario.
+    #[error("perturbations for {got} servicers, the scenario has {expected}")]
+    Perturbations {
+        /// Servicers in the scenario.
+        expected: usize,
+        /// Servicers in the perturbations.
+        got: usize,
+    },
 }
 
 /// Per-integrator-step accumulators for the summary.
@@ -141,11 +154,69 @@ pub fn run(sc: &Scenario) -> Result<RunResult, SimError> {
 /// scenario's choice). Tests use it to inject faults.
 pub fn run_with(
     sc: &Scenario,
+    solver_for: impl FnMut(usize) -> Option<Box<dyn QpSolver>>,
+) -> Result<RunResult, SimError> {
+    run_impl(sc, solver_for, None)
+}
+
+/// Run a scenario whose truth departs from it by `p` (see [`perturb`]): the controllers are
+/// built from `sc` (the nominal model), the plant, the actuators and the sensors from `sc` with
+/// `p` applied. With [`Perturbations::none`] this is bitwise [`run`].
+pub fn run_perturbed(sc: &Scenario, p: &Perturbations) -> Result<RunResult, SimError> {
+    run_impl(sc, |_| None, Some(p))
+}
+
+/// Servicer `i`'s measurement of itself and of the target: noisy when there are sensors,
+/// otherwise exact (`view` is the exact target view).
+fn measured(
+    truth: &Truth,
+    sensors: Option<&Sensors>,
+    view: &TargetView,
+    i: usize,
+) -> (OwnState, TargetView) {
+    match sensors {
+        Some(s) => (s.own_state(i), s.target_view(i)),
+        None => (measure::own_state(truth, i), *view),
+    }
+}
+
+/// What the actuator delivers for a saturated command `u`: `E u`, or `u` when exact.
+fn deliver(e: Option<&Matrix3<f64>>, u: Vector3<f64>) -> Vector3<f64> {
+    e.map_or(u, |e| e * u)
+}
+
+fn run_impl(
+    sc: &Scenario,
     mut solver_for: impl FnMut(usize) -> Option<Box<dyn QpSolver>>,
+    perturb: Option<&Perturbations>,
 ) -> Result<RunResult, SimError> {
     let wall = Instant::now();
     let ns = sc.servicers.len();
     let mut truth = Truth::new(sc);
+    let mut actuators = vec![(None, None); ns];
+    let mut sensors = None;
+    if let Some(p) = perturb {
+        if p.servicers.len() != ns {
+            return Err(SimError::Perturbations {
+                expected: ns,
+                got: p.servicers.len(),
+            });
+        }
+        for (i, q) in p.servicers.iter().enumerate() {
+            let b = &mut truth.bodies[i];
+            b.mass_kg = q.mass_kg;
+            b.inertia_kgm2 = q.inertia_kgm2;
+            b.inertia_inv = q
+                .inertia_kgm2
+                .try_inverse()
+                .unwrap_or_else(Matrix3::identity);
+            actuators[i] = (q.force_error, q.torque_error);
+        }
+        sensors = p.sensors();
+        if let Some(s) = sensors.as_mut() {
+            s.refresh(&truth);
+        }
+    }
     let n = truth.orbit.mean_motion_radps();
     let mut agents = Vec::with_capacity(ns);
     for (i, s) in sc.servicers.iter().enumerate() {
@@ -193,19 +264,23 @@ pub fn run_with(
         let view = measure::target_view(&truth);
         let mut outcomes = Vec::with_capacity(ns);
         for i in 0..ns {
-            let own = measure::own_state(&truth, i);
+            let (own, view_i) = measured(&truth, sensors.as_ref(), &view, i);
             if control {
                 let mut k = 0;
                 for (j, a) in agents.iter().enumerate() {
                     if j != i {
-                        slots[k] = Some(measure::neighbour_message(&truth, j, &a.docking_port_m()));
+                        let port = a.docking_port_m();
+                        slots[k] = Some(match &sensors {
+                            Some(s) => s.neighbour_message(j, &port),
+                            None => measure::neighbour_message(&truth, j, &port),
+                        });
                         k += 1;
                     }
                 }
                 let obs = Observation {
                     time_s: t,
                     own,
-                    target: view,
+                    target: view_i,
                     neighbours: &slots,
                 };
                 let out = agents[i].plan(&obs);
@@ -220,7 +295,8 @@ pub fn run_with(
         for i in 0..ns {
             let own = measure::own_state(&truth, i);
             let (f_cmd, t_cmd) = if control {
-                let c = agents[i].command(&own, &view);
+                let (m_own, m_view) = measured(&truth, sensors.as_ref(), &view, i);
+                let c = agents[i].command(&m_own, &m_view);
                 (c.force_body_n, c.torque_body_nm)
             } else {
                 (Vector3::zeros(), Vector3::zeros())
@@ -228,6 +304,8 @@ pub fn run_with(
             let b = &truth.bodies[i];
             let (f, _) = saturate(&f_cmd, b.max_force_n);
             let (tq, _) = saturate(&t_cmd, b.max_torque_nm);
+            let f = deliver(actuators[i].0.as_ref(), f);
+            let tq = deliver(actuators[i].1.as_ref(), tq);
             let port = agents[i].docking_port_m();
             let rf = true_view.docking_reference(&port);
             let x = tracking_error(&own, &true_view, &rf);
@@ -274,7 +352,7 @@ pub fn run_with(
             for i in 0..ns {
                 let b = truth.bodies[i];
                 let (f_cmd, t_cmd) = if control {
-                    let own = measure::own_state(&truth, i);
+                    let (own, view) = measured(&truth, sensors.as_ref(), &view, i);
                     let c = agents[i].command(&own, &view);
                     (c.force_body_n, c.torque_body_nm)
                 } else {
@@ -286,11 +364,16 @@ pub fn run_with(
                 if cf || ct {
                     acc.saturated_steps += 1;
                 }
+                let f = deliver(actuators[i].0.as_ref(), f);
+                let tq = deliver(actuators[i].1.as_ref(), tq);
                 acc.delta_v[i] += f.norm() / b.mass_kg * dt;
                 forces[i] = f;
                 torques[i] = tq;
             }
             truth.step(&forces, &torques, dt);
+            if let Some(s) = sensors.as_mut() {
+                s.refresh(&truth);
+            }
             evaluate_state(sc, &truth, &agents, &mut acc);
         }
     }
