@@ -10,6 +10,7 @@ pub mod agent;
 pub mod control;
 pub mod dynamics;
 pub mod math;
+pub mod mc;
 pub mod qp;
 pub mod scenario;
 pub mod sim;
