@@ -6,6 +6,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use rvdock::scenario::{Scenario, PAPER_TOML};
 
+mod mc;
+mod mc_plot;
+
 #[derive(Parser)]
 #[command(
     name = "rvdock",
@@ -32,6 +35,12 @@ enum Cmd {
         /// Skip the animation.
         #[arg(long)]
         no_animation: bool,
+        /// With --dispersed: the run seed (a `seed` of runs.csv) to draw the dispersions with.
+        #[arg(long, requires = "dispersed")]
+        seed: Option<u64>,
+        /// Re-run one Monte Carlo run: draw SCENARIO's [dispersion] with --seed.
+        #[arg(long, requires = "seed")]
+        dispersed: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
@@ -43,6 +52,8 @@ enum Cmd {
     },
     /// Print the default (paper) scenario as TOML.
     Scenario,
+    /// Monte Carlo campaign over a scenario's [dispersion]; `mc merge` combines shards.
+    Mc(mc::McArgs),
 }
 
 fn load(path: Option<&Path>) -> Result<Scenario, String> {
@@ -60,12 +71,15 @@ fn main() -> ExitCode {
             out,
             no_figures,
             no_animation,
-        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
+            seed,
+            dispersed: _,
+        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation, seed),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Scenario => {
             print!("{PAPER_TOML}");
             Ok(())
         }
+        Cmd::Mc(args) => mc::cmd_mc(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -81,11 +95,18 @@ fn cmd_run(
     out: Option<PathBuf>,
     figures: bool,
     animation: bool,
+    seed: Option<u64>,
 ) -> Result<(), String> {
     let _ = (figures, animation);
     let sc = load(scenario)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
-    let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
+    let dir = out.unwrap_or_else(|| mc::default_run_dir(&sc, seed));
+    let (sc, run) = match seed {
+        Some(s) => mc::run_dispersed(&sc, s, &dir)?,
+        None => {
+            let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
+            (sc, run)
+        }
+    };
     rvdock::sim::write_run(&dir, &sc, &run).map_err(|e| e.to_string())?;
     let s = &run.summary;
     println!(

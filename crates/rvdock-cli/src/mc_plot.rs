@@ -1,0 +1,365 @@
+//! Figures of a Monte Carlo campaign, drawn from its `runs.csv` rows.
+//!
+//! | file | content |
+//! |---|---|
+//! | `figures/mc_docking_time.png` | histogram of the docking time of the runs where all docked |
+//! | `figures/mc_min_separation.png` | histogram of the minimum servicer separation, with `r_CAS` |
+//! | `figures/mc_distance_vs_time.png` | per servicer: initial distance to its port against its docking time |
+//! | `figures/mc_servicer_success.png` | success rate per servicer and overall, with 95 % Wilson intervals |
+//!
+//! Text is drawn with the DejaVu Sans embedded in the binary (plotters' `ab_glyph` path), so no
+//! system font is needed; the PNG is encoded with the `png` crate. A panic inside the drawing
+//! library comes back as an error naming the file.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+use rvdock::mc::{wilson_interval, RunRecord, RunStatus, Z95};
+
+const W: u32 = 1200;
+const H: u32 = 800;
+const FONT: &str = "sans-serif";
+
+/// The series colours (one per servicer, cycling).
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+static FONT_DEJAVU_SANS: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// What the figures need besides the rows.
+#[derive(Debug, Clone)]
+pub struct McPlotContext {
+    /// Scenario name, for the titles.
+    pub scenario: String,
+    /// Servicers.
+    pub servicers: usize,
+    /// `r_CAS` (m).
+    pub servicer_safety_distance_m: f64,
+}
+
+fn register_fonts() -> Result<(), String> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        for st in [FontStyle::Normal, FontStyle::Bold] {
+            plotters::style::register_font(FONT, st, FONT_DEJAVU_SANS)
+                .map_err(|_| "DejaVuSans.ttf is not a valid TrueType font".to_string())?;
+        }
+        Ok(())
+    })
+    .clone()
+}
+
+fn write_png(path: &Path, rgb: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), W, H);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc
+        .write_header()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    w.write_image_data(rgb)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    w.finish().map_err(|e| format!("{}: {e}", path.display()))
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Draw one figure into `path` with `f`, turning library errors and panics into messages.
+fn figure(path: &Path, f: impl FnOnce(&Area) -> DrawResult) -> Result<(), String> {
+    let mut buf = vec![255u8; (W * H * 3) as usize];
+    let drawn = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        let area = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+        area.fill(&WHITE).map_err(|e| e.to_string())?;
+        f(&area).map_err(|e| e.to_string())?;
+        area.present().map_err(|e| e.to_string())
+    }));
+    match drawn {
+        Ok(Ok(())) => write_png(path, &buf),
+        Ok(Err(e)) => Err(format!("{}: {e}", path.display())),
+        Err(_) => Err(format!("{}: the drawing library panicked", path.display())),
+    }
+}
+
+/// `(lo, hi)` of finite values, widened when empty or degenerate.
+fn span(v: &[f64]) -> (f64, f64) {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3 * lo.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+/// A histogram of `values` with `marker` (a vertical line and its label) if given.
+fn histogram(
+    area: &Area,
+    title: &str,
+    x_label: &str,
+    values: &[f64],
+    marker: Option<(f64, &str)>,
+) -> DrawResult {
+    let (mut lo, mut hi) = span(values);
+    if let Some((m, _)) = marker {
+        lo = lo.min(m - 0.02 * (hi - lo));
+        hi = hi.max(m + 0.02 * (hi - lo));
+    }
+    let bins = ((values.len() as f64).sqrt().ceil() as usize).clamp(5, 60);
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0u32; bins];
+    for &v in values {
+        let b = (((v - lo) / width) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 30))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(lo..hi, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("runs")
+        .label_style((FONT, 20))
+        .axis_desc_style((FONT, 22))
+        .draw()?;
+    chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
+        let x0 = lo + b as f64 * width;
+        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], PALETTE[0].filled())
+    }))?;
+    chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
+        let x0 = lo + b as f64 * width;
+        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], WHITE.stroke_width(1))
+    }))?;
+    if let Some((m, label)) = marker {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(m, 0.0), (m, top)],
+                RED.stroke_width(3),
+            )))?
+            .label(label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 20))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    if values.is_empty() {
+        area.draw(&Text::new(
+            "no run to show",
+            (W as i32 / 2 - 80, H as i32 / 2),
+            (FONT, 28),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Write the campaign figures into `dir/figures`; returns the files written.
+pub fn render(
+    dir: &Path,
+    ctx: &McPlotContext,
+    records: &[RunRecord],
+) -> Result<Vec<PathBuf>, String> {
+    register_fonts()?;
+    let fig = dir.join("figures");
+    std::fs::create_dir_all(&fig).map_err(|e| format!("{}: {e}", fig.display()))?;
+    let ok: Vec<&RunRecord> = records
+        .iter()
+        .filter(|r| r.status == RunStatus::Ok)
+        .collect();
+    let n = records.len();
+    let mut written = Vec::new();
+
+    // Docking time.
+    let t: Vec<f64> = ok.iter().filter_map(|r| r.t_dock_s).collect();
+    let p = fig.join("mc_docking_time.png");
+    let title = format!(
+        "{}: docking time of the {} of {n} runs where all docked",
+        ctx.scenario,
+        t.len()
+    );
+    figure(&p, |a| histogram(a, &title, "docking time (s)", &t, None))?;
+    written.push(p);
+
+    // Minimum separation.
+    let d: Vec<f64> = ok
+        .iter()
+        .filter_map(|r| r.min_servicer_separation_m)
+        .collect();
+    let p = fig.join("mc_min_separation.png");
+    let title = format!("{}: minimum servicer separation, {n} runs", ctx.scenario);
+    let label = format!("r_CAS = {} m", ctx.servicer_safety_distance_m);
+    figure(&p, |a| {
+        histogram(
+            a,
+            &title,
+            "minimum separation (m)",
+            &d,
+            Some((ctx.servicer_safety_distance_m, &label)),
+        )
+    })?;
+    written.push(p);
+
+    // Initial distance against docking time, per servicer.
+    let p = fig.join("mc_distance_vs_time.png");
+    figure(&p, |a| {
+        let mut pts: Vec<Vec<(f64, f64)>> = vec![Vec::new(); ctx.servicers];
+        let mut undocked = vec![0usize; ctx.servicers];
+        for r in &ok {
+            for (i, s) in r.servicers.iter().enumerate().take(ctx.servicers) {
+                match s.t_dock_s {
+                    Some(t) => pts[i].push((s.initial_distance_m, t)),
+                    None => undocked[i] += 1,
+                }
+            }
+        }
+        let xs: Vec<f64> = pts.iter().flatten().map(|p| p.0).collect();
+        let ys: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
+        let (x0, x1) = span(&xs);
+        let (y0, y1) = span(&ys);
+        let mut chart = ChartBuilder::on(a)
+            .caption(
+                format!(
+                    "{}: initial distance to the port vs docking time, {n} runs",
+                    ctx.scenario
+                ),
+                (FONT, 30),
+            )
+            .margin(20)
+            .x_label_area_size(60)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("initial distance ‖r(0) − r_d(0)‖ (m)")
+            .y_desc("docking time (s)")
+            .label_style((FONT, 20))
+            .axis_desc_style((FONT, 22))
+            .draw()?;
+        for (i, series) in pts.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            chart
+                .draw_series(
+                    series
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 4, c.mix(0.6).filled())),
+                )?
+                .label(format!(
+                    "servicer {} ({} docked, {} not)",
+                    i + 1,
+                    series.len(),
+                    undocked[i]
+                ))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font((FONT, 20))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })?;
+    written.push(p);
+
+    // Success rate per servicer and overall.
+    let p = fig.join("mc_servicer_success.png");
+    figure(&p, |a| {
+        let mut bars: Vec<(String, u64)> = (0..ctx.servicers)
+            .map(|i| {
+                let k = records
+                    .iter()
+                    .filter(|r| r.servicers.get(i).is_some_and(|s| s.docked))
+                    .count();
+                (format!("servicer {}", i + 1), k as u64)
+            })
+            .collect();
+        bars.push((
+            "all".into(),
+            records.iter().filter(|r| r.docked_all).count() as u64,
+        ));
+        let nb = bars.len();
+        let lows: Vec<f64> = bars
+            .iter()
+            .map(|b| wilson_interval(b.1, n as u64, Z95).0)
+            .collect();
+        let y0 = (lows.iter().copied().fold(1.0, f64::min) - 0.05).clamp(0.0, 0.95);
+        let y0 = (y0 * 20.0).floor() / 20.0;
+        let mut chart = ChartBuilder::on(a)
+            .caption(
+                format!(
+                    "{}: docking success rate with 95 % Wilson interval, {n} runs",
+                    ctx.scenario
+                ),
+                (FONT, 30),
+            )
+            .margin(20)
+            .x_label_area_size(60)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..nb as f64, y0..1.0)?;
+        let names: Vec<String> = bars
+            .iter()
+            .map(|(name, k)| {
+                let rate = if n == 0 { 0.0 } else { *k as f64 / n as f64 };
+                format!("{name}: {:.1} %", 100.0 * rate)
+            })
+            .collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(nb * 2 + 1)
+            .x_label_formatter(&|x| {
+                let k = x.floor() as usize;
+                if (x - k as f64 - 0.5).abs() < 0.26 && k < names.len() {
+                    names[k].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("success rate")
+            .label_style((FONT, 20))
+            .axis_desc_style((FONT, 22))
+            .draw()?;
+        for (k, (_, s)) in bars.iter().enumerate() {
+            let rate = if n == 0 { 0.0 } else { *s as f64 / n as f64 };
+            let (lo, hi) = wilson_interval(*s, n as u64, Z95);
+            let x = k as f64;
+            let c = if k + 1 == nb {
+                RGBColor(90, 90, 90)
+            } else {
+                PALETTE[k % PALETTE.len()]
+            };
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x + 0.2, y0), (x + 0.8, rate)],
+                c.mix(0.8).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x + 0.5, lo), (x + 0.5, hi)],
+                BLACK.stroke_width(3),
+            )))?;
+            for yv in [lo, hi] {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(x + 0.4, yv), (x + 0.6, yv)],
+                    BLACK.stroke_width(3),
+                )))?;
+            }
+        }
+        Ok(())
+    })?;
+    written.push(p);
+    Ok(written)
+}
