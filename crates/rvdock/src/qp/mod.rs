@@ -15,10 +15,14 @@
 //! unique and every backend must find the same one.
 //!
 //! Backends implement [`QpSolver`]. [`ClarabelSolver`] (interior point, `clarabel` crate) is the
-//! reference and the fallback.
+//! reference and the fallback; [`ActiveSetSolver`] (dense dual active set with warm start) is
+//! the fast path for the MPC loop.
 
+mod active_set;
 mod clarabel_backend;
+pub mod record;
 
+pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
 
 use nalgebra::{DMatrix, DVector};
@@ -129,16 +133,27 @@ pub trait QpSolver: Send {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
-    /// The `clarabel` interior-point solver.
-    #[default]
+    /// The `clarabel` interior-point solver: the reference.
     Clarabel,
+    /// rvdock's dense dual active-set solver, [`ActiveSetSolver`]: the default.
+    #[default]
+    ActiveSet,
 }
 
 impl SolverKind {
+    /// The name used in scenario files and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverKind::Clarabel => "clarabel",
+            SolverKind::ActiveSet => "active_set",
+        }
+    }
+
     /// A fresh backend of this kind.
     pub fn build(self) -> Box<dyn QpSolver> {
         match self {
             SolverKind::Clarabel => Box::new(ClarabelSolver::default()),
+            SolverKind::ActiveSet => Box::new(ActiveSetSolver::default()),
         }
     }
 }
