@@ -326,7 +326,7 @@ fn wilson_interval_satisfies_its_defining_equation_and_published_values() {
     let (l, h) = wilson_interval(1000, 1000, Z95);
     assert!((l - 1000.0 / (1000.0 + z2)).abs() < 1e-14 && h == 1.0);
     let (l, h) = wilson_interval(0, 1000, Z95);
-    assert!(l.abs() < 1e-15 && (h - z2 / (1000.0 + z2)).abs() < 1e-14);
+    assert!(l == 0.0 && (h - z2 / (1000.0 + z2)).abs() < 1e-14);
     // Symmetry k ↔ n − k.
     let (l, h) = wilson_interval(7, 40, Z95);
     let (l2, h2) = wilson_interval(33, 40, Z95);
@@ -630,15 +630,26 @@ fn actuator_errors_apply_to_the_saturated_command() {
     assert_eq!(dr.scenario.servicers, sc.servicers);
 }
 
-/// The realistic campaign of issue 5 over the full paper duration. Slow in a debug build:
+/// The realistic campaign of issue 5 over the full paper duration, 100 runs (the README
+/// reports 1000). Slow in a debug build:
 /// `cargo test --release -p rvdock --test monte_carlo -- --ignored`.
 #[test]
 #[ignore]
-fn paper_mc_campaign_keeps_servicers_apart() {
-    let sc = Scenario::from_toml_str(PAPER_MC, Path::new("paper-mc.toml")).unwrap();
-    let rows = run_campaign(&sc, 1, 0..50, 0, &|_| {}).unwrap();
-    let s = mc::summarize(&sc.name, 1, 50, 3, &rows);
+fn paper_mc_campaigns_over_the_full_duration() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // The paper's ports lie on the target keep-out sphere: with 1 cm navigation noise no run
+    // docks (README, Monte Carlo).
+    let sc = Scenario::from_file(&root.join("scenarios/paper-mc.toml")).unwrap();
+    let rows = run_campaign(&sc, 1, 0..100, 0, &|_| {}).unwrap();
+    let s = mc::summarize(&sc.name, 1, 100, 3, &rows);
     assert_eq!(s.runs_failed_to_run, 0);
-    assert_eq!(s.runs_with_violation_by_kind.servicer, 0);
-    assert!(s.min_servicer_separation_m.min.unwrap() > 1.0);
+    assert_eq!(s.mpc_failures, 0);
+    assert_eq!(s.success.k, 0);
+    // With the smallest holding radius 5 cm inside the ports, nearly all dock.
+    let sc = Scenario::from_file(&root.join("scenarios/variants/paper-mc-hold095.toml")).unwrap();
+    let rows = run_campaign(&sc, 1, 0..100, 0, &|_| {}).unwrap();
+    let s = mc::summarize(&sc.name, 1, 100, 3, &rows);
+    assert_eq!(s.mpc_failures, 0);
+    assert!(s.success.k >= 90, "{:?}", s.success);
+    assert!(s.min_servicer_separation_m.min.unwrap() > 0.85);
 }

@@ -27,7 +27,19 @@ pub fn wilson_interval(k: u64, n: u64, z: f64) -> (f64, f64) {
     let denom = 1.0 + z2 / n;
     let centre = (p + z2 / (2.0 * n)) / denom;
     let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    // At the ends the closed forms are exact: k = 0 gives [0, z²/(n + z²)], k = n gives
+    // [n/(n + z²), 1]; keep the 0 and 1 free of rounding.
+    let lo = if k == 0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k as f64 == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of an ascending-sorted, non-empty slice by nearest rank: the
