@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod mc;
+mod mc_plot;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +36,12 @@ enum Cmd {
         /// Skip the animation.
         #[arg(long)]
         no_animation: bool,
+        /// With --dispersed: the run seed (a `seed` of runs.csv) to draw the dispersions with.
+        #[arg(long, requires = "dispersed")]
+        seed: Option<u64>,
+        /// Re-run one Monte Carlo run: draw SCENARIO's [dispersion] with --seed.
+        #[arg(long, requires = "seed")]
+        dispersed: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
@@ -53,6 +61,8 @@ enum Cmd {
         #[arg(long)]
         no_animation: bool,
     },
+    /// Monte Carlo campaign over a scenario's [dispersion]; `mc merge` combines shards.
+    Mc(mc::McArgs),
 }
 
 fn load(path: Option<&Path>) -> Result<Scenario, String> {
@@ -78,7 +88,9 @@ fn main() -> ExitCode {
             out,
             no_figures,
             no_animation,
-        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
+            seed,
+            dispersed: _,
+        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation, seed),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
         Cmd::Scenario => {
@@ -88,6 +100,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
+        Cmd::Mc(args) => mc::cmd_mc(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -167,10 +180,17 @@ fn cmd_run(
     out: Option<PathBuf>,
     figures: bool,
     animation: bool,
+    seed: Option<u64>,
 ) -> Result<(), String> {
     let sc = load(scenario)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
-    let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
+    let dir = out.unwrap_or_else(|| mc::default_run_dir(&sc, seed));
+    let (sc, run) = match seed {
+        Some(s) => mc::run_dispersed(&sc, s, &dir)?,
+        None => {
+            let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
+            (sc, run)
+        }
+    };
     rvdock::sim::write_run(&dir, &sc, &run).map_err(|e| e.to_string())?;
     let s = &run.summary;
     say!(
