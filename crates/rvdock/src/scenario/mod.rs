@@ -9,6 +9,11 @@ mod error;
 pub mod schema;
 mod validate;
 
+pub use validate::{
+    MAX_BODIES, MAX_FILE_BYTES, MAX_HORIZON, MAX_MPC_STEPS, MAX_QP_ENTRIES, MAX_SAMPLES,
+    MAX_SUBSTEPS,
+};
+
 pub use error::ScenarioError;
 pub use schema::{ControlKind, MotionKind, ScenarioFile, TruthKind};
 
@@ -183,9 +188,34 @@ impl Scenario {
 
     /// Read and validate a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let io = |source| ScenarioError::Io {
             file: path.to_path_buf(),
             source,
+        };
+        // Read at most MAX_FILE_BYTES + 1: a huge file (or /dev/zero) must not exhaust memory.
+        let mut bytes = Vec::new();
+        {
+            use std::io::Read as _;
+            let f = std::fs::File::open(path).map_err(io)?;
+            f.take(validate::MAX_FILE_BYTES + 1)
+                .read_to_end(&mut bytes)
+                .map_err(io)?;
+        }
+        if bytes.len() as u64 > validate::MAX_FILE_BYTES {
+            return Err(ScenarioError::Parse {
+                file: path.to_path_buf(),
+                message: format!(
+                    "the file is larger than {} bytes; a scenario is a few kilobytes",
+                    validate::MAX_FILE_BYTES
+                ),
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ScenarioError::Parse {
+            file: path.to_path_buf(),
+            message: format!(
+                "not UTF-8 text (invalid byte at offset {}): a scenario is a TOML file",
+                e.utf8_error().valid_up_to()
+            ),
         })?;
         Self::from_toml_str(&text, path)
     }
@@ -205,7 +235,19 @@ impl Scenario {
     }
 
     /// The scenario as TOML (all defaults written out).
+    ///
+    /// Serializing a validated scenario cannot fail (the fuzz test checks that every accepted
+    /// input writes and reads back); [`Scenario::try_to_toml`] is the checked form.
     pub fn to_toml(&self) -> String {
-        toml::to_string(&self.file).expect("scenario data serialize to TOML")
+        self.try_to_toml()
+            .unwrap_or_else(|e| format!("# the scenario could not be written as TOML: {e}\n"))
+    }
+
+    /// The scenario as TOML, or why it cannot be written.
+    pub fn try_to_toml(&self) -> Result<String, ScenarioError> {
+        toml::to_string(&self.file).map_err(|e| ScenarioError::Parse {
+            file: self.source.clone(),
+            message: format!("cannot be written as TOML: {e}"),
+        })
     }
 }

@@ -20,6 +20,41 @@ pub const MAX_MPC_STEPS: usize = 10_000_000;
 pub const MAX_SUBSTEPS: usize = 100_000;
 /// The most servicers and obstacles a file may hold.
 pub const MAX_BODIES: usize = 256;
+/// The most servicer samples a run may record, `(mpc_steps + 1) × servicers` (about 400 bytes
+/// each in memory, 500 in `trajectory.csv`).
+pub const MAX_SAMPLES: usize = 2_000_000;
+/// The most matrix entries the servicers' condensed QPs may hold together (`Γ` and the
+/// constraint matrix, each `f64`): 400 MB.
+pub const MAX_QP_ENTRIES: usize = 50_000_000;
+/// The largest scenario file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+/// The longest scenario name (it names the default output directory).
+pub const MAX_NAME_LEN: usize = 64;
+/// The proximity-operations envelope: the largest relative distance, port or obstacle offset
+/// (m). The controller's CW model is meaningless far beyond it.
+pub const MAX_RANGE_M: f64 = 1.0e5;
+/// The largest relative speed or `v_max` (m/s).
+pub const MAX_SPEED_MPS: f64 = 1.0e3;
+/// The largest body rate, target rate or `ω_max` (rad/s).
+pub const MAX_RATE_RADPS: f64 = 10.0;
+/// The largest semi-major axis (m): Earth's Hill sphere, beyond which a two-body Earth orbit
+/// means nothing.
+pub const MAX_SEMI_MAJOR_AXIS_M: f64 = 1.5e9;
+/// Servicer mass range (kg).
+pub const MASS_RANGE_KG: (f64, f64) = (1.0e-3, 1.0e9);
+/// The largest inertia entry (kg m²) and angular momentum `|L|` (kg m²/s).
+pub const MAX_INERTIA_KGM2: f64 = 1.0e12;
+/// The largest translational authority `f_max / m` (m/s²) and rotational authority
+/// `τ_max / J_min` (rad/s²).
+pub const MAX_AUTHORITY: f64 = 1.0e3;
+/// The largest weight in `Q`, `R`, and soft-constraint penalty.
+pub const MAX_WEIGHT: f64 = 1.0e12;
+/// The largest `h · k_v` (and `h · k_w`, `h² k_p`, `h² k_c`) of the digital inner loop at the
+/// integrator step `h`: beyond it the loop departs from the continuous model the MPC predicts
+/// with (and near 2 it goes unstable).
+pub const MAX_INNER_LOOP_STEP: f64 = 0.5;
+/// The longest rotation vector accepted (rad); any rotation needs at most π.
+pub const MAX_ROTATION_RAD: f64 = 1.0e3;
 
 struct Checker {
     file: PathBuf,
@@ -64,6 +99,49 @@ impl Checker {
         }
     }
 
+    /// A finite value in `[lo, hi]`.
+    fn in_range(&self, field: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                v,
+                format!("must be a finite number in [{lo:e}, {hi:e}]"),
+            ))
+        }
+    }
+
+    /// A positive value at most `hi`.
+    fn positive_max(&self, field: &str, v: f64, hi: f64, what: &str) -> Result<f64, ScenarioError> {
+        let v = self.positive(field, v)?;
+        if v > hi {
+            return Err(self.err(field, v, format!("must be at most {hi:e} {what}")));
+        }
+        Ok(v)
+    }
+
+    /// A finite vector whose norm is at most `hi`.
+    fn bounded3(
+        &self,
+        field: &str,
+        v: [f64; 3],
+        hi: f64,
+        what: &str,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        let x = self.finite3(field, v)?;
+        // Scale first so that the norm of huge finite components does not overflow.
+        let m = x.amax();
+        if m > hi || (m > 0.0 && (x / m).norm() * m > hi) {
+            return Err(self.err(
+                field,
+                v,
+                format!("its magnitude must be at most {hi:e} {what}"),
+            ));
+        }
+        Ok(x)
+    }
+
     fn finite(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() {
             Ok(v)
@@ -82,11 +160,23 @@ impl Checker {
         if j.iter().any(|x| !x.is_finite()) {
             return Err(self.err(field, spec, "every entry must be finite"));
         }
+        // Bounded before the eigen-solver, whose iteration must not meet an overflow.
+        if j.amax() > MAX_INERTIA_KGM2 {
+            return Err(self.err(
+                field,
+                spec,
+                format!("every entry must be at most {MAX_INERTIA_KGM2:e} kg m² in magnitude"),
+            ));
+        }
         let scale = j.abs().max().max(f64::MIN_POSITIVE);
         if (j - j.transpose()).abs().max() > 1e-9 * scale {
             return Err(self.err(field, spec, "an inertia matrix must be symmetric"));
         }
-        let eig = j.symmetric_eigenvalues();
+        // A bounded iteration (nalgebra's `symmetric_eigenvalues` iterates without limit).
+        let Some(eig) = nalgebra::SymmetricEigen::try_new(j, f64::EPSILON, 10_000) else {
+            return Err(self.err(field, spec, "its eigenvalues could not be computed"));
+        };
+        let eig = eig.eigenvalues;
         if eig.iter().any(|&l| l <= 0.0) {
             return Err(self.err(field, spec, "an inertia matrix must be positive definite"));
         }
@@ -111,10 +201,12 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         file: source.to_path_buf(),
     };
 
+    check_name(&c, &file.name)?;
+
     // [sim]
     let s = &file.sim;
     let duration_s = c.positive("sim.duration_s", s.duration_s)?;
-    let mpc_dt_s = c.positive("sim.mpc_dt_s", s.mpc_dt_s)?;
+    let mpc_dt_s = c.positive_max("sim.mpc_dt_s", s.mpc_dt_s, 3600.0, "s")?;
     let integrator_dt_s = c.positive("sim.integrator_dt_s", s.integrator_dt_s)?;
     let ratio = mpc_dt_s / integrator_dt_s;
     let substeps = ratio.round();
@@ -133,6 +225,13 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             format!("more than {MAX_MPC_STEPS} MPC steps"),
         ));
     }
+    if steps.round() < 1.0 || (steps - steps.round()).abs() > 1e-9 * steps.max(1.0) {
+        return Err(c.err(
+            "sim.duration_s",
+            duration_s,
+            format!("must be a whole number (≥ 1) of sim.mpc_dt_s = {mpc_dt_s} steps"),
+        ));
+    }
     let mpc_steps = steps.round().max(1.0) as usize;
     let sim = SimConfig {
         duration_s,
@@ -146,7 +245,12 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
 
     // [orbit]
     let o = &file.orbit;
-    let a = c.positive("orbit.semi_major_axis_m", o.semi_major_axis_m)?;
+    let a = c.positive_max(
+        "orbit.semi_major_axis_m",
+        o.semi_major_axis_m,
+        MAX_SEMI_MAJOR_AXIS_M,
+        "m (Earth's Hill sphere)",
+    )?;
     let e = c.non_negative("orbit.eccentricity", o.eccentricity)?;
     if e >= 1.0 {
         return Err(c.err("orbit.eccentricity", e, "must be < 1 (an elliptic orbit)"));
@@ -195,21 +299,56 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         Some(v) => c.positive("controller.kw", v)?,
         None => (4.0 * kc).sqrt(),
     };
+    // The digital inner loop runs at h = integrator_dt_s; its gains must be slow against h.
+    let h = integrator_dt_s;
+    for (field, gain, x) in [
+        ("controller.kp", kp, h * h * kp),
+        ("controller.kv", kv, h * kv),
+        ("controller.kc", kc, h * h * kc),
+        ("controller.kw", kw, h * kw),
+    ] {
+        if x > MAX_INNER_LOOP_STEP {
+            let form = if field.ends_with("kp") || field.ends_with("kc") {
+                "h² k"
+            } else {
+                "h k"
+            };
+            return Err(c.err(
+                field,
+                gain,
+                format!(
+                    "with sim.integrator_dt_s = h = {h}, {form} = {x:.3} exceeds {MAX_INNER_LOOP_STEP}: the digital inner loop would not follow the continuous model the MPC predicts with"
+                ),
+            ));
+        }
+    }
     let q_weights = [
-        c.non_negative("controller.q_position", k.q_position)?,
-        c.non_negative("controller.q_velocity", k.q_velocity)?,
-        c.non_negative("controller.q_attitude", k.q_attitude)?,
-        c.non_negative("controller.q_angular_velocity", k.q_angular_velocity)?,
+        c.in_range("controller.q_position", k.q_position, 0.0, MAX_WEIGHT)?,
+        c.in_range("controller.q_velocity", k.q_velocity, 0.0, MAX_WEIGHT)?,
+        c.in_range("controller.q_attitude", k.q_attitude, 0.0, MAX_WEIGHT)?,
+        c.in_range(
+            "controller.q_angular_velocity",
+            k.q_angular_velocity,
+            0.0,
+            MAX_WEIGHT,
+        )?,
     ];
     let r_weights = [
-        c.positive("controller.r_force", k.r_force)?,
-        c.positive("controller.r_torque", k.r_torque)?,
+        c.positive_max("controller.r_force", k.r_force, MAX_WEIGHT, "")?,
+        c.positive_max("controller.r_torque", k.r_torque, MAX_WEIGHT, "")?,
     ];
-    let r_hold0 = c.positive(
+    let r_hold0 = c.positive_max(
         "controller.holding_radius_initial_m",
         k.holding_radius_initial_m,
+        MAX_RANGE_M,
+        "m",
     )?;
-    let r_hold_min = c.positive("controller.holding_radius_min_m", k.holding_radius_min_m)?;
+    let r_hold_min = c.positive_max(
+        "controller.holding_radius_min_m",
+        k.holding_radius_min_m,
+        MAX_RANGE_M,
+        "m",
+    )?;
     if r_hold_min > r_hold0 {
         return Err(c.err(
             "controller.holding_radius_min_m",
@@ -233,21 +372,32 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         kw,
         q_weights,
         r_weights,
-        max_velocity_mps: c.positive("controller.max_velocity_mps", k.max_velocity_mps)?,
-        max_angular_velocity_radps: c.positive(
+        max_velocity_mps: c.positive_max(
+            "controller.max_velocity_mps",
+            k.max_velocity_mps,
+            MAX_SPEED_MPS,
+            "m/s",
+        )?,
+        max_angular_velocity_radps: c.positive_max(
             "controller.max_angular_velocity_radps",
             k.max_angular_velocity_radps,
+            MAX_RATE_RADPS,
+            "rad/s",
         )?,
-        servicer_safety_distance_m: c.positive(
+        servicer_safety_distance_m: c.positive_max(
             "controller.servicer_safety_distance_m",
             k.servicer_safety_distance_m,
+            MAX_RANGE_M,
+            "m",
         )?,
         holding_radius_initial_m: r_hold0,
         holding_radius_min_m: r_hold_min,
         holding_radius_scale: gamma,
-        holding_radius_eval_distance_m: c.non_negative(
+        holding_radius_eval_distance_m: c.in_range(
             "controller.holding_radius_eval_distance_m",
             k.holding_radius_eval_distance_m,
+            0.0,
+            MAX_RANGE_M,
         )?,
         solver: k.solver,
         constraint_margin: {
@@ -261,14 +411,34 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             }
             m
         },
-        keep_out_margin_m: c.non_negative("controller.keep_out_margin_m", k.keep_out_margin_m)?,
-        soft_penalty_l1: c.positive("controller.soft_penalty_l1", k.soft_penalty_l1)?,
-        soft_penalty_l2: c.positive("controller.soft_penalty_l2", k.soft_penalty_l2)?,
+        keep_out_margin_m: c.in_range(
+            "controller.keep_out_margin_m",
+            k.keep_out_margin_m,
+            0.0,
+            MAX_RANGE_M,
+        )?,
+        soft_penalty_l1: c.positive_max(
+            "controller.soft_penalty_l1",
+            k.soft_penalty_l1,
+            MAX_WEIGHT,
+            "",
+        )?,
+        soft_penalty_l2: c.positive_max(
+            "controller.soft_penalty_l2",
+            k.soft_penalty_l2,
+            MAX_WEIGHT,
+            "",
+        )?,
     };
 
     // [target]
     let t = &file.target;
-    let w_d = c.finite3("target.angular_velocity_radps", t.angular_velocity_radps)?;
+    let w_d = c.bounded3(
+        "target.angular_velocity_radps",
+        t.angular_velocity_radps,
+        MAX_RATE_RADPS,
+        "rad/s",
+    )?;
     let inertia = match (&t.motion, &t.inertia_kgm2) {
         (_, Some(spec)) => Some(c.inertia("target.inertia_kgm2", spec)?),
         (MotionKind::TorqueFree, None) => {
@@ -295,16 +465,38 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
     let target = TargetConfig {
         motion: t.motion,
         angular_velocity_radps: w_d,
-        angular_acceleration_radps2: c.finite3(
+        angular_acceleration_radps2: c.bounded3(
             "target.angular_acceleration_radps2",
             t.angular_acceleration_radps2,
+            MAX_RATE_RADPS,
+            "rad/s²",
         )?,
-        initial_rotation_vector_rad: c.finite3(
+        initial_rotation_vector_rad: c.bounded3(
             "target.initial_rotation_vector_rad",
             t.initial_rotation_vector_rad,
+            MAX_ROTATION_RAD,
+            "rad",
         )?,
         inertia_kgm2: inertia,
     };
+
+    if target.motion == MotionKind::Prescribed {
+        // ω_d(t) = ω_d0 + ω̇_d t must stay matchable until the end of the run.
+        let end = sim.mpc_steps as f64 * mpc_dt_s;
+        let w_end = target.angular_velocity_radps + target.angular_acceleration_radps2 * end;
+        for (axis, w) in w_end.iter().enumerate() {
+            if w.abs() > controller.max_angular_velocity_radps {
+                return Err(c.err(
+                    "target.angular_acceleration_radps2",
+                    t.angular_acceleration_radps2,
+                    format!(
+                        "component {axis} of ω_d reaches {w:.4} rad/s by the end of the run (t = {end} s), beyond controller.max_angular_velocity_radps = {}: docking becomes impossible",
+                        controller.max_angular_velocity_radps
+                    ),
+                ));
+            }
+        }
+    }
 
     // [[obstacles]]
     if file.obstacles.len() > MAX_BODIES {
@@ -317,8 +509,18 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
     let mut obstacles = Vec::with_capacity(file.obstacles.len());
     for (i, ob) in file.obstacles.iter().enumerate() {
         obstacles.push(Obstacle {
-            center_m: c.finite3(&format!("obstacles[{i}].center_m"), ob.center_m)?,
-            radius_m: c.positive(&format!("obstacles[{i}].radius_m"), ob.radius_m)?,
+            center_m: c.bounded3(
+                &format!("obstacles[{i}].center_m"),
+                ob.center_m,
+                MAX_RANGE_M,
+                "m",
+            )?,
+            radius_m: c.positive_max(
+                &format!("obstacles[{i}].radius_m"),
+                ob.radius_m,
+                MAX_RANGE_M,
+                "m",
+            )?,
         });
     }
 
@@ -367,24 +569,63 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
                 d.max_torque_nm,
             ),
         };
+        let mass_kg = c.in_range(&mass_field, mass, MASS_RANGE_KG.0, MASS_RANGE_KG.1)?;
+        let inertia_kgm2 = c.inertia(&inertia_field, inertia_spec)?;
+        let max_force_n = c.positive(&ff, fmax)?;
+        if max_force_n / mass_kg > MAX_AUTHORITY {
+            return Err(c.err(
+                &ff,
+                fmax,
+                format!(
+                    "f_max / m = {:.4e} m/s² (with m = {mass_kg} kg) exceeds {MAX_AUTHORITY:e} m/s²",
+                    max_force_n / mass_kg
+                ),
+            ));
+        }
+        let max_torque_nm = c.positive(&tf, tmax)?;
+        let j_min = inertia_kgm2.diagonal().min();
+        if max_torque_nm / j_min > MAX_AUTHORITY {
+            return Err(c.err(
+                &tf,
+                tmax,
+                format!(
+                    "τ_max / J_min = {:.4e} rad/s² (with J_min = {j_min} kg m²) exceeds {MAX_AUTHORITY:e} rad/s²",
+                    max_torque_nm / j_min
+                ),
+            ));
+        }
         let cfg = ServicerConfig {
             id: i + 1,
-            mass_kg: c.positive(&mass_field, mass)?,
-            inertia_kgm2: c.inertia(&inertia_field, inertia_spec)?,
-            angular_momentum: c.finite3(&lf, l)?,
-            max_force_n: c.positive(&ff, fmax)?,
-            max_torque_nm: c.positive(&tf, tmax)?,
-            initial_rotation_vector_rad: c.finite3(
+            mass_kg,
+            inertia_kgm2,
+            angular_momentum: c.bounded3(&lf, l, MAX_INERTIA_KGM2, "kg m²/s")?,
+            max_force_n,
+            max_torque_nm,
+            initial_rotation_vector_rad: c.bounded3(
                 &f("initial_rotation_vector_rad"),
                 s.initial_rotation_vector_rad,
+                MAX_ROTATION_RAD,
+                "rad",
             )?,
-            initial_angular_velocity_radps: c.finite3(
+            initial_angular_velocity_radps: c.bounded3(
                 &f("initial_angular_velocity_radps"),
                 s.initial_angular_velocity_radps,
+                MAX_RATE_RADPS,
+                "rad/s",
             )?,
-            initial_position_m: c.finite3(&f("initial_position_m"), s.initial_position_m)?,
-            initial_velocity_mps: c.finite3(&f("initial_velocity_mps"), s.initial_velocity_mps)?,
-            docking_port_m: c.finite3(&f("docking_port_m"), s.docking_port_m)?,
+            initial_position_m: c.bounded3(
+                &f("initial_position_m"),
+                s.initial_position_m,
+                MAX_RANGE_M,
+                "m",
+            )?,
+            initial_velocity_mps: c.bounded3(
+                &f("initial_velocity_mps"),
+                s.initial_velocity_mps,
+                MAX_SPEED_MPS,
+                "m/s",
+            )?,
+            docking_port_m: c.bounded3(&f("docking_port_m"), s.docking_port_m, MAX_RANGE_M, "m")?,
         };
         // Geometry of this servicer against the keep-out zones.
         let port = cfg.docking_port_m.norm();
@@ -451,6 +692,50 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         servicers.push(cfg);
     }
 
+    // The docking ports sweep the sphere of their radius as the target tumbles.
+    let port_radius = servicers
+        .iter()
+        .map(|s| s.docking_port_m.norm())
+        .fold(0.0, f64::max);
+    for (o, ob) in obstacles.iter().enumerate() {
+        let gap = ob.center_m.norm() - ob.radius_m;
+        if gap < port_radius {
+            return Err(c.err(
+                format!("obstacles[{o}]"),
+                file.obstacles[o].center_m,
+                format!(
+                    "its surface comes within {gap:.3} m of the target centre, inside the sphere of radius {port_radius:.3} m that the docking ports sweep as the target tumbles"
+                ),
+            ));
+        }
+    }
+
+    // Memory: the recorded samples and the condensed QPs must stay bounded.
+    let ns = servicers.len();
+    let samples = (sim.mpc_steps + 1).saturating_mul(ns);
+    if samples > MAX_SAMPLES {
+        return Err(c.err(
+            "sim.duration_s",
+            duration_s,
+            format!(
+                "with {ns} servicers the run would record {samples} samples, more than {MAX_SAMPLES}: shorten the run or lengthen sim.mpc_dt_s"
+            ),
+        ));
+    }
+    let n = controller.horizon;
+    let rows = (19 + (ns - 1) + obstacles.len()) * n;
+    let entries = ns * (rows * 6 * n + 108 * n * n);
+    if entries > MAX_QP_ENTRIES {
+        return Err(c.err(
+            "controller.horizon",
+            n,
+            format!(
+                "with {ns} servicers and {} obstacles the condensed QPs would hold {entries} matrix entries, more than {MAX_QP_ENTRIES}: shorten the horizon or use fewer bodies",
+                obstacles.len()
+            ),
+        ));
+    }
+
     // [success]
     let sc = &file.success;
     let success = SuccessConfig {
@@ -476,4 +761,27 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         success,
         file,
     })
+}
+
+/// A name is used as a directory name (`out/<name>`): it must not be able to point elsewhere.
+fn check_name(c: &Checker, name: &str) -> Result<(), ScenarioError> {
+    let ok_char = |ch: char| ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_' | '.');
+    let reason = if name.is_empty() {
+        Some("must not be empty".to_owned())
+    } else if name.chars().count() > MAX_NAME_LEN {
+        Some(format!("must be at most {MAX_NAME_LEN} characters"))
+    } else if !name.chars().all(ok_char) {
+        Some(
+            "may hold only ASCII letters, digits, `-`, `_` and `.` (it names the output directory)"
+                .to_owned(),
+        )
+    } else if name.starts_with('.') {
+        Some("must not start with `.` (it names the output directory)".to_owned())
+    } else {
+        None
+    };
+    match reason {
+        Some(r) => Err(c.err("name", name, r)),
+        None => Ok(()),
+    }
 }
