@@ -1,5 +1,6 @@
 //! The `rvdock` command.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -32,6 +33,10 @@ enum Cmd {
         /// Skip the animation.
         #[arg(long)]
         no_animation: bool,
+        /// Replace the earlier run in an existing, non-empty output directory (only rvdock's
+        /// own files are removed; a directory that holds no rvdock run is still refused).
+        #[arg(long)]
+        force: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
@@ -60,41 +65,66 @@ fn main() -> ExitCode {
             out,
             no_figures,
             no_animation,
-        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
+            force,
+        } => cmd_run(scenario.as_deref(), out, force, !no_figures, !no_animation),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
-        Cmd::Scenario => {
-            print!("{PAPER_TOML}");
-            Ok(())
-        }
+        Cmd::Scenario => emit(PAPER_TOML),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // A closed stderr leaves nothing to report to: exit with the code alone.
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Write `text` to stdout. A closed pipe (`rvdock scenario | head`) ends the output quietly
+/// instead of panicking as `print!` would.
+fn emit(text: &str) -> Result<(), String> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(format!("cannot write to stdout: {e}")),
     }
 }
 
 fn cmd_run(
     scenario: Option<&Path>,
     out: Option<PathBuf>,
+    force: bool,
     figures: bool,
     animation: bool,
 ) -> Result<(), String> {
     let _ = (figures, animation);
     let sc = load(scenario)?;
+    // The name is validated to a plain file name, so the default stays inside `out/`.
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    // Checked before the run, so that a long run is not lost to a refused directory.
+    let kept = rvdock::sim::prepare_output_dir(&dir, force).map_err(|e| e.to_string())?;
+    for p in &kept {
+        let _ = writeln!(
+            std::io::stderr(),
+            "warning: {} is not an rvdock output and was left in the output directory",
+            p.display()
+        );
+    }
     let run = rvdock::sim::run(&sc).map_err(|e| e.to_string())?;
     rvdock::sim::write_run(&dir, &sc, &run).map_err(|e| e.to_string())?;
     let s = &run.summary;
-    println!(
+    let mut text = String::new();
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        text,
         "scenario {} ({} truth): docked_all = {}, wall {:.3} s",
         s.scenario, s.truth, s.docked_all, s.wall_s
     );
     for v in &s.servicers {
         let t = |x: Option<f64>| x.map_or("never".to_owned(), |t| format!("{t:.1} s"));
-        println!(
+        let _ = writeln!(
+            text,
             "  servicer {}: docked {}  pos {}  vel {}  att {}  rate {}  dv {:.3} m/s  |f|max {:.1} N  |v|max {:.3} m/s  |w|max {:.3} rad/s",
             v.id,
             v.docked,
@@ -108,17 +138,19 @@ fn cmd_run(
             v.max_abs_angular_velocity_radps
         );
     }
-    println!(
+    let _ = writeln!(
+        text,
         "  min separation {:?} m, obstacle clearance {:?} m, target clearance {:.4} m",
         s.min_servicer_separation_m, s.min_obstacle_clearance_m, s.min_target_clearance_m
     );
-    println!("  violations {:?}", s.violations);
-    println!(
+    let _ = writeln!(text, "  violations {:?}", s.violations);
+    let _ = writeln!(
+        text,
         "  mpc: {} solves, {} failures, solve median {:.1} µs p99 {:.1} µs; max slack {:.2e}",
         s.mpc.solves, s.mpc.failures, s.mpc.solve_us_median, s.mpc.solve_us_p99, s.mpc.max_slack
     );
-    println!("wrote {}", dir.display());
-    Ok(())
+    let _ = writeln!(text, "wrote {}", dir.display());
+    emit(&text)
 }
 
 fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
@@ -152,6 +184,6 @@ fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
         "P": rows(&|i, j| model.p[(i, j)], 12, 12),
         "servicers": refs,
     });
-    println!("{}", serde_json::to_string_pretty(&j).expect("json"));
-    Ok(())
+    let text = serde_json::to_string_pretty(&j).map_err(|e| e.to_string())?;
+    emit(&format!("{text}\n"))
 }

@@ -708,3 +708,23 @@ fn every_shipped_scenario_loads_and_writes_back() {
     }
     assert!(n >= 4);
 }
+
+#[test]
+fn three_vectors_must_have_exactly_three_components() {
+    // The toml crate alone would drop the fourth component silently (found by the corpus).
+    let e = err("[[servicers]]\ninitial_position_m = [-8.0, 15.0, 16.0, 1.0]\ndocking_port_m = [0.0, 0.0, 1.0]\n");
+    assert!(
+        e.contains("invalid length 4, expected an array of 3 numbers"),
+        "{e}"
+    );
+    let e = err(&format!("{MIN}angular_momentum = [1.0, 2.0, 3.0, 4.0]\n"));
+    assert!(e.contains("invalid length 4"), "{e}");
+    let e = err(&with(
+        "[servicer_defaults]\ninertia_kgm2 = [[85.0, 0.0, 0.0, 0.0], [0.0, 94.0, 0.0], [0.0, 0.0, 92.0]]",
+    ));
+    assert!(e.contains("expected an inertia (kg m²)"), "{e}");
+    let e = err(&with(
+        "[servicer_defaults]\ninertia_kgm2 = [85.0, 94.0, 92.0, 1.0]",
+    ));
+    assert!(e.contains("expected an inertia (kg m²)"), "{e}");
+}

@@ -6,6 +6,7 @@
 //! path of the field, the value and the reason. Nothing downstream re-checks.
 
 mod error;
+mod exact;
 pub mod schema;
 mod validate;
 

@@ -41,12 +41,15 @@ pub enum MotionKind {
 
 /// An inertia matrix: the diagonal, or the full 3×3 matrix (kg m²).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected an inertia (kg m²): [Jxx, Jyy, Jzz], the diagonal, or a 3×3 array of three rows of three numbers"
+)]
 pub enum InertiaSpec {
     /// `[Jxx, Jyy, Jzz]`.
-    Diagonal([f64; 3]),
+    Diagonal(#[serde(deserialize_with = "super::exact::vec3")] [f64; 3]),
     /// Row-major 3×3.
-    Full([[f64; 3]; 3]),
+    Full(#[serde(deserialize_with = "super::exact::mat3")] [[f64; 3]; 3]),
 }
 
 /// `[sim]`.
@@ -118,10 +121,13 @@ pub struct TargetSection {
     /// Attitude motion. Default `prescribed`.
     pub motion: MotionKind,
     /// Initial body rate `ω_d` (rad/s, target body). Default `[0.4, 0.3, 0.2]`.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub angular_velocity_radps: [f64; 3],
     /// `ω̇_d` for `prescribed` (rad/s², body). Default 0.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub angular_acceleration_radps2: [f64; 3],
     /// `φ_d,0` with `R_d = exp(φ^×)` w.r.t. ECI (rad). Default `[2.3, −2, 0]`.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub initial_rotation_vector_rad: [f64; 3],
     /// Target inertia (kg m²), required for `torque_free`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -149,6 +155,7 @@ pub struct ServicerDefaults {
     /// `J` (kg m²). Default `diag(85, 94, 92)`.
     pub inertia_kgm2: InertiaSpec,
     /// The paper's constant `L` (kg m²/s, body). Default `[34, 28.2, 0]`.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub angular_momentum: [f64; 3],
     /// `f_max` per body axis (N). Default 120.
     pub max_force_n: f64,
@@ -173,17 +180,19 @@ impl Default for ServicerDefaults {
 #[serde(deny_unknown_fields)]
 pub struct ServicerEntry {
     /// `φ₀` w.r.t. ECI (rad). Default 0.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::vec3")]
     pub initial_rotation_vector_rad: [f64; 3],
     /// Initial body rate (rad/s). Default 0 (the paper).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::vec3")]
     pub initial_angular_velocity_radps: [f64; 3],
     /// `r₀` in LVLH (m). Required.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub initial_position_m: [f64; 3],
     /// `ṙ₀` in LVLH, rotating-frame derivative (m/s). Default 0.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::vec3")]
     pub initial_velocity_mps: [f64; 3],
     /// Docking port `p_i` in the target body frame (m). Required.
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub docking_port_m: [f64; 3],
     /// Override of `servicer_defaults.mass_kg`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -192,7 +201,11 @@ pub struct ServicerEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia_kgm2: Option<InertiaSpec>,
     /// Override of `servicer_defaults.angular_momentum`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_vec3",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub angular_momentum: Option<[f64; 3]>,
     /// Override of `servicer_defaults.max_force_n`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -294,6 +307,7 @@ impl Default for ControllerSection {
 #[serde(deny_unknown_fields)]
 pub struct ObstacleEntry {
     /// Centre `c_o` in LVLH (m).
+    #[serde(deserialize_with = "super::exact::vec3")]
     pub center_m: [f64; 3],
     /// Radius `ρ_o` (m).
     pub radius_m: f64,

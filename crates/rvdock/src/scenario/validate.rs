@@ -704,7 +704,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
                 format!("obstacles[{o}]"),
                 file.obstacles[o].center_m,
                 format!(
-                    "its surface comes within {gap:.3} m of the target centre, inside the sphere of radius {port_radius:.3} m that the docking ports sweep as the target tumbles"
+                    "its surface reaches to {gap:.3} m from the target centre (negative: it holds the centre), inside the sphere of radius {port_radius:.3} m that the docking ports sweep as the target tumbles"
                 ),
             ));
         }

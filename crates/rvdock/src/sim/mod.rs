@@ -9,10 +9,12 @@
 //! one state after an integrator step.
 
 pub mod measure;
+mod outdir;
 mod output;
 mod summary;
 pub mod truth;
 
+pub use outdir::{prepare_output_dir, OutputDirError, RUN_FILES};
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
 pub use summary::{MpcStats, ServicerSummary, Summary, Violations};
 

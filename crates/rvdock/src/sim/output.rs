@@ -36,12 +36,17 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(err)?;
-        f.write_all(text).map_err(err)?;
-        f.sync_all().map_err(err)?;
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        // Leave no half-written temporary behind.
+        let _ = std::fs::remove_file(&tmp);
     }
-    std::fs::rename(&tmp, path).map_err(err)
+    written.map_err(err)
 }
 
 fn v3(s: &mut String, v: &nalgebra::Vector3<f64>) {
@@ -111,10 +116,17 @@ pub fn write_run(dir: &Path, sc: &Scenario, run: &RunResult) -> Result<(), Outpu
         path: dir.to_path_buf(),
         source,
     })?;
-    let json = serde_json::to_string_pretty(&run.summary).expect("the summary serializes");
+    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| OutputError {
+        path: dir.join("summary.json"),
+        source: std::io::Error::other(e),
+    })?;
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     write_atomic(&dir.join("trajectory.csv"), trajectory_csv(run).as_bytes())?;
     write_atomic(&dir.join("target.csv"), target_csv(run).as_bytes())?;
-    write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
+    let toml = sc.try_to_toml().map_err(|e| OutputError {
+        path: dir.join("scenario.toml"),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    write_atomic(&dir.join("scenario.toml"), toml.as_bytes())?;
     Ok(())
 }
