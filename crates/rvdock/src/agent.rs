@@ -12,10 +12,12 @@ use nalgebra::Vector3;
 
 use crate::control::inner::{cw_matrices, tracking_error, InnerLoop, OwnState};
 use crate::control::model::{ErrorModel, Input6, ModelError, State12};
-use crate::control::mpc::{Mpc, MpcOutcome, MpcSetup, NeighbourState};
+use crate::control::mpc::{
+    Mpc, MpcOutcome, MpcSetup, NeighbourState, NeighbourTracker, TrackerEvent,
+};
 use crate::control::reference::TargetView;
 use crate::qp::QpSolver;
-use crate::scenario::{ControllerConfig, Obstacle, ServicerConfig};
+use crate::scenario::{ControllerConfig, FdirSection, Obstacle, ServicerConfig};
 
 /// Everything a servicer sees at one MPC step.
 #[derive(Debug, Clone, Copy)]
@@ -26,7 +28,10 @@ pub struct Observation<'a> {
     pub own: OwnState,
     /// The measured target and LVLH frame.
     pub target: TargetView,
-    /// One slot per other servicer (in id order, skipping self); `None` when no message came.
+    /// One slot per other servicer (in id order, skipping self): the message that arrived at
+    /// this step, with its age (`None` when none arrived). The agent keeps the newest message of
+    /// each neighbour and ages it when no new one comes ([`NeighbourTracker`]); a neighbour
+    /// that never sent one has its rows switched off.
     pub neighbours: &'a [Option<NeighbourState>],
 }
 
@@ -75,6 +80,12 @@ pub struct ServicerAgent {
     holding: HoldingRadius,
     /// `Δφ` at the last MPC step, the branch the inner loop keeps until the next one.
     phi_at_plan: Vector3<f64>,
+    /// One tracker per neighbour slot, and what it hands the MPC.
+    trackers: Vec<NeighbourTracker>,
+    known: Vec<Option<NeighbourState>>,
+    /// The tracker events of the last plan: (slot, event).
+    events: Vec<(usize, TrackerEvent)>,
+    fdir: FdirSection,
 }
 
 impl ServicerAgent {
@@ -161,7 +172,12 @@ impl ServicerAgent {
     }
 
     fn from_mpc(cfg: &ServicerConfig, controller: &ControllerConfig, mpc: Mpc) -> Self {
+        let nb = mpc.setup().neighbours;
         Self {
+            trackers: vec![NeighbourTracker::default(); nb],
+            known: vec![None; nb],
+            events: Vec::with_capacity(nb),
+            fdir: FdirSection::default(),
             id: cfg.id,
             port_m: cfg.docking_port_m,
             inner: mpc.setup().inner,
@@ -175,6 +191,26 @@ impl ServicerAgent {
                 eval_distance_m: controller.holding_radius_eval_distance_m,
             },
         }
+    }
+
+    /// Use `fdir`'s settings for the neighbour trackers (default: [`FdirSection::default`]).
+    pub fn set_fdir(&mut self, fdir: &FdirSection) {
+        self.fdir = fdir.clone();
+    }
+
+    /// The neighbours as the last plan used them (slot order; aged, drift flags set).
+    pub fn neighbours_known(&self) -> &[Option<NeighbourState>] {
+        &self.known
+    }
+
+    /// What the neighbour trackers noticed at the last plan: (slot, event).
+    pub fn neighbour_events(&self) -> &[(usize, TrackerEvent)] {
+        &self.events
+    }
+
+    /// Neighbour messages dropped because they held a non-finite number.
+    pub fn rejected_messages(&self) -> u64 {
+        self.trackers.iter().map(|t| t.rejected).sum()
     }
 
     /// 1-based id.
@@ -208,12 +244,22 @@ impl ServicerAgent {
         let rf = obs.target.docking_reference(&self.port_m);
         let x0 = tracking_error(&obs.own, &obs.target, &rf);
         self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
+        self.events.clear();
+        for k in 0..self.trackers.len() {
+            let msg = obs.neighbours.get(k).and_then(Option::as_ref);
+            let (state, event) =
+                self.trackers[k].update(obs.time_s, msg, self.mpc.free_drift(), &self.fdir);
+            self.known[k] = state;
+            if let Some(e) = event {
+                self.events.push((k, e));
+            }
+        }
         let out = self.mpc.step(
             &x0,
             &obs.own,
             &obs.target,
             &self.port_m,
-            obs.neighbours,
+            &self.known,
             self.holding.radius_m,
         );
         self.correction = out.correction;

@@ -4,9 +4,12 @@
 pub mod inner;
 pub mod model;
 pub mod mpc;
+pub mod nav;
 pub mod reference;
 
 pub use inner::{InnerLoop, OwnState};
 pub use model::ErrorModel;
-pub use mpc::{Mpc, MpcOutcome, MpcSetup, MpcStatus, NeighbourState};
+pub use mpc::{
+    FreeDrift, Mpc, MpcOutcome, MpcSetup, MpcStatus, NeighbourState, NeighbourTracker, TrackerEvent,
+};
 pub use reference::{DockingReference, TargetView};

@@ -7,6 +7,7 @@
 
 mod error;
 mod exact;
+mod faults;
 pub mod schema;
 mod validate;
 
@@ -16,7 +17,11 @@ pub use validate::{
 };
 
 pub use error::ScenarioError;
-pub use schema::{ControlKind, MotionKind, ScenarioFile, TruthKind};
+pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
+pub use schema::{
+    ActuatorFault, ActuatorKind, Axis, CommsFault, ControlKind, FaultsSection, FdirSection,
+    MotionKind, NavFaultMode, NavigationFault, ScenarioFile, StopControlFault, TruthKind,
+};
 
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
@@ -178,6 +183,10 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// `[success]`.
     pub success: SuccessConfig,
+    /// `[faults]`, validated (ids, times, probabilities).
+    pub faults: FaultsSection,
+    /// `[fdir]`, validated.
+    pub fdir: FdirSection,
 }
 
 impl Scenario {

@@ -6,6 +6,11 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::faults::{
+    ActuatorFault, ActuatorKind, Axis, CommsFault, FaultsSection, FdirSection, NavFaultMode,
+    NavigationFault, StopControlFault,
+};
+
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -368,6 +373,12 @@ pub struct ScenarioFile {
     /// `[success]`.
     #[serde(default)]
     pub success: SuccessSection,
+    /// `[faults]`: flight faults to inject; none by default.
+    #[serde(default, skip_serializing_if = "FaultsSection::is_empty")]
+    pub faults: FaultsSection,
+    /// `[fdir]`: the servicers' fault handling.
+    #[serde(default)]
+    pub fdir: FdirSection,
 }
 
 fn default_name() -> String {

@@ -748,7 +748,17 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         )?,
     };
 
+    super::faults::validate(
+        &file.faults,
+        &file.fdir,
+        servicers.len(),
+        sim.mpc_steps as f64 * mpc_dt_s,
+        source,
+    )?;
+
     Ok(Scenario {
+        faults: file.faults.clone(),
+        fdir: file.fdir.clone(),
         name: file.name.clone(),
         source: source.to_path_buf(),
         sim,

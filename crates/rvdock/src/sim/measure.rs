@@ -36,9 +36,5 @@ pub fn neighbour_message(
     port_m: &nalgebra::Vector3<f64>,
 ) -> NeighbourState {
     let (r, v) = truth.translation[j].lvlh(&truth.orbit);
-    NeighbourState {
-        position_m: r,
-        velocity_mps: v,
-        docking_port_m: *port_m,
-    }
+    NeighbourState::new(r, v, *port_m)
 }

@@ -8,15 +8,17 @@
 //! [`Violations`] is one integrator step (inputs, the commanded value before saturation) or
 //! one state after an integrator step.
 
+mod faults;
 pub mod measure;
 mod outdir;
 mod output;
 mod summary;
 pub mod truth;
 
+pub use faults::{FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS};
 pub use outdir::{prepare_output_dir, OutputDirError, RUN_FILES};
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
-pub use summary::{MpcStats, ServicerSummary, Summary, Violations};
+pub use summary::{MpcStats, PairSummary, ServicerSummary, Summary, Violations};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use std::time::Instant;
@@ -24,6 +26,7 @@ use std::time::Instant;
 use crate::agent::{Observation, ServicerAgent};
 use crate::control::inner::tracking_error;
 use crate::control::model::ModelError;
+use crate::control::nav::{NavGuard, NavStatus};
 use crate::control::{MpcStatus, NeighbourState};
 use crate::math::so3;
 use crate::qp::QpSolver;
@@ -77,6 +80,16 @@ pub struct ServicerSample {
     pub solve_us: f64,
     /// Assembly time (µs).
     pub assembly_us: f64,
+    /// What the navigation guard made of this step's measurement
+    /// ([`NavStatus::as_str`]).
+    pub nav_status: &'static str,
+    /// The fault acting on this servicer (`none`, `stopped`, `nav_dropout`, `nav_nan`,
+    /// `actuator`, `comms`).
+    pub fault: &'static str,
+    /// How many neighbours this servicer predicts by free drift.
+    pub drifting_neighbours: usize,
+    /// The oldest neighbour state its MPC used (s).
+    pub max_neighbour_age_s: f64,
 }
 
 /// The target at one MPC step.
@@ -132,6 +145,12 @@ struct Accum {
     violations: Violations,
     saturated_steps: u64,
     positions: Vec<Vector3<f64>>,
+    /// Per servicer, the violations it took part in.
+    per_servicer: Vec<Violations>,
+    /// Per pair `(i, j)`, `i < j` in row order: closest approach, when, and where.
+    pairs: Vec<(f64, f64, Vector3<f64>, Vector3<f64>)>,
+    /// Per pair, integrator steps closer than `r_CAS`.
+    pair_violations: Vec<u64>,
 }
 
 /// Run a scenario with the backend it names.
@@ -182,58 +201,108 @@ pub fn run_with(
         min_sep: f64::INFINITY,
         min_obstacle: vec![f64::INFINITY; sc.obstacles.len()],
         min_target: f64::INFINITY,
+        per_servicer: vec![Violations::default(); ns],
+        pairs: vec![
+            (f64::INFINITY, 0.0, Vector3::zeros(), Vector3::zeros());
+            ns * ns.saturating_sub(1) / 2
+        ],
+        pair_violations: vec![0; ns * ns.saturating_sub(1) / 2],
         ..Default::default()
     };
     let mut stats = summary::MpcAccum::default();
     let mut forces = vec![Vector3::zeros(); ns];
     let mut torques = vec![Vector3::zeros(); ns];
-    let mut slots: Vec<Option<NeighbourState>> = vec![None; ns.saturating_sub(1)];
-    evaluate_state(sc, &truth, &agents, &mut acc);
+    // Faults, the navigation guards, and the message boxes (one slot per other servicer).
+    let mut faults = faults::Faults::new(sc);
+    let mut guards: Vec<NavGuard> = agents
+        .iter()
+        .map(|a| NavGuard::new(a.mpc().setup().inner, sc.fdir.max_dead_reckon_s))
+        .collect();
+    for a in &mut agents {
+        a.set_fdir(&sc.fdir);
+    }
+    let mut sent: Vec<NeighbourState> = Vec::with_capacity(ns);
+    let mut inbox: Vec<Vec<Option<NeighbourState>>> = vec![vec![None; ns.saturating_sub(1)]; ns];
+    let mut estimates = vec![None; ns];
+    let mut nav_now = vec![NavStatus::Measured; ns];
+    // Per servicer at this MPC step: "" when it controls, else why not.
+    let mut idle: Vec<&'static str> = vec![""; ns];
+    let mut outcomes = Vec::with_capacity(ns);
+    evaluate_state(sc, &truth, &agents, &mut acc, 0.0);
 
     for step in 0..=steps {
         let t = step as f64 * sc.sim.mpc_dt_s;
         let view = measure::target_view(&truth);
-        let mut outcomes = Vec::with_capacity(ns);
+        if control {
+            sent.clear();
+            for (j, a) in agents.iter().enumerate() {
+                sent.push(measure::neighbour_message(&truth, j, &a.docking_port_m()));
+            }
+            faults.exchange(step, t, &sent, &mut inbox);
+        }
+        outcomes.clear();
         for i in 0..ns {
-            let own = measure::own_state(&truth, i);
-            if control {
-                let mut k = 0;
-                for (j, a) in agents.iter().enumerate() {
-                    if j != i {
-                        slots[k] = Some(measure::neighbour_message(&truth, j, &a.docking_port_m()));
-                        k += 1;
-                    }
-                }
-                let obs = Observation {
-                    time_s: t,
-                    own,
-                    target: view,
-                    neighbours: &slots,
-                };
-                let out = agents[i].plan(&obs);
-                stats.add(&out);
-                outcomes.push(Some(out));
+            let meas = faults.measure(i, t, (measure::own_state(&truth, i), view));
+            let (nav, est) = guards[i].update(meas);
+            nav_now[i] = nav;
+            estimates[i] = est;
+            idle[i] = if !control {
+                "none"
+            } else if !faults.controlling(i, t) {
+                "stopped"
+            } else if est.is_none() {
+                "nav_lost"
             } else {
-                outcomes.push(None);
+                ""
+            };
+            match est {
+                Some((own, tv)) if idle[i].is_empty() => {
+                    let obs = Observation {
+                        time_s: t,
+                        own,
+                        target: tv,
+                        neighbours: &inbox[i],
+                    };
+                    let out = agents[i].plan(&obs);
+                    stats.add(&out);
+                    for &(slot, e) in agents[i].neighbour_events() {
+                        let j = if slot < i { slot } else { slot + 1 };
+                        faults.tracker_event(t, i, j, e);
+                    }
+                    for nb in agents[i].neighbours_known().iter().flatten() {
+                        faults.age_used(nb.age_s);
+                    }
+                    outcomes.push(Some(out));
+                }
+                _ => {
+                    // Control off or stopped, or no valid estimate: the MPC stays idle and
+                    // holds nothing.
+                    agents[i].clear_correction();
+                    outcomes.push(None);
+                }
             }
         }
         // Record this step (with the command of its first integrator step).
         let true_view = measure::target_view(&truth);
         for i in 0..ns {
             let own = measure::own_state(&truth, i);
-            let (f_cmd, t_cmd) = if control {
-                let c = agents[i].command(&own, &view);
-                (c.force_body_n, c.torque_body_nm)
-            } else {
-                (Vector3::zeros(), Vector3::zeros())
+            let (f_cmd, t_cmd) = match estimates[i] {
+                Some((o, tv)) if idle[i].is_empty() => {
+                    let c = agents[i].command(&o, &tv);
+                    (c.force_body_n, c.torque_body_nm)
+                }
+                _ => (Vector3::zeros(), Vector3::zeros()),
             };
+            let (f_cmd, t_cmd, _) = finite_or_zero(f_cmd, t_cmd);
             let b = &truth.bodies[i];
-            let (f, _) = saturate(&f_cmd, b.max_force_n);
-            let (tq, _) = saturate(&t_cmd, b.max_torque_nm);
+            let (mut f, _) = saturate(&f_cmd, b.max_force_n);
+            let (mut tq, _) = saturate(&t_cmd, b.max_torque_nm);
+            faults.clip(i, t, &mut f, &mut tq);
             let port = agents[i].docking_port_m();
             let rf = true_view.docking_reference(&port);
             let x = tracking_error(&own, &true_view, &rf);
             let out = outcomes[i];
+            let known = agents[i].neighbours_known();
             samples.push(ServicerSample {
                 t_s: t,
                 id: i + 1,
@@ -250,13 +319,21 @@ pub fn run_with(
                 att_err_rad: x.fixed_rows::<3>(6).norm(),
                 angvel_err_radps: x.fixed_rows::<3>(9).norm(),
                 holding_radius_m: agents[i].holding_radius_m(),
-                mpc_status: out.map_or("none", |o| o.status.as_str()),
+                mpc_status: match out {
+                    Some(o) => o.status.as_str(),
+                    None if idle[i].is_empty() => "none",
+                    None => idle[i],
+                },
                 ref_position_m: rf.position_m,
                 ref_velocity_mps: rf.velocity_mps,
                 max_slack: out.map_or(f64::NAN, |o| o.max_slack),
                 qp_iterations: out.map_or(0, |o| o.qp.iterations),
                 solve_us: out.map_or(0.0, |o| o.solve_us),
                 assembly_us: out.map_or(0.0, |o| o.assembly_us),
+                nav_status: nav_now[i].as_str(),
+                fault: faults.label(i, t),
+                drifting_neighbours: known.iter().flatten().filter(|n| n.drifting).count(),
+                max_neighbour_age_s: known.iter().flatten().map(|n| n.age_s).fold(0.0, f64::max),
             });
         }
         let rd = truth.target.state.r;
@@ -271,38 +348,67 @@ pub fn run_with(
             break;
         }
         // Integrate to the next MPC step with the inner loops at the integrator rate.
-        for _ in 0..sc.sim.substeps {
+        for sub in 0..sc.sim.substeps {
+            let ts = t + sub as f64 * dt;
             let view = measure::target_view(&truth);
             for i in 0..ns {
                 let b = truth.bodies[i];
-                let (f_cmd, t_cmd) = if control {
-                    let own = measure::own_state(&truth, i);
-                    let c = agents[i].command(&own, &view);
-                    (c.force_body_n, c.torque_body_nm)
+                // A servicer without a valid estimate keeps listening: once one returns, the
+                // inner loop acts on it (with no correction until the next MPC step).
+                let (f_cmd, t_cmd) = if idle[i].is_empty() || idle[i] == "nav_lost" {
+                    let meas = faults.measure(i, ts, (measure::own_state(&truth, i), view));
+                    let (nav, est) = guards[i].update(meas);
+                    faults.nav_status(i, ts, nav);
+                    match est {
+                        Some((o, tv)) => {
+                            let c = agents[i].command(&o, &tv);
+                            (c.force_body_n, c.torque_body_nm)
+                        }
+                        None => (Vector3::zeros(), Vector3::zeros()),
+                    }
                 } else {
                     (Vector3::zeros(), Vector3::zeros())
                 };
+                // The last line: nothing non-finite reaches the plant.
+                let (f_cmd, t_cmd, blocked) = finite_or_zero(f_cmd, t_cmd);
+                faults.command_blocked(i, ts, blocked);
                 evaluate_input(&mut acc, i, &f_cmd, &t_cmd, b.max_force_n, b.max_torque_nm);
                 let (f, cf) = saturate(&f_cmd, b.max_force_n);
                 let (tq, ct) = saturate(&t_cmd, b.max_torque_nm);
                 if cf || ct {
                     acc.saturated_steps += 1;
                 }
-                acc.delta_v[i] += f.norm() / b.mass_kg * dt;
-                forces[i] = f;
-                torques[i] = tq;
+                // The servicer dead-reckons with what it believes it applied.
+                guards[i].propagate(&f, &tq, dt);
+                let (mut fa, mut ta) = (f, tq);
+                faults.actuate(i, ts, &mut fa, &mut ta);
+                acc.delta_v[i] += fa.norm() / b.mass_kg * dt;
+                forces[i] = fa;
+                torques[i] = ta;
             }
             truth.step(&forces, &torques, dt);
-            evaluate_state(sc, &truth, &agents, &mut acc);
+            evaluate_state(sc, &truth, &agents, &mut acc, ts + dt);
         }
     }
+    for a in &agents {
+        faults.report.messages.rejected_nonfinite += a.rejected_messages();
+    }
     let wall_s = wall.elapsed().as_secs_f64();
-    let summary = summary::summarize(sc, &samples, &acc, stats, wall_s);
+    let summary = summary::summarize(sc, &samples, &acc, stats, wall_s, faults.report);
     Ok(RunResult {
         samples,
         target: target_samples,
         summary,
     })
+}
+
+/// `(f, τ)` if both are finite, else zeros; and whether they were replaced.
+fn finite_or_zero(f: Vector3<f64>, t: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, bool) {
+    if f.iter().chain(t.iter()).all(|v| v.is_finite()) {
+        (f, t, false)
+    } else {
+        (Vector3::zeros(), Vector3::zeros(), true)
+    }
 }
 
 fn beyond(value: f64, limit: f64) -> bool {
@@ -323,13 +429,21 @@ fn evaluate_input(
     acc.max_torque[i] = acc.max_torque[i].max(ta);
     if beyond(fa, f_max) {
         acc.violations.force += 1;
+        acc.per_servicer[i].force += 1;
     }
     if beyond(ta, t_max) {
         acc.violations.torque += 1;
+        acc.per_servicer[i].torque += 1;
     }
 }
 
-fn evaluate_state(sc: &Scenario, truth: &Truth, agents: &[ServicerAgent], acc: &mut Accum) {
+fn evaluate_state(
+    sc: &Scenario,
+    truth: &Truth,
+    agents: &[ServicerAgent],
+    acc: &mut Accum,
+    t_s: f64,
+) {
     let ns = agents.len();
     let c = &sc.controller;
     let pos = &mut acc.positions;
@@ -342,32 +456,44 @@ fn evaluate_state(sc: &Scenario, truth: &Truth, agents: &[ServicerAgent], acc: &
         acc.max_angvel[i] = acc.max_angvel[i].max(wa);
         if beyond(va, c.max_velocity_mps) {
             acc.violations.velocity += 1;
+            acc.per_servicer[i].velocity += 1;
         }
         if beyond(wa, c.max_angular_velocity_radps) {
             acc.violations.angular_velocity += 1;
+            acc.per_servicer[i].angular_velocity += 1;
         }
         let r_hold = agents[i].holding_radius_m();
         let clearance = own.position_m.norm() - r_hold;
         acc.min_target = acc.min_target.min(clearance);
         if clearance < -1e-6 * r_hold {
             acc.violations.target += 1;
+            acc.per_servicer[i].target += 1;
         }
         for (o, ob) in sc.obstacles.iter().enumerate() {
             let d = (own.position_m - ob.center_m).norm() - ob.radius_m;
             acc.min_obstacle[o] = acc.min_obstacle[o].min(d);
             if d < -1e-6 * ob.radius_m {
                 acc.violations.obstacle += 1;
+                acc.per_servicer[i].obstacle += 1;
             }
         }
         pos.push(own.position_m);
     }
+    let mut pair = 0;
     for i in 0..ns {
         for j in i + 1..ns {
             let d = (pos[i] - pos[j]).norm();
             acc.min_sep = acc.min_sep.min(d);
             if d < c.servicer_safety_distance_m * (1.0 - 1e-6) {
                 acc.violations.servicer += 1;
+                acc.per_servicer[i].servicer += 1;
+                acc.per_servicer[j].servicer += 1;
+                acc.pair_violations[pair] += 1;
             }
+            if d < acc.pairs[pair].0 {
+                acc.pairs[pair] = (d, t_s, pos[i], pos[j]);
+            }
+            pair += 1;
         }
     }
 }

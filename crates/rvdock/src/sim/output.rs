@@ -10,7 +10,7 @@ use super::RunResult;
 use crate::scenario::Scenario;
 
 /// The header of `trajectory.csv`.
-pub const TRAJECTORY_CSV_HEADER: &str = "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps,max_slack,qp_iterations,solve_us";
+pub const TRAJECTORY_CSV_HEADER: &str = "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps,max_slack,qp_iterations,solve_us,nav_status,fault,drifting_neighbours,max_neighbour_age_s";
 
 /// The header of `target.csv`.
 pub const TARGET_CSV_HEADER: &str = "t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps,r_oi_qw,r_oi_qx,r_oi_qy,r_oi_qz";
@@ -86,8 +86,14 @@ pub fn trajectory_csv(run: &RunResult) -> String {
         v3(&mut s, &r.ref_velocity_mps);
         let _ = writeln!(
             s,
-            ",{:.3e},{},{:.2}",
-            r.max_slack, r.qp_iterations, r.solve_us
+            ",{:.3e},{},{:.2},{},{},{},{:.3}",
+            r.max_slack,
+            r.qp_iterations,
+            r.solve_us,
+            r.nav_status,
+            r.fault,
+            r.drifting_neighbours,
+            r.max_neighbour_age_s
         );
     }
     s

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use super::faults::FaultReport;
 use super::{is_failure, Accum, ServicerSample};
 use crate::control::{MpcOutcome, MpcStatus};
 use crate::scenario::Scenario;
@@ -71,6 +72,23 @@ pub struct ServicerSummary {
     pub max_abs_velocity_mps: f64,
     /// Largest body-rate component (rad/s).
     pub max_abs_angular_velocity_radps: f64,
+    /// The violations this servicer took part in (a pair counts for both).
+    pub violations: Violations,
+}
+
+/// The closest approach of one pair of servicers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairSummary {
+    /// The two 1-based ids.
+    pub ids: [usize; 2],
+    /// Smallest distance (m).
+    pub min_separation_m: f64,
+    /// When (s).
+    pub t_s: f64,
+    /// Where each was then (m, LVLH).
+    pub positions_m: [[f64; 3]; 2],
+    /// Integrator steps closer than `r_CAS`.
+    pub violations: u64,
 }
 
 /// MPC statistics over all servicers.
@@ -127,6 +145,10 @@ pub struct Summary {
     pub saturated_steps: u64,
     /// MPC statistics.
     pub mpc: MpcStats,
+    /// Closest approach of every pair of servicers: when and where.
+    pub servicer_pairs: Vec<PairSummary>,
+    /// Injected faults and what the servicers made of them.
+    pub faults: FaultReport,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -193,6 +215,7 @@ pub(super) fn summarize(
     acc: &Accum,
     mpc: MpcAccum,
     wall_s: f64,
+    faults: FaultReport,
 ) -> Summary {
     let ns = sc.servicers.len();
     let tol = &sc.success;
@@ -228,7 +251,23 @@ pub(super) fn summarize(
             max_abs_torque_nm: acc.max_torque[i],
             max_abs_velocity_mps: acc.max_vel[i],
             max_abs_angular_velocity_radps: acc.max_angvel[i],
+            violations: acc.per_servicer[i],
         });
+    }
+    let mut servicer_pairs = Vec::with_capacity(acc.pairs.len());
+    let mut k = 0;
+    for i in 0..ns {
+        for j in i + 1..ns {
+            let (d, t, pi, pj) = acc.pairs[k];
+            servicer_pairs.push(PairSummary {
+                ids: [i + 1, j + 1],
+                min_separation_m: d,
+                t_s: t,
+                positions_m: [[pi.x, pi.y, pi.z], [pj.x, pj.y, pj.z]],
+                violations: acc.pair_violations.get(k).copied().unwrap_or(0),
+            });
+            k += 1;
+        }
     }
     let solver = match sc.controller.solver {
         crate::qp::SolverKind::Clarabel => "clarabel",
@@ -261,5 +300,7 @@ pub(super) fn summarize(
             max_slack: mpc.max_slack,
             solver,
         },
+        servicer_pairs,
+        faults,
     }
 }

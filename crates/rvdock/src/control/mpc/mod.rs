@@ -37,6 +37,10 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::time::Instant;
 
+mod neighbours;
+
+pub use neighbours::{FreeDrift, NeighbourTracker, TrackerEvent};
+
 use super::inner::{InnerLoop, OwnState};
 use super::model::{ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
@@ -81,15 +85,48 @@ pub struct MpcSetup {
     pub solver: SolverKind,
 }
 
-/// A neighbour as servicer i knows it: its current relative state, sent to i, and its port.
+/// A neighbour as servicer i knows it: the relative state j sent to i, its port, how old the
+/// message is, and whether i judges j to be drifting ([`NeighbourTracker`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeighbourState {
-    /// `r_j` in LVLH (m).
+    /// `r_j` in LVLH (m), when sent.
     pub position_m: Vector3<f64>,
-    /// `ṙ_j` in LVLH (m/s).
+    /// `ṙ_j` in LVLH (m/s), when sent.
     pub velocity_mps: Vector3<f64>,
     /// `p_j` in the target body frame (m).
     pub docking_port_m: Vector3<f64>,
+    /// Time since it was sent (s); the MPC propagates the state forward by this much.
+    pub age_s: f64,
+    /// Predict j by free drift from this state instead of by its stabilized model.
+    pub drifting: bool,
+}
+
+impl NeighbourState {
+    /// A fresh message (age 0, not drifting).
+    pub fn new(
+        position_m: Vector3<f64>,
+        velocity_mps: Vector3<f64>,
+        docking_port_m: Vector3<f64>,
+    ) -> Self {
+        Self {
+            position_m,
+            velocity_mps,
+            docking_port_m,
+            age_s: 0.0,
+            drifting: false,
+        }
+    }
+}
+
+/// How a neighbour is predicted along the horizon (one per slot, refreshed every step).
+#[derive(Debug, Clone, Copy)]
+enum NeighbourPrediction {
+    /// No message: its rows are off.
+    Off,
+    /// The stabilized model: its error now (aged), propagated by `A_d^k`, plus its reference.
+    Stabilized(State12, Vector3<f64>),
+    /// Free drift: its `[r, ṙ]` now (aged), propagated by `Φ_CW^k`.
+    Drift(nalgebra::Vector6<f64>),
 }
 
 /// How one MPC step ended.
@@ -175,6 +212,10 @@ pub struct Mpc {
     refs: Vec<DockingReference>,
     x0_buf: DVector<f64>,
     f_buf: DVector<f64>,
+    /// The CW free motion, for neighbours that drift.
+    drift: FreeDrift,
+    /// Per neighbour slot, this step's prediction.
+    nb_pred: Vec<NeighbourPrediction>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -298,8 +339,15 @@ impl Mpc {
             refs: vec![zero_ref; n + 2],
             x0_buf: DVector::zeros(12),
             f_buf: DVector::zeros(nu),
+            drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
+            nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
             setup,
         }
+    }
+
+    /// The CW free motion it predicts drifting neighbours with.
+    pub fn free_drift(&self) -> &FreeDrift {
+        &self.drift
     }
 
     /// The set-up this MPC was built from.
@@ -476,6 +524,14 @@ impl Mpc {
             self.torque_rows(lay.torque_end + 3 * k, k + 1, k, tau_max);
         }
 
+        // Each neighbour's state now, from its (possibly aged) message.
+        for jn in 0..self.setup.neighbours {
+            self.nb_pred[jn] = match neighbours.get(jn) {
+                Some(Some(nb)) => self.neighbour_now(nb),
+                _ => NeighbourPrediction::Off,
+            };
+        }
+
         let d_keep = self.setup.keep_out_margin_m;
         let r_cas = self.setup.servicer_safety_distance_m + d_keep;
         let v_max = margin * self.setup.max_velocity_mps;
@@ -518,13 +574,10 @@ impl Mpc {
                 holding_radius_m + d_keep,
             );
             // Neighbours.
-            for (jn, nb) in neighbours.iter().enumerate().take(self.setup.neighbours) {
+            for jn in 0..neighbours.len().min(self.setup.neighbours) {
                 let row = lay.servicer + jn * n + kk;
-                match nb {
-                    Some(nb) => {
-                        let rj = self.neighbour_position(nb, k);
-                        self.sphere_row(row, k, &r_bar, &rf.position_m, &rj, r_cas);
-                    }
+                match self.neighbour_position(jn, k) {
+                    Some(rj) => self.sphere_row(row, k, &r_bar, &rf.position_m, &rj, r_cas),
                     None => self.off_row(row),
                 }
             }
@@ -609,18 +662,47 @@ impl Mpc {
         }
     }
 
-    /// Neighbour j's predicted position at step k: its current error propagated with the
-    /// stabilized translational model, plus its predicted reference.
-    fn neighbour_position(&self, nb: &NeighbourState, k: usize) -> Vector3<f64> {
-        let rf0 = self.views[0].docking_reference(&nb.docking_port_m);
+    /// Neighbour j's state now from its message sent `age` ago: whole MPC periods of its
+    /// stabilized error model (the error taken against its reference at the send time, from
+    /// the target view predicted back by the age), or of free drift.
+    fn neighbour_now(&self, nb: &NeighbourState) -> NeighbourPrediction {
+        let steps = self.drift.steps(nb.age_s);
+        if nb.drifting {
+            let mut x = nalgebra::Vector6::zeros();
+            x.fixed_rows_mut::<3>(0).copy_from(&nb.position_m);
+            x.fixed_rows_mut::<3>(3).copy_from(&nb.velocity_mps);
+            return NeighbourPrediction::Drift(self.drift.power(steps) * x);
+        }
+        let view = if steps == 0 {
+            self.views[0]
+        } else {
+            self.views[0].predict(-(steps as f64) * self.setup.model.dt_s)
+        };
+        let rf0 = view.docking_reference(&nb.docking_port_m);
         let mut xj = State12::zeros();
         xj.fixed_rows_mut::<3>(0)
             .copy_from(&(nb.position_m - rf0.position_m));
         xj.fixed_rows_mut::<3>(3)
             .copy_from(&(nb.velocity_mps - rf0.velocity_mps));
-        let xk = self.pow[k] * xj;
-        let rfk = self.views[k].r_ot() * nb.docking_port_m;
-        xk.fixed_rows::<3>(0).into_owned() + rfk
+        if steps > 0 {
+            xj = mat_pow(&self.setup.model.ad, steps) * xj;
+        }
+        NeighbourPrediction::Stabilized(xj, nb.docking_port_m)
+    }
+
+    /// Neighbour slot `jn`'s predicted position at step k (`None`: no message yet).
+    fn neighbour_position(&self, jn: usize, k: usize) -> Option<Vector3<f64>> {
+        match self.nb_pred[jn] {
+            NeighbourPrediction::Off => None,
+            NeighbourPrediction::Stabilized(xj, port) => {
+                let xk = self.pow[k] * xj;
+                let rfk = self.views[k].r_ot() * port;
+                Some(xk.fixed_rows::<3>(0).into_owned() + rfk)
+            }
+            NeighbourPrediction::Drift(x) => {
+                Some((self.drift.power(k) * x).fixed_rows::<3>(0).into_owned())
+            }
+        }
     }
 
     /// `n̂ᵀ(r_k − c) ≥ (ρ² + ‖r̄ − c‖²)/(2‖r̄ − c‖)`, the linearized sphere of radius `ρ` about `c`.
@@ -702,4 +784,19 @@ fn unit_or(v: &Vector3<f64>, fallback: &Vector3<f64>) -> Vector3<f64> {
             Vector3::x()
         }
     }
+}
+
+/// `a^k` by repeated squaring.
+fn mat_pow(a: &Mat12, k: usize) -> Mat12 {
+    let mut result = Mat12::identity();
+    let mut base = *a;
+    let mut e = k;
+    while e > 0 {
+        if e & 1 == 1 {
+            result *= base;
+        }
+        base = base * base;
+        e >>= 1;
+    }
+    result
 }

@@ -1,0 +1,165 @@
+//! The navigation guard of one servicer: no missing or non-finite measurement ever reaches the
+//! controller.
+//!
+//! Every measurement of the own state and of the target passes through [`NavGuard::update`]
+//! before the inner loop or the MPC sees it:
+//!
+//! - a finite measurement is used as it is ([`NavStatus::Measured`]) and becomes the estimate;
+//! - a missing one ([`NavStatus::DeadReckoned`]) or one holding a NaN or an infinity
+//!   ([`NavStatus::Rejected`]) is replaced by the estimate, dead-reckoned from the last valid
+//!   measurement with the servicer's own model and the inputs it commanded
+//!   ([`NavGuard::propagate`]): translation by the CW equations `r̈ = A_v ṙ + A_r r + R_OI R f/m`,
+//!   attitude by `Ṙ = R ω^×`, `J ω̇ = τ − ω × L` (its nominal `J`, `L`), and the target and LVLH
+//!   frame by [`TargetView::predict`] (constant rates, as along the MPC horizon);
+//! - once the estimate is older than `max_dead_reckon_s`, there is none
+//!   ([`NavStatus::Lost`]): the servicer then commands zero force and torque (it drifts, which
+//!   is passively safe against a wrong command) and its MPC stays idle until a valid
+//!   measurement returns.
+//!
+//! In rvdock's plant, dead reckoning is nearly exact (no disturbance, the controller knows its
+//! own mass properties); on a real vehicle its error grows with the dropout, which is what
+//! `max_dead_reckon_s` bounds.
+
+use nalgebra::{Rotation3, Vector3};
+
+use super::inner::{InnerLoop, OwnState};
+use super::reference::TargetView;
+use crate::math::so3;
+
+/// What the guard made of one measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NavStatus {
+    /// A valid measurement, used as it is.
+    Measured,
+    /// No measurement: the dead-reckoned estimate is used.
+    DeadReckoned,
+    /// A measurement with a non-finite number, discarded: the dead-reckoned estimate is used.
+    Rejected,
+    /// No valid estimate: zero command, MPC idle.
+    Lost,
+}
+
+impl NavStatus {
+    /// The name written to `trajectory.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NavStatus::Measured => "measured",
+            NavStatus::DeadReckoned => "dead_reckoned",
+            NavStatus::Rejected => "rejected",
+            NavStatus::Lost => "lost",
+        }
+    }
+}
+
+/// One measurement: the own state and the target view.
+pub type Measurement = (OwnState, TargetView);
+
+/// `true` when every number in `m` is finite.
+pub fn is_finite(m: &Measurement) -> bool {
+    let (own, view) = m;
+    let fin = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+    let fin_r = |r: &Rotation3<f64>| r.matrix().iter().all(|x| x.is_finite());
+    fin(&own.position_m)
+        && fin(&own.velocity_mps)
+        && fin_r(&own.attitude)
+        && fin(&own.angular_velocity_radps)
+        && fin_r(&view.attitude)
+        && fin(&view.angular_velocity_radps)
+        && fin(&view.angular_acceleration_radps2)
+        && fin_r(&view.lvlh.r_oi)
+        && fin(&view.lvlh.omega_radps)
+        && fin(&view.lvlh.omega_dot_radps2)
+}
+
+/// The guard of one servicer.
+#[derive(Debug, Clone)]
+pub struct NavGuard {
+    inner: InnerLoop,
+    max_dead_reckon_s: f64,
+    estimate: Option<Measurement>,
+    /// Time since the last valid measurement (s).
+    since_valid_s: f64,
+    status: NavStatus,
+}
+
+impl NavGuard {
+    /// A guard for a servicer whose nominal vehicle is `inner`.
+    pub fn new(inner: InnerLoop, max_dead_reckon_s: f64) -> Self {
+        Self {
+            inner,
+            max_dead_reckon_s,
+            estimate: None,
+            since_valid_s: 0.0,
+            status: NavStatus::Lost,
+        }
+    }
+
+    /// Take this step's measurement (`None`: none came) and return what the controller may
+    /// use (`None`: nothing; command zero).
+    pub fn update(&mut self, meas: Option<Measurement>) -> (NavStatus, Option<Measurement>) {
+        let status = match meas {
+            Some(m) if is_finite(&m) => {
+                self.estimate = Some(m);
+                self.since_valid_s = 0.0;
+                NavStatus::Measured
+            }
+            Some(_) => NavStatus::Rejected,
+            None => NavStatus::DeadReckoned,
+        };
+        let status = if status != NavStatus::Measured
+            && (self.estimate.is_none() || self.since_valid_s > self.max_dead_reckon_s + 1e-9)
+        {
+            NavStatus::Lost
+        } else {
+            status
+        };
+        self.status = status;
+        let est = if status == NavStatus::Lost {
+            None
+        } else {
+            self.estimate
+        };
+        (status, est)
+    }
+
+    /// The status of the last update.
+    pub fn status(&self) -> NavStatus {
+        self.status
+    }
+
+    /// Time since the last valid measurement (s).
+    pub fn since_valid_s(&self) -> f64 {
+        self.since_valid_s
+    }
+
+    /// Advance the estimate by `dt_s` under the body force and torque the servicer applied.
+    pub fn propagate(
+        &mut self,
+        force_body_n: &Vector3<f64>,
+        torque_body_nm: &Vector3<f64>,
+        dt_s: f64,
+    ) {
+        self.since_valid_s += dt_s;
+        let Some((own, view)) = self.estimate.as_mut() else {
+            return;
+        };
+        let inner = &self.inner;
+        // Translation: constant acceleration over the step.
+        let a = view.lvlh.r_oi * (own.attitude * force_body_n) / inner.mass_kg
+            + inner.a_v * own.velocity_mps
+            + inner.a_r * own.position_m;
+        own.position_m += own.velocity_mps * dt_s + 0.5 * a * dt_s * dt_s;
+        own.velocity_mps += a * dt_s;
+        // Attitude: Euler's equations, then the midpoint rate on SO(3).
+        let w0 = own.angular_velocity_radps;
+        let j_inv = inner
+            .inertia_kgm2
+            .try_inverse()
+            .unwrap_or_else(nalgebra::Matrix3::identity);
+        let w_dot = j_inv * (torque_body_nm - w0.cross(&inner.angular_momentum));
+        let w1 = w0 + w_dot * dt_s;
+        own.attitude *= so3::exp(&(0.5 * (w0 + w1) * dt_s));
+        own.angular_velocity_radps = w1;
+        *view = view.predict(dt_s);
+    }
+}
