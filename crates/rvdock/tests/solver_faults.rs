@@ -121,3 +121,190 @@ fn a_solver_that_always_fails_leaves_the_inner_loop_alone() {
     assert!(s.saturated_steps > 0);
     assert!(run.samples.iter().all(|r| r.mpc_status == "fallback_zero"));
 }
+
+/// Hands the backend corrupted data: a NaN in the linear cost every `every`-th solve.
+struct NanData {
+    inner: ClarabelSolver,
+    k: u64,
+    every: u64,
+}
+
+impl QpSolver for NanData {
+    fn name(&self) -> &'static str {
+        "nan_data"
+    }
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
+        self.k += 1;
+        if self.k % self.every == 0 {
+            let mut bad = qp.clone();
+            bad.f[0] = f64::NAN;
+            let m = bad.m();
+            bad.lb[m - 1] = f64::NAN;
+            self.inner.solve(&bad, x)
+        } else {
+            self.inner.solve(qp, x)
+        }
+    }
+}
+
+/// Claims success but returns NaN.
+struct LyingSolver;
+
+impl QpSolver for LyingSolver {
+    fn name(&self) -> &'static str {
+        "lying"
+    }
+    fn solve(&mut self, _qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
+        x.fill(f64::NAN);
+        QpOutcome {
+            status: QpStatus::Solved,
+            iterations: 1,
+        }
+    }
+}
+
+fn all_finite(run: &rvdock::sim::RunResult) -> bool {
+    run.samples.iter().all(|r| {
+        [
+            r.position_m,
+            r.velocity_mps,
+            r.force_cmd_n,
+            r.force_n,
+            r.torque_cmd_nm,
+            r.torque_nm,
+        ]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
+    })
+}
+
+#[test]
+fn nan_qp_data_never_reaches_the_plant() {
+    let sc = short_paper(3.0);
+    let run = run_with(&sc, |i| {
+        (i == 1).then(|| {
+            Box::new(NanData {
+                inner: ClarabelSolver::default(),
+                k: 0,
+                every: 4,
+            }) as Box<dyn QpSolver>
+        })
+    })
+    .unwrap();
+    let s = &run.summary;
+    let marked = run
+        .samples
+        .iter()
+        .filter(|r| r.id == 2 && r.mpc_status != "solved")
+        .count() as u64;
+    // Every 4th of servicer 2's 31 solves had NaN data: the backend or the MPC's own check
+    // refused each one, and each fell back.
+    assert_eq!(s.mpc.failures, 7, "{:?}", s.mpc);
+    assert_eq!(marked, s.mpc.failures);
+    assert_eq!(
+        s.mpc.fallback_shifted, 7,
+        "a plan was always there to shift"
+    );
+    assert!(all_finite(&run));
+    assert_eq!(s.faults.nonfinite_commands_blocked, 0);
+}
+
+#[test]
+fn a_solver_that_claims_success_with_nan_is_a_failure() {
+    let sc = short_paper(1.0);
+    let run = run_with(&sc, |i| {
+        (i == 0).then(|| Box::new(LyingSolver) as Box<dyn QpSolver>)
+    })
+    .unwrap();
+    let s = &run.summary;
+    assert_eq!(s.mpc.failures, 11, "all of servicer 1's solves");
+    assert!(run
+        .samples
+        .iter()
+        .filter(|r| r.id == 1)
+        .all(|r| r.mpc_status == "fallback_zero"));
+    assert!(all_finite(&run));
+}
+
+fn with_faults(duration_s: f64, extra: &str) -> Scenario {
+    let text = rvdock::scenario::PAPER_TOML
+        .replace("duration_s = 40.0", &format!("duration_s = {duration_s}"))
+        + extra;
+    Scenario::from_toml_str(&text, std::path::Path::new("test.toml")).unwrap()
+}
+
+#[test]
+fn nan_measurements_are_rejected_counted_and_marked() {
+    let sc = with_faults(
+        2.0,
+        "[[faults.navigation]]\nservicer = 1\nstart_s = 0.5\nend_s = 1.0\nmode = \"nan\"\n",
+    );
+    let run = rvdock::sim::run(&sc).unwrap();
+    let s = &run.summary;
+    assert!(all_finite(&run));
+    // 0.5 s at 100 Hz, all dead-reckoned from the last valid measurement.
+    assert_eq!(s.faults.nav.rejected_steps, 50);
+    assert_eq!(s.faults.nav.lost_steps, 0);
+    assert_eq!(s.mpc.failures, 0, "the MPC planned on the estimate");
+    let marked: Vec<f64> = run
+        .samples
+        .iter()
+        .filter(|r| r.id == 1 && r.nav_status == "rejected")
+        .map(|r| r.t_s)
+        .collect();
+    assert_eq!(marked.len(), 5, "{marked:?}");
+    assert!(marked.iter().all(|t| (0.5 - 1e-9..1.0).contains(t)));
+    let kinds: Vec<&str> = s.faults.events.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            "nav_fault_start",
+            "nav_measurement_rejected",
+            "nav_fault_end",
+            "nav_recovered"
+        ]
+    );
+    // The CSV marks it too.
+    let dir = std::env::temp_dir().join(format!("rvdock-nan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    rvdock::sim::write_run(&dir, &sc, &run).unwrap();
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let nav = header.iter().position(|h| *h == "nav_status").unwrap();
+    let fault = header.iter().position(|h| *h == "fault").unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.iter().filter(|r| r[nav] == "rejected").count(), 5);
+    assert_eq!(rows.iter().filter(|r| r[fault] == "nav_nan").count(), 5);
+    assert!(!csv.contains("NaN"), "no NaN number anywhere in trajectory.csv");
+    let json = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(json.contains("\"rejected_steps\": 50"), "{json}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn without_dead_reckoning_a_nan_measurement_means_zero_command() {
+    let sc = with_faults(
+        1.5,
+        "[[faults.navigation]]\nservicer = 2\nstart_s = 0.5\nend_s = 1.0\nmode = \"nan\"\n[fdir]\nmax_dead_reckon_s = 0.0\n",
+    );
+    let run = rvdock::sim::run(&sc).unwrap();
+    let s = &run.summary;
+    assert!(all_finite(&run));
+    assert_eq!(s.faults.nav.lost_steps, 50);
+    for r in run
+        .samples
+        .iter()
+        .filter(|r| r.id == 2 && (0.5 - 1e-9..1.0).contains(&r.t_s))
+    {
+        assert_eq!(r.mpc_status, "nav_lost", "t = {}", r.t_s);
+        assert_eq!(r.nav_status, "lost");
+        assert_eq!(r.force_cmd_n.norm(), 0.0);
+        assert_eq!(r.torque_cmd_nm.norm(), 0.0);
+    }
+    // Servicer 2's MPC was idle for 5 steps; nobody else's.
+    assert_eq!(s.mpc.solves, 3 * 16 - 5);
+}

@@ -345,6 +345,15 @@ impl Mpc {
         }
     }
 
+    /// Neighbour slot `slot`'s predicted LVLH position at horizon step `k` (0 … N) of the last
+    /// step, as its collision-avoidance rows used it (`None`: no message yet).
+    pub fn predicted_neighbour_position(&self, slot: usize, k: usize) -> Option<Vector3<f64>> {
+        if slot >= self.setup.neighbours || k > self.setup.horizon {
+            return None;
+        }
+        self.neighbour_position(slot, k)
+    }
+
     /// The CW free motion it predicts drifting neighbours with.
     pub fn free_drift(&self) -> &FreeDrift {
         &self.drift
