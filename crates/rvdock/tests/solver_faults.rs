@@ -279,7 +279,10 @@ fn nan_measurements_are_rejected_counted_and_marked() {
         .collect();
     assert_eq!(rows.iter().filter(|r| r[nav] == "rejected").count(), 5);
     assert_eq!(rows.iter().filter(|r| r[fault] == "nav_nan").count(), 5);
-    assert!(!csv.contains("NaN"), "no NaN number anywhere in trajectory.csv");
+    assert!(
+        !csv.contains("NaN"),
+        "no NaN number anywhere in trajectory.csv"
+    );
     let json = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     assert!(json.contains("\"rejected_steps\": 50"), "{json}");
     std::fs::remove_dir_all(&dir).unwrap();
