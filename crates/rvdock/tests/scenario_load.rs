@@ -728,3 +728,104 @@ fn three_vectors_must_have_exactly_three_components() {
     ));
     assert!(e.contains("expected an inertia (kg m²)"), "{e}");
 }
+
+// ---- [faults] and [fdir] ----
+
+#[test]
+fn fault_sections_load_and_round_trip() {
+    let text = format!(
+        "{MIN}[[faults.actuator]]\nservicer = 1\nstart_s = 5.0\nactuator = \"torque\"\naxis = \"y\"\nlimit = 3.0\n[faults.comms]\nloss_probability = 0.25\ndelay_steps = 2\nseed = 9\n[[faults.stop_control]]\nservicer = 1\nstart_s = 20.0\n[[faults.navigation]]\nservicer = 1\nstart_s = 1.0\nend_s = 2.0\nmode = \"nan\"\n[fdir]\ndrift_detect_s = 2.0\n"
+    );
+    let sc = load(&text).unwrap();
+    assert_eq!(sc.faults.actuator[0].limit, 3.0);
+    assert_eq!(sc.faults.comms.as_ref().unwrap().delay_steps, 2);
+    assert_eq!(sc.fdir.drift_detect_s, 2.0);
+    let back = load(&sc.try_to_toml().unwrap()).unwrap();
+    assert_eq!(back.faults, sc.faults);
+    assert_eq!(back.fdir, sc.fdir);
+    // No [faults]: none, and none written back.
+    let plain = load(MIN).unwrap();
+    assert!(plain.faults.is_empty());
+    assert!(!plain.try_to_toml().unwrap().contains("[faults"));
+}
+
+#[test]
+fn fault_servicer_ids_must_exist() {
+    let e = err(&format!(
+        "{MIN}[[faults.stop_control]]\nservicer = 2\nstart_s = 10.0\n"
+    ));
+    assert!(
+        e.contains("field `faults.stop_control[0].servicer` = 2: must name a servicer by its 1-based id, 1..=1"),
+        "{e}"
+    );
+    let e = err(&format!("{MIN}[[faults.actuator]]\nservicer = 0\nstart_s = 1.0\nactuator = \"force\"\naxis = \"x\"\nlimit = 0.0\n"));
+    assert!(e.contains("faults.actuator[0].servicer"), "{e}");
+}
+
+#[test]
+fn fault_times() {
+    let e = err(&format!(
+        "{MIN}[[faults.stop_control]]\nservicer = 1\nstart_s = -1.0\n"
+    ));
+    assert!(
+        e.contains("field `faults.stop_control[0].start_s` = -1.0: must be a finite time ≥ 0"),
+        "{e}"
+    );
+    let e = err(&format!(
+        "{MIN}[[faults.stop_control]]\nservicer = 1\nstart_s = 40.0\n"
+    ));
+    assert!(
+        e.contains("is not before the end of the run (t = 40 s)"),
+        "{e}"
+    );
+    let e = err(&format!("{MIN}[[faults.navigation]]\nservicer = 1\nstart_s = 5.0\nend_s = 5.0\nmode = \"dropout\"\n"));
+    assert!(
+        e.contains(
+            "field `faults.navigation[0].end_s` = 5.0: must be a finite time after start_s = 5"
+        ),
+        "{e}"
+    );
+    let e = err(&format!(
+        "{MIN}[faults.comms]\nstart_s = 5.0\nend_s = nan\n"
+    ));
+    assert!(e.contains("faults.comms.end_s"), "{e}");
+}
+
+#[test]
+fn fault_values() {
+    let e = err(&format!("{MIN}[faults.comms]\nloss_probability = 1.5\n"));
+    assert!(
+        e.contains("field `faults.comms.loss_probability` = 1.5: must be a probability in [0, 1]"),
+        "{e}"
+    );
+    let e = err(&format!("{MIN}[faults.comms]\ndelay_steps = 5000\n"));
+    assert!(e.contains("must be at most 1000 MPC steps"), "{e}");
+    let e = err(&format!("{MIN}[[faults.actuator]]\nservicer = 1\nstart_s = 1.0\nactuator = \"force\"\naxis = \"x\"\nlimit = -1.0\n"));
+    assert!(e.contains("field `faults.actuator[0].limit` = -1.0"), "{e}");
+    let e = err(&format!("{MIN}[[faults.actuator]]\nservicer = 1\nstart_s = 1.0\nactuator = \"force\"\naxis = \"w\"\nlimit = 0.0\n"));
+    assert!(e.contains("unknown variant `w`"), "{e}");
+    let e = err(&format!(
+        "{MIN}[[faults.navigation]]\nservicer = 1\nstart_s = 1.0\nend_s = 2.0\nmode = \"jam\"\n"
+    ));
+    assert!(
+        e.contains("unknown variant `jam`, expected `dropout` or `nan`"),
+        "{e}"
+    );
+    let e = err(&format!("{MIN}[faults]\nmeteor = true\n"));
+    assert!(e.contains("unknown field `meteor`"), "{e}");
+}
+
+#[test]
+fn fdir_values() {
+    let e = err(&with("[fdir]\ndrift_accel_tol_mps2 = 0.0"));
+    assert!(
+        e.contains(
+            "field `fdir.drift_accel_tol_mps2` = 0.0: must be a finite number in (0, 1e3] m/s²"
+        ),
+        "{e}"
+    );
+    let e = err(&with("[fdir]\ndrift_detect_s = inf"));
+    assert!(e.contains("fdir.drift_detect_s"), "{e}");
+    let e = err(&with("[fdir]\nmax_dead_reckon_s = -1.0"));
+    assert!(e.contains("fdir.max_dead_reckon_s"), "{e}");
+}
