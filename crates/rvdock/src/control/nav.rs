@@ -75,6 +75,7 @@ pub fn is_finite(m: &Measurement) -> bool {
 #[derive(Debug, Clone)]
 pub struct NavGuard {
     inner: InnerLoop,
+    inertia_inv: nalgebra::Matrix3<f64>,
     max_dead_reckon_s: f64,
     estimate: Option<Measurement>,
     /// Time since the last valid measurement (s).
@@ -86,6 +87,10 @@ impl NavGuard {
     /// A guard for a servicer whose nominal vehicle is `inner`.
     pub fn new(inner: InnerLoop, max_dead_reckon_s: f64) -> Self {
         Self {
+            inertia_inv: inner
+                .inertia_kgm2
+                .try_inverse()
+                .unwrap_or_else(nalgebra::Matrix3::identity),
             inner,
             max_dead_reckon_s,
             estimate: None,
@@ -152,11 +157,7 @@ impl NavGuard {
         own.velocity_mps += a * dt_s;
         // Attitude: Euler's equations, then the midpoint rate on SO(3).
         let w0 = own.angular_velocity_radps;
-        let j_inv = inner
-            .inertia_kgm2
-            .try_inverse()
-            .unwrap_or_else(nalgebra::Matrix3::identity);
-        let w_dot = j_inv * (torque_body_nm - w0.cross(&inner.angular_momentum));
+        let w_dot = self.inertia_inv * (torque_body_nm - w0.cross(&inner.angular_momentum));
         let w1 = w0 + w_dot * dt_s;
         own.attitude *= so3::exp(&(0.5 * (w0 + w1) * dt_s));
         own.angular_velocity_radps = w1;

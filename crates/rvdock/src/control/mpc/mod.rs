@@ -26,7 +26,10 @@
 //! those of the previous solution shifted by one step (the free response `U = 0` on the first
 //! solve and after a fallback that left no plan). A neighbour's `r_j,k` is its current error,
 //! computed from the message it sent (position, velocity, docking port), propagated with the
-//! stabilized model `U = 0` and added to its predicted docking reference.
+//! stabilized model `U = 0` and added to its predicted docking reference. A message `a`
+//! seconds old is first propagated over its age (`A_d^{a/Δt}`, its error taken against its
+//! reference at the send time); a neighbour flagged as drifting ([`NeighbourTracker`]) is
+//! predicted by CW free drift `Φ_CW^{a/Δt + k}` from its received state instead.
 //!
 //! # Faults
 //!
