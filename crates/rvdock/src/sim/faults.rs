@@ -27,7 +27,8 @@ pub const MAX_EVENTS: usize = 10_000;
 pub struct FaultEvent {
     /// Time (s).
     pub t_s: f64,
-    /// The servicer it concerns (1-based; for a neighbour event, the observer).
+    /// The servicer it concerns (1-based; for a neighbour event, the observer; 0 for a
+    /// comms fault, which concerns every link).
     pub servicer: usize,
     /// What: `actuator_fault`, `control_stopped`, `nav_fault_start`, `nav_fault_end`,
     /// `nav_dead_reckoning`, `nav_measurement_rejected`, `nav_lost`, `nav_recovered`,

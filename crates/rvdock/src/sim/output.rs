@@ -37,7 +37,12 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
     let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
+        // A fresh file, never one that exists (nor a link planted under the temporary name).
+        let _ = std::fs::remove_file(&tmp);
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         f.write_all(text)?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
