@@ -1,5 +1,6 @@
 //! The `rvdock` command.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -42,6 +43,10 @@ enum Cmd {
         /// Re-run one Monte Carlo run: draw SCENARIO's [dispersion] with --seed.
         #[arg(long, requires = "seed")]
         dispersed: bool,
+        /// Replace the earlier run in an existing, non-empty output directory (only rvdock's
+        /// own files are removed; a directory that holds no rvdock run is still refused).
+        #[arg(long)]
+        force: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
@@ -90,7 +95,15 @@ fn main() -> ExitCode {
             no_animation,
             seed,
             dispersed: _,
-        } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation, seed),
+            force,
+        } => cmd_run(
+            scenario.as_deref(),
+            out,
+            force,
+            !no_figures,
+            !no_animation,
+            seed,
+        ),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
         Cmd::Scenario => {
@@ -105,7 +118,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // A closed stderr leaves nothing to report to: exit with the code alone.
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::FAILURE
         }
     }
@@ -178,12 +192,21 @@ fn cmd_plot(dir: &Path, animation: bool) -> Result<(), String> {
 fn cmd_run(
     scenario: Option<&Path>,
     out: Option<PathBuf>,
+    force: bool,
     figures: bool,
     animation: bool,
     seed: Option<u64>,
 ) -> Result<(), String> {
     let sc = load(scenario)?;
     let dir = out.unwrap_or_else(|| mc::default_run_dir(&sc, seed));
+    // Checked before the run, so that a long run is not lost to a refused directory.
+    let kept = rvdock::sim::prepare_output_dir(&dir, force).map_err(|e| e.to_string())?;
+    for p in &kept {
+        eprintln!(
+            "warning: {} is not an rvdock output and was left in the output directory",
+            p.display()
+        );
+    }
     let (sc, run) = match seed {
         Some(s) => mc::run_dispersed(&sc, s, &dir)?,
         None => {
@@ -269,6 +292,7 @@ fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
         "P": rows(&|i, j| model.p[(i, j)], 12, 12),
         "servicers": refs,
     });
-    say!("{}", serde_json::to_string_pretty(&j).expect("json"));
+    let text = serde_json::to_string_pretty(&j).map_err(|e| e.to_string())?;
+    say!("{text}");
     Ok(())
 }

@@ -263,10 +263,12 @@ fn a_neighbour_close_by_changes_the_decision() {
         .expect("servicer 2 sent a message")
         .docking_port_m;
     let r_cas = rec.sc.controller.servicer_safety_distance_m;
-    let placed = |side: f64| NeighbourState {
-        position_m: own.position_m + side * 1.2 * r_cas * toward_target,
-        velocity_mps: own.velocity_mps,
-        docking_port_m: port,
+    let placed = |side: f64| {
+        NeighbourState::new(
+            own.position_m + side * 1.2 * r_cas * toward_target,
+            own.velocity_mps,
+            port,
+        )
     };
     let mut du = [0.0; 2];
     for (slot, (name, side)) in [("in front", 1.0), ("behind", -1.0)]

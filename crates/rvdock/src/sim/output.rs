@@ -10,7 +10,7 @@ use super::RunResult;
 use crate::scenario::Scenario;
 
 /// The header of `trajectory.csv`.
-pub const TRAJECTORY_CSV_HEADER: &str = "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps,max_slack,qp_iterations,solve_us";
+pub const TRAJECTORY_CSV_HEADER: &str = "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps,max_slack,qp_iterations,solve_us,nav_status,fault,drifting_neighbours,max_neighbour_age_s";
 
 /// The header of `target.csv`.
 pub const TARGET_CSV_HEADER: &str = "t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps,r_oi_qw,r_oi_qx,r_oi_qy,r_oi_qz";
@@ -36,12 +36,22 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(err)?;
-        f.write_all(text).map_err(err)?;
-        f.sync_all().map_err(err)?;
+    let written = (|| {
+        // A fresh file, never one that exists (nor a link planted under the temporary name).
+        let _ = std::fs::remove_file(&tmp);
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(text)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        // Leave no half-written temporary behind.
+        let _ = std::fs::remove_file(&tmp);
     }
-    std::fs::rename(&tmp, path).map_err(err)
+    written.map_err(err)
 }
 
 fn v3(s: &mut String, v: &nalgebra::Vector3<f64>) {
@@ -81,8 +91,14 @@ pub fn trajectory_csv(run: &RunResult) -> String {
         v3(&mut s, &r.ref_velocity_mps);
         let _ = writeln!(
             s,
-            ",{:.3e},{},{:.2}",
-            r.max_slack, r.qp_iterations, r.solve_us
+            ",{:.3e},{},{:.2},{},{},{},{:.3}",
+            r.max_slack,
+            r.qp_iterations,
+            r.solve_us,
+            r.nav_status,
+            r.fault,
+            r.drifting_neighbours,
+            r.max_neighbour_age_s
         );
     }
     s
@@ -111,10 +127,17 @@ pub fn write_run(dir: &Path, sc: &Scenario, run: &RunResult) -> Result<(), Outpu
         path: dir.to_path_buf(),
         source,
     })?;
-    let json = serde_json::to_string_pretty(&run.summary).expect("the summary serializes");
+    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| OutputError {
+        path: dir.join("summary.json"),
+        source: std::io::Error::other(e),
+    })?;
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     write_atomic(&dir.join("trajectory.csv"), trajectory_csv(run).as_bytes())?;
     write_atomic(&dir.join("target.csv"), target_csv(run).as_bytes())?;
-    write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
+    let toml = sc.try_to_toml().map_err(|e| OutputError {
+        path: dir.join("scenario.toml"),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    write_atomic(&dir.join("scenario.toml"), toml.as_bytes())?;
     Ok(())
 }

@@ -110,10 +110,6 @@ impl Sensors {
 
     /// The message servicer `j` sends: its own measured position and velocity, and its port.
     pub fn neighbour_message(&self, j: usize, port_m: &Vector3<f64>) -> NeighbourState {
-        NeighbourState {
-            position_m: self.own[j].position_m,
-            velocity_mps: self.own[j].velocity_mps,
-            docking_port_m: *port_m,
-        }
+        NeighbourState::new(self.own[j].position_m, self.own[j].velocity_mps, *port_m)
     }
 }
