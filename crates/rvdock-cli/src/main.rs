@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod bench;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,29 @@ enum Cmd {
     },
     /// Print the default (paper) scenario as TOML.
     Scenario,
+    /// Time the MPC step per QP backend (active set, Clarabel) on a scenario, re-solve every
+    /// recorded QP against Clarabel at tight tolerance, and optionally export the QPs.
+    Bench {
+        /// Scenario file; the embedded paper scenario if omitted.
+        scenario: Option<PathBuf>,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Write the recorded QPs (qps.jsonl), the figures (rvdock.json) and a format note
+        /// (README.md) to DIR, for bench/compare_solvers.py.
+        #[arg(long, value_name = "DIR")]
+        export: Option<PathBuf>,
+        /// Closed-loop runs per backend; figures are medians over them.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Instead: the cost per MPC step against the number of neighbours (1 … MAX servicers
+        /// on ports spread over the target, no obstacles).
+        #[arg(long)]
+        scaling: bool,
+        /// Largest number of servicers of --scaling.
+        #[arg(long, default_value_t = 12, value_name = "MAX")]
+        max_servicers: usize,
+    },
     /// Redraw the figures and the animation of a finished run from its CSV files.
     Plot {
         /// The run's output directory (holding trajectory.csv, target.csv, scenario.toml).
@@ -81,6 +105,20 @@ fn main() -> ExitCode {
         } => cmd_run(scenario.as_deref(), out, !no_figures, !no_animation),
         Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
+        Cmd::Bench {
+            scenario,
+            json,
+            export,
+            repeats,
+            scaling,
+            max_servicers,
+        } => cmd_bench(
+            scenario.as_deref(),
+            json,
+            export.as_deref(),
+            repeats,
+            scaling.then_some(max_servicers),
+        ),
         Cmd::Scenario => {
             {
                 use std::io::Write as _;
@@ -214,6 +252,26 @@ fn cmd_run(
     say!("wrote {}", dir.display());
     if figures {
         draw(&dir, &sc, animation);
+    }
+    Ok(())
+}
+
+fn cmd_bench(
+    scenario: Option<&Path>,
+    json: bool,
+    export: Option<&Path>,
+    repeats: usize,
+    scaling: Option<usize>,
+) -> Result<(), String> {
+    let sc = load(scenario)?;
+    let report = match scaling {
+        Some(max) => bench::scaling_bench(&sc, max, repeats)?,
+        None => bench::paper_bench(&sc, repeats, export)?,
+    };
+    if json {
+        say!("{}", report.json);
+    } else {
+        say!("{}", report.text.trim_end());
     }
     Ok(())
 }
