@@ -56,6 +56,11 @@ pub const SCALING_PORT_RADIUS_M: f64 = 2.0;
 /// Radius of the start shell of the scaling scenarios (m).
 pub const SCALING_START_RADIUS_M: f64 = 22.0;
 
+/// Time windows (s) of the per-phase step medians: the approach with the constraints in
+/// play, the final approach and docking, and station keeping at the ports (the paper run
+/// docks at 21–25 s), whose cheap steps dominate the whole-run median.
+pub const WINDOWS_S: [(f64, f64); 3] = [(0.0, 10.0), (10.0, 20.0), (20.0, f64::INFINITY)];
+
 /// The `q`-quantile (0…1) by nearest rank, as the run summary computes it; 0 when empty.
 pub fn quantile(v: &[f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -78,6 +83,8 @@ struct LoopRun {
     assembly_us: Vec<f64>,
     solve_us: Vec<f64>,
     iterations: Vec<f64>,
+    /// Time of each step (s).
+    t_s: Vec<f64>,
     wall_ms: f64,
     /// CPU time of the run's thread (ms; NaN where unknown): the wall time less what other
     /// processes took from it on a loaded machine.
@@ -112,6 +119,7 @@ fn closed_loop(sc: &Scenario) -> Result<LoopRun, String> {
         assembly_us: Vec::with_capacity(run.samples.len()),
         solve_us: Vec::with_capacity(run.samples.len()),
         iterations: Vec::with_capacity(run.samples.len()),
+        t_s: Vec::with_capacity(run.samples.len()),
         wall_ms,
         cpu_ms,
         docked_all: run.summary.docked_all,
@@ -123,6 +131,7 @@ fn closed_loop(sc: &Scenario) -> Result<LoopRun, String> {
         r.assembly_us.push(s.assembly_us);
         r.solve_us.push(s.solve_us);
         r.iterations.push(f64::from(s.qp_iterations));
+        r.t_s.push(s.t_s);
     }
     Ok(r)
 }
@@ -134,6 +143,8 @@ struct LoopFigures {
     step_us_p99: f64,
     step_us_max: f64,
     step_ms_total: f64,
+    /// Median step time in each window of [`WINDOWS_S`].
+    step_us_median_by_window: Vec<f64>,
     assembly_us_median: f64,
     assembly_us_p99: f64,
     solve_us_median: f64,
@@ -155,6 +166,21 @@ fn summarize_runs(runs: &[LoopRun]) -> LoopFigures {
         step_us_p99: per(&|r| quantile(&r.step_us, 0.99)),
         step_us_max: per(&|r| quantile(&r.step_us, 1.0)),
         step_ms_total: per(&|r| r.step_us.iter().sum::<f64>() * 1e-3),
+        step_us_median_by_window: WINDOWS_S
+            .iter()
+            .map(|&(a, b)| {
+                per(&|r| {
+                    let v: Vec<f64> = r
+                        .t_s
+                        .iter()
+                        .zip(&r.step_us)
+                        .filter(|(t, _)| **t >= a && **t < b)
+                        .map(|(_, s)| *s)
+                        .collect();
+                    median(&v)
+                })
+            })
+            .collect(),
         assembly_us_median: per(&|r| median(&r.assembly_us)),
         assembly_us_p99: per(&|r| quantile(&r.assembly_us, 0.99)),
         solve_us_median: per(&|r| median(&r.solve_us)),
@@ -348,6 +374,11 @@ pub fn paper_bench(
                 "step_us_p99": round(l.step_us_p99, 3),
                 "step_us_max": round(l.step_us_max, 3),
                 "step_ms_total": round(l.step_ms_total, 3),
+                "step_us_median_by_window": WINDOWS_S
+                    .iter()
+                    .zip(&l.step_us_median_by_window)
+                    .map(|(&(a, b), &v)| json!({"from_s": a, "to_s": if b.is_finite() { json!(b) } else { Value::Null }, "step_us_median": round(v, 3)}))
+                    .collect::<Vec<_>>(),
                 "assembly_us_median": round(l.assembly_us_median, 3),
                 "assembly_us_p99": round(l.assembly_us_p99, 3),
                 "solve_us_median": round(l.solve_us_median, 3),
@@ -443,13 +474,23 @@ pub fn paper_bench(
     ));
     for (kind, l) in BACKENDS.iter().zip(&loops) {
         text.push_str(&format!(
-            "{}: {} MPC steps took {:.1} ms of the run's {:.1} ms CPU; docked_all = {}, {} MPC failures\n",
+            "{}: {} MPC steps took {:.1} ms of the run's {:.1} ms CPU; docked_all = {}, {} MPC failures; step median {}\n",
             kind.as_str(),
             l.steps,
             l.step_ms_total,
             l.run_cpu_ms,
             l.docked_all,
-            l.failures
+            l.failures,
+            WINDOWS_S
+                .iter()
+                .zip(&l.step_us_median_by_window)
+                .map(|(&(a, b), v)| if b.is_finite() {
+                    format!("{v:.1} µs in [{a}, {b}) s")
+                } else {
+                    format!("{v:.1} µs after {a} s")
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
     }
 
