@@ -11,7 +11,7 @@ Each solver's *own reported* time is used (not Python's wall time around the cal
   `setup_time + solve_time (+ polish_time)` on the first QP, `update_time + solve_time
   (+ polish_time)` after it (the update refactors the KKT matrix since `A` changed). Two
   settings: eps_abs = eps_rel = 1e-3 (the issue's "about 190 µs" row) and a tight one
-  (1e-9, polishing on, up to 100 000 iterations).
+  (1e-6, polishing on, up to 20 000 iterations; tighter settings mostly hit the cap).
 - DAQP: `daqp.solve` per QP, cold (DAQP's `setup_time + solve_time`); and a warm variant with
   `dual_start` = the multipliers of the previous QP of the same servicer (same rows, same
   order).
@@ -32,9 +32,11 @@ as `crates/rvdock/src/qp/clarabel_backend.rs` builds it: `P = blkdiag(H, ρ₂ I
 (OSQP and DAQP take two-sided rows natively, so a hard row stays one row there; DAQP gets
 `sₖ ≥ 0` as simple bounds.) The augmented problem has n + n_soft variables where rvdock's
 solver sees n: that is the price of solving rvdock's problem without native L1 soft rows.
-For reference, one more DAQP row solves the *x-only* QP with DAQP's native soft constraints
-(`sense = 8`, its own penalty): not the same problem when a slack is needed, but the fastest
-way a DAQP user would pose it.
+For reference, more rows solve the *x-only* QP (n variables): DAQP with its native soft
+constraints (`sense = 8`, its own penalty), and OSQP and DAQP with every row hard. These are
+not the same problem where a slack is needed (2 of the paper run's 1203 QPs; the hard one is
+infeasible at one of them), but the same minimizer everywhere else, and the fastest way a
+user of those solvers would pose it.
 
 The difference column is max over QPs of ‖x − x_rvdock‖∞ on the n original variables, where
 `x_rvdock` is the active-set solution recorded in qps.jsonl (`rvdock bench` shows it within
@@ -365,6 +367,7 @@ def main():
         ("OSQP", "eps 1e-3, warm (update + solve)", lambda: run_osqp(qps, 1e-3, False)),
         ("OSQP", "eps 1e-6, polish, warm", lambda: run_osqp(qps, 1e-6, True)),
         ("OSQP", "eps 1e-3, warm, x only, all rows hard", lambda: run_osqp(qps, 1e-3, False, True)),
+        ("OSQP", "eps 1e-6, polish, warm, x only, all rows hard", lambda: run_osqp(qps, 1e-6, True, True)),
         ("DAQP", "cold, setup + solve", lambda: run_daqp(qps, False)),
         ("DAQP", "dual warm start, setup + solve", lambda: run_daqp(qps, True)),
         ("DAQP", "cold, x only, native soft (other penalty)", lambda: run_daqp_x_only(qps, True)),
