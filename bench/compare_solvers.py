@@ -358,6 +358,7 @@ def main():
             med, p99, mx = stats(per[key][args.start : args.start + count])
             rows.append((name, note, med, p99, mx, float("nan"), 0.0, 0))
 
+    rvdock_row("rvdock active_set", "plan_us", "closed-loop agent.plan, whole call")
     rvdock_row("rvdock active_set", "step_us", "closed-loop step: assembly + solve")
     rvdock_row("rvdock active_set", "solve_us", "closed-loop solve only")
     rvdock_row("rvdock active_set", "active_set_resolve_us", "re-solve, cache warm")

@@ -82,6 +82,7 @@ struct LoopRun {
     step_us: Vec<f64>,
     assembly_us: Vec<f64>,
     solve_us: Vec<f64>,
+    plan_us: Vec<f64>,
     iterations: Vec<f64>,
     /// Time of each step (s).
     t_s: Vec<f64>,
@@ -118,6 +119,7 @@ fn closed_loop(sc: &Scenario) -> Result<LoopRun, String> {
         step_us: Vec::with_capacity(run.samples.len()),
         assembly_us: Vec::with_capacity(run.samples.len()),
         solve_us: Vec::with_capacity(run.samples.len()),
+        plan_us: Vec::with_capacity(run.samples.len()),
         iterations: Vec::with_capacity(run.samples.len()),
         t_s: Vec::with_capacity(run.samples.len()),
         wall_ms,
@@ -130,6 +132,7 @@ fn closed_loop(sc: &Scenario) -> Result<LoopRun, String> {
         r.step_us.push(s.assembly_us + s.solve_us);
         r.assembly_us.push(s.assembly_us);
         r.solve_us.push(s.solve_us);
+        r.plan_us.push(s.plan_us);
         r.iterations.push(f64::from(s.qp_iterations));
         r.t_s.push(s.t_s);
     }
@@ -149,6 +152,8 @@ struct LoopFigures {
     assembly_us_p99: f64,
     solve_us_median: f64,
     solve_us_p99: f64,
+    plan_us_median: f64,
+    plan_us_p99: f64,
     iterations_median: f64,
     run_wall_ms: f64,
     run_wall_ms_min: f64,
@@ -185,6 +190,8 @@ fn summarize_runs(runs: &[LoopRun]) -> LoopFigures {
         assembly_us_p99: per(&|r| quantile(&r.assembly_us, 0.99)),
         solve_us_median: per(&|r| median(&r.solve_us)),
         solve_us_p99: per(&|r| quantile(&r.solve_us, 0.99)),
+        plan_us_median: per(&|r| median(&r.plan_us)),
+        plan_us_p99: per(&|r| quantile(&r.plan_us, 0.99)),
         iterations_median: per(&|r| median(&r.iterations)),
         run_wall_ms: per(&|r| r.wall_ms),
         run_wall_ms_min: runs.iter().map(|r| r.wall_ms).fold(f64::INFINITY, f64::min),
@@ -383,6 +390,8 @@ pub fn paper_bench(
                 "assembly_us_p99": round(l.assembly_us_p99, 3),
                 "solve_us_median": round(l.solve_us_median, 3),
                 "solve_us_p99": round(l.solve_us_p99, 3),
+                "plan_us_median": round(l.plan_us_median, 3),
+                "plan_us_p99": round(l.plan_us_p99, 3),
                 "iterations_median": l.iterations_median,
                 "max_solution_diff": diff,
                 "max_solution_diff_exact": diff_exact,
@@ -474,11 +483,13 @@ pub fn paper_bench(
     ));
     for (kind, l) in BACKENDS.iter().zip(&loops) {
         text.push_str(&format!(
-            "{}: {} MPC steps took {:.1} ms of the run's {:.1} ms CPU; docked_all = {}, {} MPC failures; step median {}\n",
+            "{}: {} MPC steps took {:.1} ms of the run's {:.1} ms CPU; whole plan() median {:.1} µs, p99 {:.1} µs; docked_all = {}, {} MPC failures; step median {}\n",
             kind.as_str(),
             l.steps,
             l.step_ms_total,
             l.run_cpu_ms,
+            l.plan_us_median,
+            l.plan_us_p99,
             l.docked_all,
             l.failures,
             WINDOWS_S
@@ -521,7 +532,8 @@ const EXPORT_README: &str = "\
   `clarabel_resolve_us` (re-solve of exactly these QPs in order, warm-started per servicer,
   each QP's data read once before its timed solve), `active_set_resolve_cold_cache_us` (the
   same without that read),
-  `step_us`, `assembly_us`, `solve_us` (the closed loop with the active set, last repeat).
+  `step_us`, `assembly_us`, `solve_us`, `plan_us` (the closed loop with the active set, last
+  repeat; `plan_us` is the whole `agent.plan` call).
 
 `bench/compare_solvers.py DIR` re-solves them with OSQP, DAQP and Clarabel.
 ";
@@ -562,6 +574,7 @@ fn export_qps(
         per_qp.insert("step_us".into(), json!(l.step_us));
         per_qp.insert("assembly_us".into(), json!(l.assembly_us));
         per_qp.insert("solve_us".into(), json!(l.solve_us));
+        per_qp.insert("plan_us".into(), json!(l.plan_us));
     }
     let mut obj = figures.clone();
     obj["per_qp"] = Value::Object(per_qp);

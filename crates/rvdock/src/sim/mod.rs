@@ -75,6 +75,10 @@ pub struct ServicerSample {
     pub solve_us: f64,
     /// Assembly time (µs).
     pub assembly_us: f64,
+    /// Wall time of the whole `plan` call (µs): the holding-radius update and tracking error,
+    /// assembly, solve, and the MPC's prediction and slack check after the solve (0 when
+    /// control is off).
+    pub plan_us: f64,
 }
 
 /// The target at one MPC step.
@@ -208,9 +212,11 @@ pub fn run_with(
                     target: view,
                     neighbours: &slots,
                 };
+                let t_plan = Instant::now();
                 let out = agents[i].plan(&obs);
+                let plan_us = t_plan.elapsed().as_secs_f64() * 1e6;
                 stats.add(&out);
-                outcomes.push(Some(out));
+                outcomes.push(Some((out, plan_us)));
             } else {
                 outcomes.push(None);
             }
@@ -231,7 +237,8 @@ pub fn run_with(
             let port = agents[i].docking_port_m();
             let rf = true_view.docking_reference(&port);
             let x = tracking_error(&own, &true_view, &rf);
-            let out = outcomes[i];
+            let plan_us = outcomes[i].map_or(0.0, |o| o.1);
+            let out = outcomes[i].map(|o| o.0);
             samples.push(ServicerSample {
                 t_s: t,
                 id: i + 1,
@@ -255,6 +262,7 @@ pub fn run_with(
                 qp_iterations: out.map_or(0, |o| o.qp.iterations),
                 solve_us: out.map_or(0.0, |o| o.solve_us),
                 assembly_us: out.map_or(0.0, |o| o.assembly_us),
+                plan_us,
             });
         }
         let rd = truth.target.state.r;
