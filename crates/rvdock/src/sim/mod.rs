@@ -95,6 +95,10 @@ pub struct ServicerSample {
     pub drifting_neighbours: usize,
     /// The oldest neighbour state its MPC used (s).
     pub max_neighbour_age_s: f64,
+    /// Wall time of the whole `plan` call (µs): the holding-radius update and tracking error,
+    /// assembly, solve, and the MPC's prediction and slack check after the solve (0 when
+    /// control is off).
+    pub plan_us: f64,
 }
 
 /// The target at one MPC step.
@@ -338,7 +342,9 @@ fn run_impl(
                         target: tv,
                         neighbours: &inbox[i],
                     };
+                    let t_plan = Instant::now();
                     let out = agents[i].plan(&obs);
+                    let plan_us = t_plan.elapsed().as_secs_f64() * 1e6;
                     stats.add(&out);
                     for &(slot, e) in agents[i].neighbour_events() {
                         let j = if slot < i { slot } else { slot + 1 };
@@ -347,7 +353,7 @@ fn run_impl(
                     for nb in agents[i].neighbours_known().iter().flatten() {
                         faults.age_used(nb.age_s);
                     }
-                    outcomes.push(Some(out));
+                    outcomes.push(Some((out, plan_us)));
                 }
                 _ => {
                     // Control off or stopped, or no valid estimate: the MPC stays idle and
@@ -378,7 +384,8 @@ fn run_impl(
             let port = agents[i].docking_port_m();
             let rf = true_view.docking_reference(&port);
             let x = tracking_error(&own, &true_view, &rf);
-            let out = outcomes[i];
+            let plan_us = outcomes[i].map_or(0.0, |o: (crate::control::MpcOutcome, f64)| o.1);
+            let out = outcomes[i].map(|o| o.0);
             let known = agents[i].neighbours_known();
             samples.push(ServicerSample {
                 t_s: t,
@@ -411,6 +418,7 @@ fn run_impl(
                 fault: faults.label(i, t),
                 drifting_neighbours: known.iter().flatten().filter(|n| n.drifting).count(),
                 max_neighbour_age_s: known.iter().flatten().map(|n| n.age_s).fold(0.0, f64::max),
+                plan_us,
             });
         }
         let rd = truth.target.state.r;
