@@ -41,6 +41,7 @@ fn untimed(mut r: RunResult) -> RunResult {
     for s in &mut r.samples {
         s.solve_us = 0.0;
         s.assembly_us = 0.0;
+        s.plan_us = 0.0;
     }
     r
 }
