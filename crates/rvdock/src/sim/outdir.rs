@@ -26,7 +26,13 @@ pub const RUN_FILES: &[&str] = &[
     "trajectory.csv",
     "target.csv",
     "scenario.toml",
+    "animation.gif",
+    "dispersion.json",
 ];
+
+/// The directory a run may write into `dir` (the figures), holding only `.png` and `.svg`
+/// files of its own.
+pub const RUN_DIRS: &[&str] = &["figures"];
 
 /// Why a directory cannot take a run's outputs.
 #[derive(Debug, thiserror::Error)]
@@ -72,7 +78,7 @@ pub fn prepare_output_dir(dir: &Path, force: bool) -> Result<Vec<PathBuf>, Outpu
             && RUN_FILES
                 .iter()
                 .any(|f| name.starts_with(&format!(".{f}.tmp-")));
-        if RUN_FILES.contains(&name.as_str()) || is_tmp {
+        if RUN_FILES.contains(&name.as_str()) || RUN_DIRS.contains(&name.as_str()) || is_tmp {
             ours.push(entry.path());
         } else {
             foreign.push(entry.path());
@@ -93,7 +99,33 @@ pub fn prepare_output_dir(dir: &Path, force: bool) -> Result<Vec<PathBuf>, Outpu
     for p in &ours {
         // Only regular files (or links) of ours; a directory of that name is left and reported.
         match std::fs::symlink_metadata(p) {
-            Ok(m) if m.is_dir() => foreign.push(p.clone()),
+            Ok(m) if m.is_dir() => {
+                // A figures directory: remove its images; anything else in it stays, and so
+                // does the directory, reported as foreign.
+                let is_run_dir = p
+                    .file_name()
+                    .is_some_and(|n| RUN_DIRS.contains(&n.to_string_lossy().as_ref()));
+                if !is_run_dir {
+                    foreign.push(p.clone());
+                    continue;
+                }
+                let mut kept = false;
+                for e in std::fs::read_dir(p).map_err(io(p))? {
+                    let q = e.map_err(io(p))?.path();
+                    let image = q.extension().is_some_and(|x| x == "png" || x == "svg")
+                        && std::fs::symlink_metadata(&q).is_ok_and(|m| m.is_file());
+                    if image {
+                        std::fs::remove_file(&q).map_err(io(&q))?;
+                    } else {
+                        kept = true;
+                    }
+                }
+                if kept {
+                    foreign.push(p.clone());
+                } else {
+                    std::fs::remove_dir(p).map_err(io(p))?;
+                }
+            }
             _ => std::fs::remove_file(p).map_err(io(p))?,
         }
     }
