@@ -314,6 +314,23 @@ def run_clarabel(qps):
     return us, diffs, iters, fails
 
 
+class quiet_stdout:
+    """OSQP's C code prints (e.g. "Polishing not needed") straight to file descriptor 1;
+    send it to /dev/null while a solver runs, so that stdout holds only the table."""
+
+    def __enter__(self):
+        sys.stdout.flush()
+        self.saved = os.dup(1)
+        self.null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(self.null, 1)
+
+    def __exit__(self, *exc):
+        sys.stdout.flush()
+        os.dup2(self.saved, 1)
+        os.close(self.saved)
+        os.close(self.null)
+
+
 def machine():
     cpu = platform.processor() or "unknown"
     try:
@@ -377,7 +394,8 @@ def main():
     ]
     for name, note, fn in runs:
         t0 = time.perf_counter()
-        us, diffs, iters, fails = fn()
+        with quiet_stdout():
+            us, diffs, iters, fails = fn()
         print(f"  {name}, {note}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
         med, p99, mx = stats(us)
         rows.append((name, note, med, p99, mx, float(np.median(iters)),

@@ -690,7 +690,8 @@ pub fn poly_fit(x: &[f64], y: &[f64], deg: usize) -> (Vec<f64>, f64) {
     (coef.iter().copied().collect(), r2)
 }
 
-/// The scaling study of the module docs: `1 … max_servicers` servicers, `repeats` runs each.
+/// The scaling study of the module docs: `1 … max_servicers` servicers, `repeats` runs each
+/// (as `repeats` interleaved sweeps over the counts).
 pub fn scaling_bench(
     base: &Scenario,
     max_servicers: usize,
@@ -712,11 +713,22 @@ pub fn scaling_bench(
         repeats.max(1)
     ));
     text.push_str("servicers neighbours rows  step med  step p99  assembly med  solve med  iters  docked  run ms\n");
-    for count in 1..=max_servicers.max(1) {
-        let sc = spread_scenario(base, count, port_radius, SCALING_START_RADIUS_M)?;
-        let runs = timed_runs(&sc, SolverKind::default(), repeats)?;
-        let l = summarize_runs(&runs);
-        let rows = rows_of(&sc);
+    // Sweeps interleaved (1 … max, then again): a load spike on the shared machine then
+    // spoils one run of several counts, not every run of one count.
+    let counts: Vec<usize> = (1..=max_servicers.max(1)).collect();
+    let scenarios = counts
+        .iter()
+        .map(|&c| spread_scenario(base, c, port_radius, SCALING_START_RADIUS_M))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut runs: Vec<Vec<LoopRun>> = vec![Vec::new(); counts.len()];
+    for _ in 0..repeats.max(1) {
+        for (k, sc) in scenarios.iter().enumerate() {
+            runs[k].extend(timed_runs(sc, SolverKind::default(), 1)?);
+        }
+    }
+    for ((&count, sc), runs) in counts.iter().zip(&scenarios).zip(&runs) {
+        let l = summarize_runs(runs);
+        let rows = rows_of(sc);
         text.push_str(&format!(
             "{count:>9} {:>10} {rows:>4} {:>9.2} {:>9.2} {:>13.2} {:>10.2} {:>6} {:>4}/{:<3} {:>6.1}\n",
             count - 1,
