@@ -13,7 +13,6 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::prelude::*;
 use rvdock::mc::{wilson_interval, RunRecord, RunStatus, Z95};
@@ -21,18 +20,6 @@ use rvdock::mc::{wilson_interval, RunRecord, RunStatus, Z95};
 const W: u32 = 1200;
 const H: u32 = 800;
 const FONT: &str = "sans-serif";
-
-/// The series colours (one per servicer, cycling).
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
-
-static FONT_DEJAVU_SANS: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// What the figures need besides the rows.
 #[derive(Debug, Clone)]
@@ -45,16 +32,9 @@ pub struct McPlotContext {
     pub servicer_safety_distance_m: f64,
 }
 
+/// The embedded font, shared with the run figures.
 fn register_fonts() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        for st in [FontStyle::Normal, FontStyle::Bold] {
-            plotters::style::register_font(FONT, st, FONT_DEJAVU_SANS)
-                .map_err(|_| "DejaVuSans.ttf is not a valid TrueType font".to_string())?;
-        }
-        Ok(())
-    })
-    .clone()
+    crate::plot::register_fonts().map_err(|e| e.to_string())
 }
 
 fn write_png(path: &Path, rgb: &[u8]) -> Result<(), String> {
@@ -136,7 +116,10 @@ fn histogram(
         .draw()?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
-        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], PALETTE[0].filled())
+        Rectangle::new(
+            [(x0, 0.0), (x0 + width, c as f64)],
+            crate::plot::style::servicer_color(1).filled(),
+        )
     }))?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
@@ -250,7 +233,7 @@ pub fn render(
             .axis_desc_style((FONT, 22))
             .draw()?;
         for (i, series) in pts.iter().enumerate() {
-            let c = PALETTE[i % PALETTE.len()];
+            let c = crate::plot::style::servicer_color(i + 1);
             chart
                 .draw_series(
                     series
@@ -341,7 +324,7 @@ pub fn render(
             let c = if k + 1 == nb {
                 RGBColor(90, 90, 90)
             } else {
-                PALETTE[k % PALETTE.len()]
+                crate::plot::style::servicer_color(k + 1)
             };
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(x + 0.2, y0), (x + 0.8, rate)],

@@ -24,7 +24,7 @@ mod backend;
 mod data;
 mod raster;
 mod scene;
-mod style;
+pub(crate) mod style;
 mod timeseries;
 mod view3d;
 
@@ -222,7 +222,7 @@ fn sanitized(ctx: &PlotContext) -> PlotContext {
 static FONT_DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the embedded DejaVu Sans under the family names plotters and this module use.
-fn register_fonts() -> Result<(), PlotError> {
+pub(crate) fn register_fonts() -> Result<(), PlotError> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         for family in ["sans-serif", "serif", "monospace"] {
