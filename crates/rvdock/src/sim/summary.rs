@@ -213,7 +213,7 @@ fn convergence_time(times: &[f64], err: &[f64], tol: f64) -> Option<f64> {
     let mut t = None;
     for k in (0..err.len()).rev() {
         if err[k].is_finite() && err[k] <= tol {
-            t = Some(times[k]);
+            t = Some((times[k] * 1e9).round() / 1e9); // k Δt, without the float noise of the product
         } else {
             break;
         }
