@@ -33,83 +33,14 @@
 //! applied solution within 9.2e-5, both consistent with their objective gaps). The exact
 //! active-set solution is the oracle that pins the minimizer down.
 
-use nalgebra::{DMatrix, DVector, Vector3};
-use rvdock::agent::{Observation, ServicerAgent};
-use rvdock::control::{MpcOutcome, MpcStatus, NeighbourState};
+mod common;
+
+use common::ClosedLoop;
+use nalgebra::{DMatrix, DVector};
+use rvdock::agent::ServicerAgent;
+use rvdock::control::{MpcOutcome, MpcStatus};
 use rvdock::qp::{ClarabelSolver, QpProblem, QpSolver, QpStatus};
 use rvdock::scenario::Scenario;
-use rvdock::sim::measure;
-use rvdock::sim::truth::{saturate, Truth};
-
-/// The minimal closed loop of `rvdock::sim::run_with`: truth, measurement, agents.
-struct Loop {
-    sc: Scenario,
-    truth: Truth,
-    agents: Vec<ServicerAgent>,
-}
-
-impl Loop {
-    fn new(sc: Scenario) -> Self {
-        let truth = Truth::new(&sc);
-        let n = truth.orbit.mean_motion_radps();
-        let ns = sc.servicers.len();
-        let agents = sc
-            .servicers
-            .iter()
-            .map(|s| {
-                ServicerAgent::new(s, &sc.controller, &sc.obstacles, ns - 1, n, sc.sim.mpc_dt_s)
-                    .unwrap()
-            })
-            .collect();
-        Self { sc, truth, agents }
-    }
-
-    /// One MPC step of every agent at the current truth.
-    fn plan(&mut self, t_s: f64) -> Vec<MpcOutcome> {
-        let ns = self.agents.len();
-        let view = measure::target_view(&self.truth);
-        let mut out = Vec::with_capacity(ns);
-        for i in 0..ns {
-            let slots: Vec<Option<NeighbourState>> = (0..ns)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    Some(measure::neighbour_message(
-                        &self.truth,
-                        j,
-                        &self.agents[j].docking_port_m(),
-                    ))
-                })
-                .collect();
-            let obs = Observation {
-                time_s: t_s,
-                own: measure::own_state(&self.truth, i),
-                target: view,
-                neighbours: &slots,
-            };
-            out.push(self.agents[i].plan(&obs));
-        }
-        out
-    }
-
-    /// Integrate to the next MPC step with the inner loops at the integrator rate.
-    fn advance(&mut self) {
-        let ns = self.agents.len();
-        let dt = self.sc.sim.integrator_dt_s;
-        let mut forces = vec![Vector3::zeros(); ns];
-        let mut torques = vec![Vector3::zeros(); ns];
-        for _ in 0..self.sc.sim.substeps {
-            let view = measure::target_view(&self.truth);
-            for i in 0..ns {
-                let own = measure::own_state(&self.truth, i);
-                let c = self.agents[i].command(&own, &view);
-                let b = &self.truth.bodies[i];
-                forces[i] = saturate(&c.force_body_n, b.max_force_n).0;
-                torques[i] = saturate(&c.torque_body_nm, b.max_torque_nm).0;
-            }
-            self.truth.step(&forces, &torques, dt);
-        }
-    }
-}
 
 /// Residuals of the KKT conditions at `x`. (The counts and diagnostics are read through `Debug`
 /// in failure messages.)
@@ -530,11 +461,12 @@ fn check_agent(label: &str, agent: &ServicerAgent, out: &MpcOutcome) -> Measured
 
 #[test]
 fn mpc_solutions_satisfy_kkt_on_recorded_steps() {
-    let mut lp = Loop::new(Scenario::paper());
+    let mut lp = ClosedLoop::new(Scenario::paper());
     let dt = lp.sc.sim.mpc_dt_s;
     let mut all = Vec::new();
     for step in 0..=20 {
-        let outs = lp.plan(step as f64 * dt);
+        let mut outs: Vec<MpcOutcome> = Vec::new();
+        lp.plan_all(|_, o| outs.push(*o));
         for (i, out) in outs.iter().enumerate() {
             let label = format!("t = {:.1} s, servicer {}", step as f64 * dt, i + 1);
             let m = check_agent(&label, &lp.agents[i], out);
