@@ -114,7 +114,10 @@ fn closed_loop(sc: &Scenario) -> Result<LoopRun, String> {
         (Some(a), Some(b)) => (b.saturating_sub(a)) as f64 * 1e-6,
         _ => f64::NAN,
     };
-    let steps = run.samples.iter().filter(|s| s.mpc_status != "none");
+    let steps = run
+        .samples
+        .iter()
+        .filter(|s| s.mpc_status != rvdock::agent::MpcState::Off);
     let mut r = LoopRun {
         step_us: Vec::with_capacity(run.samples.len()),
         assembly_us: Vec::with_capacity(run.samples.len()),
@@ -217,7 +220,11 @@ fn record(sc: &Scenario, kind: SolverKind) -> Result<Vec<RecordedQp>, String> {
     let log = Arc::new(Mutex::new(Vec::new()));
     let ids: Vec<usize> = sc.servicers.iter().map(|s| s.id).collect();
     rvdock::sim::run_with(&sc, |i| {
-        Some(Box::new(Recorder::new(kind.build(), ids[i], Arc::clone(&log))) as Box<dyn QpSolver>)
+        Some(Box::new(Recorder::new(
+            kind.build_default(),
+            ids[i],
+            Arc::clone(&log),
+        )) as Box<dyn QpSolver>)
     })
     .map_err(|e| e.to_string())?;
     let qps = std::mem::take(&mut *log.lock().map_err(|_| "recorder log poisoned")?);
@@ -349,9 +356,9 @@ pub fn paper_bench(
     let qps = record(sc, SolverKind::default())?;
     let resolves: Vec<Resolve> = BACKENDS
         .iter()
-        .map(|&kind| resolve(&qps, &|| kind.build(), true))
+        .map(|&kind| resolve(&qps, &|| kind.build_default(), true))
         .collect();
-    let cold = resolve(&qps, &|| SolverKind::ActiveSet.build(), false);
+    let cold = resolve(&qps, &|| SolverKind::ActiveSet.build_default(), false);
     let reference = resolve(
         &qps,
         &|| Box::new(ClarabelSolver::with_tolerance(REFERENCE_TOL)),
@@ -728,7 +735,7 @@ pub fn scaling_bench(
     }
     for ((&count, sc), runs) in counts.iter().zip(&scenarios).zip(&runs) {
         let l = summarize_runs(runs);
-        let rows = rows_of(sc);
+        let rows = sc.mpc_layout().rows;
         text.push_str(&format!(
             "{count:>9} {:>10} {rows:>4} {:>9.2} {:>9.2} {:>13.2} {:>10.2} {:>6} {:>4}/{:<3} {:>6.1}\n",
             count - 1,
@@ -818,14 +825,6 @@ pub fn scaling_bench(
     Ok(PaperBench { json, text })
 }
 
-/// Rows of the condensed QP of a scenario (the MPC's layout: 12 per step for the inputs,
-/// 6 for the rates, one per keep-out).
-fn rows_of(sc: &Scenario) -> usize {
-    let np = sc.controller.horizon;
-    let keep_outs = 1 + (sc.servicers.len() - 1) + sc.obstacles.len();
-    np * (12 + 6 + keep_outs)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -878,15 +877,7 @@ mod tests {
     #[test]
     fn rows_match_the_mpc_layout() {
         let sc = Scenario::paper();
-        let agent = rvdock::agent::ServicerAgent::new(
-            &sc.servicers[0],
-            &sc.controller,
-            &sc.obstacles,
-            sc.servicers.len() - 1,
-            1e-3,
-            sc.sim.mpc_dt_s,
-        )
-        .unwrap();
-        assert_eq!(agent.mpc().last_qp().m(), rows_of(&sc));
+        let agent = rvdock::agent::Agent::new(sc.agent_config(0).unwrap()).unwrap();
+        assert_eq!(agent.mpc().last_qp().m(), sc.mpc_layout().rows);
     }
 }

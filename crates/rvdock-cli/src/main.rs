@@ -321,10 +321,9 @@ fn cmd_bench(
 
 fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
     let sc = load(scenario)?;
-    let model = rvdock::control::ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s)
-        .map_err(|e| e.to_string())?;
-    let truth = rvdock::sim::truth::Truth::new(&sc);
-    let view = rvdock::sim::measure::target_view(&truth);
+    let model = sc.error_model().map_err(|e| e.to_string())?;
+    let truth = rvdock::plant::Truth::new(&sc);
+    let view = rvdock::plant::exact_target_view(&truth);
     let rows = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Vec<Vec<f64>> {
         (0..r).map(|i| (0..c).map(|j| m(i, j)).collect()).collect()
     };

@@ -1,9 +1,9 @@
 //! Criterion benches of the hot path (`cargo bench -p rvdock`).
 //!
-//! - `mpc_step/plan`: one `agent.plan(&obs)` of servicer 1 at a representative mid-approach
-//!   step of the paper scenario (the closed loop driven to t = 5 s with every agent, then
-//!   the same observation planned again and again: the warm start then finds the previous
-//!   working set optimal, as it does at most steps of the run, median 1 iteration).
+//! - `mpc_step/plan`: one `agent.plan(t, &inbox)` of servicer 1 at a representative
+//!   mid-approach step of the paper scenario (the [`Simulation`] driven to t = 5 s, then the
+//!   same inputs planned again and again: the warm start then finds the previous working set
+//!   optimal, as it does at most steps of the run, median 1 iteration).
 //! - `mpc_step/assembly_only`: the same `plan` with a backend whose `solve` returns at once
 //!   (it reports `Solved` and leaves the warm guess): what remains is the QP assembly plus
 //!   the plan bookkeeping (warm guess, prediction, slack check, a 264×66 product). There is
@@ -16,13 +16,10 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
 use std::time::Duration;
 
-use rvdock::agent::{Observation, ServicerAgent};
+use rvdock::agent::Agent;
 use rvdock::qp::{ActiveSetSolver, QpOutcome, QpProblem, QpSolver, QpStatus};
 use rvdock::scenario::Scenario;
-
-#[path = "../tests/common/mod.rs"]
-mod common;
-use common::ClosedLoop;
+use rvdock::sim::Simulation;
 
 /// Mid-approach: servicers are ~10 m out, keep-outs and obstacles in play.
 const MID_APPROACH_S: f64 = 5.0;
@@ -42,42 +39,38 @@ impl QpSolver for NoSolve {
     }
 }
 
-fn mid_approach() -> ClosedLoop {
-    let mut lp = ClosedLoop::new(Scenario::paper());
-    lp.run_to(MID_APPROACH_S);
-    lp
+/// The paper's closed loop run to the MPC tick at `MID_APPROACH_S` (planned there).
+fn mid_approach(sc: &Scenario) -> Simulation {
+    let mut sim = Simulation::new(sc).expect("paper scenario");
+    let ticks = (MID_APPROACH_S / sc.sim.integrator_dt_s).round() as usize;
+    for _ in 0..ticks {
+        sim.step(&mut ());
+    }
+    // One more step handles the MPC tick itself.
+    sim.step(&mut ());
+    sim
 }
 
 fn mpc_step(c: &mut Criterion) {
-    let mut lp = mid_approach();
-    let (own, target, slots) = lp.observe(0);
-    let obs = Observation {
-        time_s: lp.time_s(),
-        own,
-        target,
-        neighbours: &slots,
-    };
+    let sc = Scenario::paper();
+    let mut sim = mid_approach(&sc);
+    let t = MID_APPROACH_S;
+    let inbox = sim.inbox(0).to_vec();
+    let meas = *sim.measurements(0);
     let mut g = c.benchmark_group("mpc_step");
     {
-        let agent = &mut lp.agents[0];
-        g.bench_function("plan", |b| b.iter(|| agent.plan(black_box(&obs))));
+        let agent = sim.agent_mut(0);
+        g.bench_function("plan", |b| b.iter(|| agent.plan(t, black_box(&inbox))));
     }
-    let sc = &lp.sc;
-    let mut null = ServicerAgent::with_solver(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        sc.servicers.len() - 1,
-        lp.truth.orbit.mean_motion_radps(),
-        sc.sim.mpc_dt_s,
-        Box::new(NoSolve),
-    )
-    .expect("paper model");
-    g.bench_function("assembly_only", |b| b.iter(|| null.plan(black_box(&obs))));
+    let mut null = Agent::with_solver(sc.agent_config(0).expect("paper model"), Box::new(NoSolve));
+    null.sense(t, &meas);
+    g.bench_function("assembly_only", |b| {
+        b.iter(|| null.plan(t, black_box(&inbox)))
+    });
     g.finish();
 
     // The backend alone, on the QP of that step.
-    let qp = lp.agents[0].mpc().last_qp().clone();
+    let qp = sim.agent(0).mpc().last_qp().clone();
     let mut solver = ActiveSetSolver::default();
     let mut x = DVector::zeros(qp.n());
     solver.solve(&qp, &mut x);

@@ -51,6 +51,7 @@ pub mod control;
 pub mod dynamics;
 pub mod math;
 pub mod mc;
+pub mod plant;
 pub mod qp;
 pub mod scenario;
 pub mod sim;

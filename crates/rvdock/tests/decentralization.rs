@@ -1,9 +1,11 @@
-//! The decentralization boundary of SPEC §3: a servicer's decision is a function of its own
-//! configuration and the sequence of [`Observation`]s it received — nothing else.
+//! The decentralization boundary (`docs/design.md`, § The decentralization boundary): a
+//! servicer's decision is a function of its own configuration and the sequence of
+//! measurements and neighbour messages it received — nothing else.
 //!
-//! One recording serves all tests: the full 3-servicer closed loop of the paper scenario for
-//! 3 s (31 MPC steps), with servicer 1's observations (own state, target view, neighbour
-//! messages) and its decisions (held correction and full plan) at every step.
+//! One recording serves all tests: the full 3-servicer closed loop of the paper scenario
+//! ([`Simulation`]) for 3 s (31 MPC steps), with what servicer 1 received at every MPC tick
+//! (its measurements, its neighbours' messages) and what it decided (held correction and full
+//! plan).
 //!
 //! * (a) Determinism: two agents built identically and fed the recorded observations (the
 //!   first 1.5 s) decide bit for bit the same, at every step.
@@ -19,105 +21,70 @@
 
 use std::sync::OnceLock;
 
-use nalgebra::{DVector, Vector3};
-use rvdock::agent::{Observation, ServicerAgent};
+use nalgebra::DVector;
+use rvdock::agent::{Agent, Measurements};
 use rvdock::control::model::Input6;
-use rvdock::control::{MpcStatus, NeighbourState, OwnState, TargetView};
+use rvdock::control::{MpcStatus, NeighbourState, OwnState};
 use rvdock::scenario::Scenario;
-use rvdock::sim::measure;
-use rvdock::sim::truth::{saturate, Truth};
+use rvdock::sim::{Monitor, Simulation};
 
 /// Servicer 1's side of one MPC step.
 #[derive(Debug, Clone)]
 struct Recorded {
     time_s: f64,
-    own: OwnState,
-    target: TargetView,
+    measurements: Measurements,
     neighbours: Vec<Option<NeighbourState>>,
     correction: Input6,
     plan: DVector<f64>,
     holding_radius_m: f64,
 }
 
+impl Recorded {
+    fn own(&self) -> OwnState {
+        self.measurements
+            .solution()
+            .expect("a complete measurement")
+            .0
+    }
+}
+
 struct Recording {
     sc: Scenario,
-    /// The mean motion the agents were built with (a-priori data).
-    mean_motion_radps: f64,
     steps: Vec<Recorded>,
 }
 
 const STEPS: usize = 30;
 
-/// The full closed loop (as `rvdock::sim::run_with`), recording servicer 1.
+/// Records what servicer 1 received and decided at every MPC tick.
+struct FlightRecorder(Vec<Recorded>);
+
+impl Monitor for FlightRecorder {
+    fn on_sample(&mut self, sim: &Simulation) {
+        let a = sim.agent(0);
+        assert_eq!(
+            sim.report(0).outcome.map(|o| o.status),
+            Some(MpcStatus::Solved)
+        );
+        self.0.push(Recorded {
+            time_s: sim.time_s(),
+            measurements: *sim.measurements(0),
+            neighbours: sim.inbox(0).to_vec(),
+            correction: a.correction(),
+            plan: a.mpc().last_solution().clone(),
+            holding_radius_m: a.holding_radius_m(),
+        });
+    }
+}
+
+/// The full closed loop of the paper scenario for `STEPS` MPC steps, recording servicer 1.
 fn record() -> Recording {
-    let sc = Scenario::paper();
-    let mut truth = Truth::new(&sc);
-    let n = truth.orbit.mean_motion_radps();
-    let ns = sc.servicers.len();
-    let mut agents: Vec<ServicerAgent> = sc
-        .servicers
-        .iter()
-        .map(|s| {
-            ServicerAgent::new(s, &sc.controller, &sc.obstacles, ns - 1, n, sc.sim.mpc_dt_s)
-                .unwrap()
-        })
-        .collect();
-    let mut steps = Vec::new();
-    let mut forces = vec![Vector3::zeros(); ns];
-    let mut torques = vec![Vector3::zeros(); ns];
-    for step in 0..=STEPS {
-        let t = step as f64 * sc.sim.mpc_dt_s;
-        let view = measure::target_view(&truth);
-        for i in 0..ns {
-            let slots: Vec<Option<NeighbourState>> = (0..ns)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    Some(measure::neighbour_message(
-                        &truth,
-                        j,
-                        &agents[j].docking_port_m(),
-                    ))
-                })
-                .collect();
-            let own = measure::own_state(&truth, i);
-            let obs = Observation {
-                time_s: t,
-                own,
-                target: view,
-                neighbours: &slots,
-            };
-            let out = agents[i].plan(&obs);
-            assert_eq!(out.status, MpcStatus::Solved);
-            if i == 0 {
-                assert_eq!(out.correction, agents[0].correction());
-                steps.push(Recorded {
-                    time_s: t,
-                    own,
-                    target: view,
-                    neighbours: slots,
-                    correction: agents[0].correction(),
-                    plan: agents[0].mpc().last_solution().clone(),
-                    holding_radius_m: agents[0].holding_radius_m(),
-                });
-            }
-        }
-        for _ in 0..sc.sim.substeps {
-            let view = measure::target_view(&truth);
-            for i in 0..ns {
-                let own = measure::own_state(&truth, i);
-                let c = agents[i].command(&own, &view);
-                let b = &truth.bodies[i];
-                forces[i] = saturate(&c.force_body_n, b.max_force_n).0;
-                torques[i] = saturate(&c.torque_body_nm, b.max_torque_nm).0;
-            }
-            truth.step(&forces, &torques, sc.sim.integrator_dt_s);
-        }
-    }
-    Recording {
-        sc,
-        mean_motion_radps: n,
-        steps,
-    }
+    let mut sc = Scenario::paper();
+    sc.sim.mpc_steps = STEPS;
+    let mut sim = Simulation::new(&sc).unwrap();
+    let mut rec = FlightRecorder(Vec::new());
+    sim.run_to_end(&mut rec);
+    assert_eq!(rec.0.len(), STEPS + 1);
+    Recording { sc, steps: rec.0 }
 }
 
 fn recording() -> &'static Recording {
@@ -126,28 +93,19 @@ fn recording() -> &'static Recording {
 }
 
 /// A fresh agent for servicer 1, from the scenario's a-priori data only.
-fn fresh_agent(rec: &Recording) -> ServicerAgent {
-    let sc = &rec.sc;
-    ServicerAgent::new(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        sc.servicers.len() - 1,
-        rec.mean_motion_radps,
-        sc.sim.mpc_dt_s,
-    )
-    .unwrap()
+fn fresh_agent(rec: &Recording) -> Agent {
+    Agent::new(rec.sc.agent_config(0).unwrap()).unwrap()
 }
 
-fn feed(agent: &mut ServicerAgent, r: &Recorded, neighbours: &[Option<NeighbourState>]) {
-    let obs = Observation {
-        time_s: r.time_s,
-        own: r.own,
-        target: r.target,
-        neighbours,
-    };
-    let out = agent.plan(&obs);
-    assert_eq!(out.status, MpcStatus::Solved, "t = {}", r.time_s);
+fn feed(agent: &mut Agent, r: &Recorded, neighbours: &[Option<NeighbourState>]) {
+    agent.sense(r.time_s, &r.measurements);
+    let out = agent.plan(r.time_s, neighbours);
+    assert_eq!(
+        out.outcome.map(|o| o.status),
+        Some(MpcStatus::Solved),
+        "t = {}",
+        r.time_s
+    );
 }
 
 fn bits(v: impl IntoIterator<Item = f64>) -> Vec<u64> {
@@ -230,7 +188,7 @@ fn replay_alone_reproduces_the_closed_loop_decisions() {
 
 /// Servicer 1's decision at step `at` of the recording after replaying the steps before it,
 /// with neighbour slot 0 (servicer 2) replaced by `nb` (`None`: the recorded message).
-fn decide_with(rec: &Recording, at: usize, nb: Option<NeighbourState>) -> ServicerAgent {
+fn decide_with(rec: &Recording, at: usize, nb: Option<NeighbourState>) -> Agent {
     let mut agent = fresh_agent(rec);
     for r in &rec.steps[..at] {
         feed(&mut agent, r, &r.neighbours);
@@ -257,7 +215,7 @@ fn a_neighbour_close_by_changes_the_decision() {
     );
     // Servicer 2's message moved next to servicer 1 on its line to the target, at 1.2 r_CAS,
     // moving with it; its docking port is unchanged (a-priori data).
-    let own = r.own;
+    let own = r.own();
     let toward_target = -own.position_m.normalize();
     let port = r.neighbours[0]
         .expect("servicer 2 sent a message")

@@ -1,7 +1,6 @@
 //! The prediction model: ZOH against a series expansion, and the DARE residual.
 
 use rvdock::control::model::{continuous, dare, dare_residual, zoh, Mat12, Mat12x6};
-use rvdock::control::ErrorModel;
 use rvdock::scenario::Scenario;
 
 /// `A_d = Σ (A Δt)^k / k!`, `B_d = Σ A^k Δt^{k+1}/(k+1)! B`: the ZOH integrals as power series,
@@ -66,7 +65,7 @@ fn zoh_matches_critically_damped_closed_form() {
 #[test]
 fn dare_residual_vanishes_on_paper_model() {
     let sc = Scenario::paper();
-    let m = ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
+    let m = sc.error_model().unwrap();
     let res = dare_residual(&m.ad, &m.bd, &m.q, &m.r, &m.p).unwrap();
     assert!(res.amax() < 1e-9 * m.p.amax(), "residual {}", res.amax());
     // P is symmetric positive definite and at least Q.

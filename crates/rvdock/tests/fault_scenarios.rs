@@ -52,7 +52,7 @@ fn docked(s: &Summary, ids: &[usize]) {
 }
 
 fn kinds(s: &Summary) -> Vec<&'static str> {
-    s.faults.events.iter().map(|e| e.kind).collect()
+    s.faults.events.iter().map(|e| e.kind.as_str()).collect()
 }
 
 #[test]
@@ -102,7 +102,7 @@ fn a_servicer_stops_controlling_at_10_s_and_the_others_keep_clear() {
         .faults
         .events
         .iter()
-        .filter(|e| e.kind == "neighbour_drift_detected")
+        .filter(|e| e.kind.as_str() == "neighbour_drift_detected")
         .collect();
     assert_eq!(det.len(), 2, "{det:?}");
     assert!(det.iter().all(|e| (e.t_s - 11.0).abs() < 0.05), "{det:?}");
@@ -189,11 +189,25 @@ fn a_dropout_longer_than_dead_reckoning_allows() {
     for want in [
         "nav_dead_reckoning",
         "nav_lost",
-        "neighbour_drift_detected",
+        "neighbour_silent",
         "nav_recovered",
-        "neighbour_drift_cleared",
+        "neighbour_heard",
     ] {
         assert!(k.contains(&want), "{want} missing from {k:?}");
+    }
+    // Without navigation (from 11 s) servicer 2 broadcasts nothing; once its last message
+    // (10.9 s) is older than neighbour_silence_s (2 s), the others predict it by free drift,
+    // until they hear it again (21 s).
+    let silence = rvdock::scenario::FdirSection::default().neighbour_silence_s;
+    for x in r.samples.iter().filter(|x| x.id != 2) {
+        let silent = x.t_s > 10.9 + silence + 1e-9 && x.t_s < 21.0 - 1e-9;
+        assert_eq!(
+            x.drifting_neighbours,
+            usize::from(silent),
+            "servicer {} at t = {}",
+            x.id,
+            x.t_s
+        );
     }
     // While lost, servicer 2 commanded nothing and its MPC was idle.
     for x in r
@@ -201,7 +215,7 @@ fn a_dropout_longer_than_dead_reckoning_allows() {
         .iter()
         .filter(|x| x.id == 2 && (11.0..21.0).contains(&x.t_s))
     {
-        assert_eq!(x.mpc_status, "nav_lost", "t = {}", x.t_s);
+        assert_eq!(x.mpc_status.as_str(), "nav_lost", "t = {}", x.t_s);
         assert_eq!(x.force_cmd_n.norm(), 0.0);
     }
 }

@@ -3,12 +3,11 @@
 //! predictions, each against an oracle.
 
 use nalgebra::{Vector3, Vector6};
-use rvdock::agent::ServicerAgent;
+use rvdock::agent::{Agent, Measurements, NavGuard, NavStatus};
 use rvdock::control::inner::cw_matrices;
-use rvdock::control::nav::{NavGuard, NavStatus};
 use rvdock::control::{FreeDrift, NeighbourState, NeighbourTracker, TrackerEvent};
-use rvdock::scenario::{FdirSection, Scenario};
-use rvdock::sim::{measure, truth::Truth};
+use rvdock::plant::{exact_own_state, exact_target_view, Truth};
+use rvdock::scenario::Scenario;
 
 fn paper_bits() -> (Scenario, Truth) {
     let sc = Scenario::paper();
@@ -45,17 +44,8 @@ fn free_drift_power_by_squaring_matches_repeated_steps() {
 #[test]
 fn nav_guard_passes_valid_measurements_unchanged() {
     let (sc, truth) = paper_bits();
-    let agent = ServicerAgent::new(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        2,
-        1e-3,
-        0.1,
-    )
-    .unwrap();
-    let mut g = NavGuard::new(agent.mpc().setup().inner, 10.0);
-    let m = (measure::own_state(&truth, 0), measure::target_view(&truth));
+    let mut g = NavGuard::new(sc.agent_config(0).unwrap().mpc.inner, 10.0);
+    let m = (exact_own_state(&truth, 0), exact_target_view(&truth));
     let (s, est) = g.update(Some(m));
     assert_eq!(s, NavStatus::Measured);
     assert_eq!(est, Some(m));
@@ -64,11 +54,8 @@ fn nav_guard_passes_valid_measurements_unchanged() {
 #[test]
 fn nav_guard_rejects_nan_and_dead_reckons_free_drift_exactly_enough() {
     let (sc, truth) = paper_bits();
-    let n = truth.orbit.mean_motion_radps();
-    let agent =
-        ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 2, n, 0.1).unwrap();
-    let mut g = NavGuard::new(agent.mpc().setup().inner, 10.0);
-    let mut m = (measure::own_state(&truth, 0), measure::target_view(&truth));
+    let mut g = NavGuard::new(sc.agent_config(0).unwrap().mpc.inner, 10.0);
+    let mut m = (exact_own_state(&truth, 0), exact_target_view(&truth));
     m.0.angular_velocity_radps = Vector3::zeros();
     g.update(Some(m));
     // 5 s of NaN measurements with zero input: the estimate must follow CW free drift.
@@ -101,19 +88,10 @@ fn nav_guard_rejects_nan_and_dead_reckons_free_drift_exactly_enough() {
 #[test]
 fn nav_guard_gives_up_after_max_dead_reckoning_and_recovers() {
     let (sc, truth) = paper_bits();
-    let agent = ServicerAgent::new(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        2,
-        1e-3,
-        0.1,
-    )
-    .unwrap();
-    let mut g = NavGuard::new(agent.mpc().setup().inner, 0.5);
+    let mut g = NavGuard::new(sc.agent_config(0).unwrap().mpc.inner, 0.5);
     // No valid measurement yet: nothing to dead-reckon.
     assert_eq!(g.update(None), (NavStatus::Lost, None));
-    let m = (measure::own_state(&truth, 0), measure::target_view(&truth));
+    let m = (exact_own_state(&truth, 0), exact_target_view(&truth));
     g.update(Some(m));
     let mut statuses = Vec::new();
     for _ in 0..100 {
@@ -137,7 +115,7 @@ fn msg(r: Vector3<f64>, v: Vector3<f64>, age_s: f64) -> NeighbourState {
 fn tracker_ages_the_last_message_and_ignores_older_and_non_finite_ones() {
     let (sc, truth) = paper_bits();
     let d = drift(&sc, &truth);
-    let f = FdirSection::default();
+    let f = Scenario::paper().agent_config(0).unwrap().fdir.drift;
     let mut tr = NeighbourTracker::default();
     let (none, _) = tr.update(0.0, None, &d, &f);
     assert!(none.is_none(), "no message yet: rows off");
@@ -167,13 +145,13 @@ fn detections(
 ) -> Vec<(f64, TrackerEvent)> {
     let (sc, truth) = paper_bits();
     let d = drift(&sc, &truth);
-    let f = FdirSection::default();
+    let f = Scenario::paper().agent_config(0).unwrap().fdir.drift;
     let mut tr = NeighbourTracker::default();
     let mut out = Vec::new();
     for k in 0..steps {
         let (r, v) = traj(k);
         let (_, e) = tr.update(k as f64 * 0.1, Some(&msg(r, v, 0.0)), &d, &f);
-        if let Some(e) = e {
+        for e in e.into_iter().flatten() {
             out.push((k as f64 * 0.1, e));
         }
     }
@@ -232,7 +210,7 @@ fn tracker_detects_free_drift_after_drift_detect_s_and_clears_on_thrust() {
 fn tracker_never_flags_a_servicer_docked_on_the_rotating_port() {
     // A docked servicer follows its port: r = R(t) p with the paper's tumble, about 0.3 m/s².
     let (_, truth) = paper_bits();
-    let view0 = measure::target_view(&truth);
+    let view0 = exact_target_view(&truth);
     let port = Vector3::new(0.0, 0.0, 1.0);
     let traj = |k: usize| {
         let v = view0.predict(k as f64 * 0.1);
@@ -243,25 +221,12 @@ fn tracker_never_flags_a_servicer_docked_on_the_rotating_port() {
 }
 
 /// An agent for servicer 1 of the paper, planned once with `neighbours`.
-fn plan_with(neighbours: &[Option<NeighbourState>]) -> ServicerAgent {
+fn plan_with(neighbours: &[Option<NeighbourState>]) -> Agent {
     let (sc, truth) = paper_bits();
-    let n = truth.orbit.mean_motion_radps();
-    let mut agent = ServicerAgent::new(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        2,
-        n,
-        sc.sim.mpc_dt_s,
-    )
-    .unwrap();
-    let obs = rvdock::agent::Observation {
-        time_s: 5.0,
-        own: measure::own_state(&truth, 0),
-        target: measure::target_view(&truth),
-        neighbours,
-    };
-    agent.plan(&obs);
+    let mut agent = Agent::new(sc.agent_config(0).unwrap()).unwrap();
+    let m = Measurements::complete(&exact_own_state(&truth, 0), &exact_target_view(&truth));
+    agent.sense(5.0, &m);
+    agent.plan(5.0, neighbours);
     agent
 }
 
@@ -271,7 +236,7 @@ fn an_aged_message_predicts_what_a_fresh_one_would_under_the_stabilized_model() 
     // x_s; now it is A_d^(a/Δt) x_s. An aged message from t − a must give the MPC the same
     // predicted positions as a fresh one from t.
     let (sc, truth) = paper_bits();
-    let view = measure::target_view(&truth);
+    let view = exact_target_view(&truth);
     let port = sc.servicers[1].docking_port_m;
     let age_steps = 7;
     let a = age_steps as f64 * sc.sim.mpc_dt_s;
@@ -282,7 +247,7 @@ fn an_aged_message_predicts_what_a_fresh_one_would_under_the_stabilized_model() 
         age_s: a,
         ..NeighbourState::new(rf_then.position_m + dr, rf_then.velocity_mps + dv, port)
     };
-    let model = rvdock::control::ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
+    let model = sc.error_model().unwrap();
     let mut x = nalgebra::SVector::<f64, 12>::zeros();
     x.fixed_rows_mut::<3>(0).copy_from(&dr);
     x.fixed_rows_mut::<3>(3).copy_from(&dv);
@@ -321,17 +286,11 @@ fn a_drifting_neighbour_is_predicted_by_free_drift_from_its_aged_state() {
         ..NeighbourState::new(r, v, sc.servicers[1].docking_port_m)
     };
     // The agent's tracker sets `drifting` itself; hand it to the MPC directly.
-    let (_, truth2) = paper_bits();
-    let n = truth2.orbit.mean_motion_radps();
-    let mut mpc = rvdock::control::Mpc::new(
-        ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 1, n, 0.1)
-            .unwrap()
-            .mpc()
-            .setup()
-            .clone(),
-    );
-    let own = measure::own_state(&truth, 0);
-    let view = measure::target_view(&truth);
+    let mut setup = sc.agent_config(0).unwrap().mpc;
+    setup.neighbours = 1;
+    let mut mpc = rvdock::control::Mpc::new(setup).unwrap();
+    let own = exact_own_state(&truth, 0);
+    let view = exact_target_view(&truth);
     let rf = view.docking_reference(&sc.servicers[0].docking_port_m);
     let x0 = rvdock::control::inner::tracking_error(&own, &view, &rf);
     mpc.step(

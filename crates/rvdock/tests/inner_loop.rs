@@ -5,13 +5,12 @@
 //! first order as `h → 0`.
 
 use nalgebra::Vector3;
-use rvdock::agent::ServicerAgent;
+use rvdock::agent::Agent;
 use rvdock::control::inner::tracking_error;
 use rvdock::control::model::{Input6, State12};
-use rvdock::control::ErrorModel;
+use rvdock::plant::Truth;
+use rvdock::plant::{exact_own_state, exact_target_view};
 use rvdock::scenario::{Scenario, TruthKind};
-use rvdock::sim::measure;
-use rvdock::sim::truth::Truth;
 
 fn cw_paper() -> Scenario {
     let mut sc = Scenario::paper();
@@ -24,29 +23,22 @@ fn cw_paper() -> Scenario {
 fn closed_loop(sc: &Scenario, u: &Input6, h: f64) -> (State12, State12) {
     let steps = (sc.sim.mpc_dt_s / h).round() as usize;
     let mut truth = Truth::new(sc);
-    let n = truth.orbit.mean_motion_radps();
-    let mut agent = ServicerAgent::new(
-        &sc.servicers[0],
-        &sc.controller,
-        &[],
-        sc.servicers.len() - 1,
-        n,
-        sc.sim.mpc_dt_s,
-    )
-    .unwrap();
+    let mut cfg = sc.agent_config(0).unwrap();
+    cfg.mpc.obstacles.clear();
+    let mut agent = Agent::new(cfg).unwrap();
     agent.set_correction(*u);
     let port = agent.docking_port_m();
     let err = |truth: &Truth| {
-        let v = measure::target_view(truth);
-        let own = measure::own_state(truth, 0);
+        let v = exact_target_view(truth);
+        let own = exact_own_state(truth, 0);
         tracking_error(&own, &v, &v.docking_reference(&port))
     };
     let x0 = err(&truth);
     let ns = sc.servicers.len();
     for _ in 0..steps {
-        let view = measure::target_view(&truth);
-        let own = measure::own_state(&truth, 0);
-        let c = agent.command(&own, &view);
+        let view = exact_target_view(&truth);
+        let own = exact_own_state(&truth, 0);
+        let c = agent.command_for(&own, &view);
         let mut f = vec![Vector3::zeros(); ns];
         let mut t = vec![Vector3::zeros(); ns];
         f[0] = c.force_body_n;
@@ -59,7 +51,7 @@ fn closed_loop(sc: &Scenario, u: &Input6, h: f64) -> (State12, State12) {
 #[test]
 fn translational_error_follows_the_lti_model_on_cw_truth() {
     let sc = cw_paper();
-    let model = ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
+    let model = sc.error_model().unwrap();
     let u = Input6::new(0.3, -0.2, 0.1, 0.05, -0.02, 0.04);
     let mismatch = |h: f64| {
         let (x0, x1) = closed_loop(&sc, &u, h);
@@ -82,7 +74,7 @@ fn rotational_rate_error_follows_the_lti_model_for_small_errors() {
     let s = &mut sc.servicers[0];
     s.initial_rotation_vector_rad = sc.target.initial_rotation_vector_rad;
     s.initial_angular_velocity_radps = sc.target.angular_velocity_radps;
-    let model = ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s).unwrap();
+    let model = sc.error_model().unwrap();
     let u = Input6::new(0.0, 0.0, 0.0, 0.01, -0.02, 0.015);
     let mismatch = |h: f64| {
         let (x0, x1) = closed_loop(&sc, &u, h);

@@ -13,8 +13,9 @@ use rvdock::mc::{
     self, campaign_meta, draw, merge, read_campaign, run_campaign, run_one, run_seed,
     wilson_interval, write_campaign, RunRecord, RunStatus, Shard, Z95,
 };
+use rvdock::plant::{exact_own_state, exact_target_view, NavigationNoise, SensorChain, Truth};
 use rvdock::scenario::{DispersionSection, Scenario, ScenarioError, PAPER_TOML};
-use rvdock::sim::{self, NavigationNoise, Perturbations, RunResult, Sensors};
+use rvdock::sim::{self, Perturbations, RunResult};
 
 const PAPER_MC: &str = include_str!("../../../scenarios/paper-mc.toml");
 
@@ -553,7 +554,7 @@ fn impossible_initial_conditions_are_a_failed_run_not_a_panic() {
 #[test]
 fn navigation_noise_has_the_requested_statistics_and_reaches_every_measurement() {
     let sc = Scenario::paper();
-    let truth = sim::truth::Truth::new(&sc);
+    let truth = Truth::new(&sc);
     let noise = NavigationNoise {
         position_m: 0.01,
         velocity_mps: 0.001,
@@ -561,31 +562,35 @@ fn navigation_noise_has_the_requested_statistics_and_reaches_every_measurement()
         angular_velocity_radps: 0.0005,
     };
     let (state, stream) = mc::seed::stream_seed(5, mc::seed::Stream::Navigation);
-    let mut sensors = Sensors::new(noise, rand_pcg::Pcg64::new(state, stream));
-    let exact_view = sim::measure::target_view(&truth);
+    let mut sensors =
+        SensorChain::exact(3, Vec::new()).with_noise(noise, rand_pcg::Pcg64::new(state, stream));
+    let exact_view = exact_target_view(&truth);
     let mut c: [Vec<f64>; 6] = Default::default();
     for _ in 0..2000 {
         sensors.refresh(&truth);
         for i in 0..3 {
-            let exact = sim::measure::own_state(&truth, i);
-            let m = sensors.own_state(i);
+            let exact = exact_own_state(&truth, i);
+            let (m, v) = sensors.sample(&truth, i);
             c[0].extend((m.position_m - exact.position_m).iter());
             c[1].extend((m.velocity_mps - exact.velocity_mps).iter());
             c[2].extend(so3::log(&(exact.attitude.inverse() * m.attitude)).iter());
             c[3].extend((m.angular_velocity_radps - exact.angular_velocity_radps).iter());
-            let v = sensors.target_view(i);
             c[4].extend(so3::log(&(exact_view.attitude.inverse() * v.attitude)).iter());
             c[5].extend((v.angular_velocity_radps - exact_view.angular_velocity_radps).iter());
             assert_eq!(v.lvlh, exact_view.lvlh);
-            // A message carries the sender's own measurement.
-            let msg = sensors.neighbour_message(i, &Vector3::zeros());
-            assert_eq!(msg.position_m, m.position_m);
-            assert_eq!(msg.velocity_mps, m.velocity_mps);
+            // The measurement the sensor chain delivers is this sample.
+            let mut log = rvdock::sim::EventLog::default();
+            let delivered = sensors
+                .measure(&truth, i, 0.0, &mut log)
+                .solution()
+                .unwrap();
+            assert_eq!(delivered.0, m);
+            assert_eq!(delivered.1, v);
         }
         // Each servicer measures the target on its own.
         assert_ne!(
-            sensors.target_view(0).attitude,
-            sensors.target_view(1).attitude
+            sensors.sample(&truth, 0).1.attitude,
+            sensors.sample(&truth, 1).1.attitude
         );
     }
     for (k, (name, s)) in [

@@ -48,96 +48,12 @@
 //! inner loop alone), which must report a violation.
 
 use nalgebra::{Rotation3, Vector3};
-use rvdock::agent::{Observation, ServicerAgent};
+use rvdock::agent::Agent;
 use rvdock::control::model::{Input6, State12};
 use rvdock::control::{MpcOutcome, MpcStatus, NeighbourState, OwnState};
 use rvdock::math::so3;
-use rvdock::scenario::Scenario;
-use rvdock::sim::measure;
-use rvdock::sim::truth::{saturate, Truth};
-
-/// The minimal closed loop of `rvdock::sim::run_with`, remembering each agent's last
-/// observation.
-struct Loop {
-    sc: Scenario,
-    truth: Truth,
-    agents: Vec<ServicerAgent>,
-    /// Per agent: own state, target view and neighbour slots of its last plan.
-    last_obs: Vec<(
-        OwnState,
-        rvdock::control::TargetView,
-        Vec<Option<NeighbourState>>,
-    )>,
-}
-
-impl Loop {
-    fn new(sc: Scenario) -> Self {
-        let truth = Truth::new(&sc);
-        let n = truth.orbit.mean_motion_radps();
-        let ns = sc.servicers.len();
-        let agents = sc
-            .servicers
-            .iter()
-            .map(|s| {
-                ServicerAgent::new(s, &sc.controller, &sc.obstacles, ns - 1, n, sc.sim.mpc_dt_s)
-                    .unwrap()
-            })
-            .collect();
-        Self {
-            sc,
-            truth,
-            agents,
-            last_obs: Vec::new(),
-        }
-    }
-
-    fn plan(&mut self, t_s: f64) -> Vec<MpcOutcome> {
-        let ns = self.agents.len();
-        let view = measure::target_view(&self.truth);
-        let mut out = Vec::with_capacity(ns);
-        self.last_obs.clear();
-        for i in 0..ns {
-            let slots: Vec<Option<NeighbourState>> = (0..ns)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    Some(measure::neighbour_message(
-                        &self.truth,
-                        j,
-                        &self.agents[j].docking_port_m(),
-                    ))
-                })
-                .collect();
-            let own = measure::own_state(&self.truth, i);
-            let obs = Observation {
-                time_s: t_s,
-                own,
-                target: view,
-                neighbours: &slots,
-            };
-            out.push(self.agents[i].plan(&obs));
-            self.last_obs.push((own, view, slots));
-        }
-        out
-    }
-
-    fn advance(&mut self) {
-        let ns = self.agents.len();
-        let dt = self.sc.sim.integrator_dt_s;
-        let mut forces = vec![Vector3::zeros(); ns];
-        let mut torques = vec![Vector3::zeros(); ns];
-        for _ in 0..self.sc.sim.substeps {
-            let view = measure::target_view(&self.truth);
-            for i in 0..ns {
-                let own = measure::own_state(&self.truth, i);
-                let c = self.agents[i].command(&own, &view);
-                let b = &self.truth.bodies[i];
-                forces[i] = saturate(&c.force_body_n, b.max_force_n).0;
-                torques[i] = saturate(&c.torque_body_nm, b.max_torque_nm).0;
-            }
-            self.truth.step(&forces, &torques, dt);
-        }
-    }
-}
+use rvdock::scenario::{Obstacle, Scenario};
+use rvdock::sim::{Monitor, Simulation};
 
 fn seg3(x: &State12, at: usize) -> Vector3<f64> {
     x.fixed_rows::<3>(at).into_owned()
@@ -197,10 +113,10 @@ struct Report {
 
 /// Everything the checks need from one agent at one step.
 struct Step<'a> {
-    agent: &'a ServicerAgent,
+    agent: &'a Agent,
     own: OwnState,
     neighbours: &'a [Option<NeighbourState>],
-    obstacles: &'a [rvdock::scenario::Obstacle],
+    obstacles: &'a [Obstacle],
     /// The previous prediction `X^prev_0 … X^prev_N`.
     prev: &'a [State12],
     /// The plan `U_0 … U_{N−1}` and its errors `X_0 … X_N`.
@@ -209,7 +125,7 @@ struct Step<'a> {
 }
 
 /// Predict errors from `x0` under `u` with the agent's model.
-fn predict(agent: &ServicerAgent, x0: &State12, u: &[Input6]) -> Vec<State12> {
+fn predict(agent: &Agent, x0: &State12, u: &[Input6]) -> Vec<State12> {
     let m = &agent.mpc().setup().model;
     let mut x = vec![*x0];
     for uk in u {
@@ -306,7 +222,7 @@ fn check(s: &Step) -> Report {
         r.torque_end.add(k, te.amax() - tau_t, te.amax() - tau_max);
     }
     // k = 0 is exactly what the inner loop commands at the first integrator step.
-    let cmd = s.agent.command(&s.own, &views[0]);
+    let cmd = s.agent.command_for(&s.own, &views[0]);
     r.force0_vs_command = (force(0, 0, s.own.attitude) - cmd.force_body_n).amax();
     r.torque0_vs_command = (torque(0, 0) - cmd.torque_body_nm).amax();
 
@@ -402,7 +318,7 @@ fn check(s: &Step) -> Report {
 ///   the true limits hold with room (`c v_max`, `c ω_max`, `d` for the target row and for every
 ///   true distance, which the linearized rows imply by convexity).
 /// * `f_0`, `τ_0` are the inner loop's actual first command.
-fn assert_holds(label: &str, r: &Report, agent: &ServicerAgent, slack: f64) {
+fn assert_holds(label: &str, r: &Report, agent: &Agent, slack: f64) {
     let s = agent.mpc().setup();
     let tol = 1e-6;
     let c = s.constraint_margin;
@@ -458,47 +374,78 @@ struct Checked {
     slack: f64,
 }
 
-/// Run the closed loop of `sc` to the last of `steps`, checking every agent at each of `steps`
-/// (all ≥ 1, so that a previous prediction exists).
-fn run_and_check(sc: Scenario, steps: std::ops::RangeInclusive<usize>) -> Vec<Checked> {
-    assert!(*steps.start() >= 1);
-    let mut lp = Loop::new(sc);
-    let dt = lp.sc.sim.mpc_dt_s;
-    let mut checked = Vec::new();
-    for step in 0..=*steps.end() {
-        let prev: Vec<Vec<State12>> = lp
-            .agents
-            .iter()
-            .map(|a| a.mpc().predicted_errors().to_vec())
-            .collect();
-        let outs = lp.plan(step as f64 * dt);
-        if steps.contains(&step) {
-            for (i, out) in outs.iter().enumerate() {
-                let label = format!("t = {:.1} s, servicer {}", step as f64 * dt, i + 1);
-                let report = check_agent(&label, &lp, i, out, &prev[i]);
-                checked.push(Checked {
+/// Checks every agent's plan at the MPC ticks of `steps`, against the prediction its
+/// previous plan left.
+struct Checker {
+    steps: std::ops::RangeInclusive<usize>,
+    obstacles: Vec<Obstacle>,
+    /// Per agent, the prediction of its plan at the previous tick.
+    prev: Vec<Vec<State12>>,
+    checked: Vec<Checked>,
+}
+
+impl Monitor for Checker {
+    fn on_sample(&mut self, sim: &Simulation) {
+        let step = (sim.time_s() / 0.1).round() as usize;
+        if self.steps.contains(&step) {
+            for i in 0..sim.servicers() {
+                let out = sim.report(i).outcome.expect("every agent plans");
+                let label = format!("t = {:.1} s, servicer {}", sim.time_s(), i + 1);
+                let agent = sim.agent(i);
+                let own = agent.estimate().expect("navigation").0;
+                let report = check_agent(
+                    &label,
+                    agent,
+                    &own,
+                    sim.inbox(i),
+                    &self.obstacles,
+                    &out,
+                    &self.prev[i],
+                );
+                self.checked.push(Checked {
                     label,
                     report,
                     slack: out.max_slack,
                 });
             }
         }
-        if step < *steps.end() {
-            lp.advance();
-        }
+        self.prev = (0..sim.servicers())
+            .map(|i| sim.agent(i).mpc().predicted_errors().to_vec())
+            .collect();
     }
-    checked
 }
 
-fn check_agent(label: &str, lp: &Loop, i: usize, out: &MpcOutcome, prev: &[State12]) -> Report {
+/// Run the closed loop of `sc` to the last of `steps`, checking every agent at each of `steps`
+/// (all ≥ 1, so that a previous prediction exists).
+fn run_and_check(mut sc: Scenario, steps: std::ops::RangeInclusive<usize>) -> Vec<Checked> {
+    assert!(*steps.start() >= 1);
+    assert_eq!(sc.sim.mpc_dt_s, 0.1);
+    sc.sim.mpc_steps = *steps.end();
+    let mut checker = Checker {
+        steps,
+        obstacles: sc.obstacles.clone(),
+        prev: Vec::new(),
+        checked: Vec::new(),
+    };
+    Simulation::new(&sc).unwrap().run_to_end(&mut checker);
+    checker.checked
+}
+
+fn check_agent(
+    label: &str,
+    agent: &Agent,
+    own: &OwnState,
+    slots: &[Option<NeighbourState>],
+    obstacles: &[Obstacle],
+    out: &MpcOutcome,
+    prev: &[State12],
+) -> Report {
     assert_eq!(out.status, MpcStatus::Solved, "{label}");
-    let agent = &lp.agents[i];
     let n = agent.mpc().setup().horizon;
     let sol = agent.mpc().last_solution();
     let u: Vec<Input6> = (0..n)
         .map(|k| Input6::from_fn(|r, _| sol[6 * k + r]))
         .collect();
-    let (own, _, slots) = &lp.last_obs[i];
     let x = agent.mpc().predicted_errors().to_vec();
     // The reported prediction is the plan propagated with the model.
     let x_re = predict(agent, &x[0], &u);
@@ -509,7 +456,7 @@ fn check_agent(label: &str, lp: &Loop, i: usize, out: &MpcOutcome, prev: &[State
         agent,
         own: *own,
         neighbours: slots,
-        obstacles: &lp.sc.obstacles,
+        obstacles,
         prev,
         u,
         x,

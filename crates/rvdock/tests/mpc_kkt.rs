@@ -33,14 +33,12 @@
 //! applied solution within 9.2e-5, both consistent with their objective gaps). The exact
 //! active-set solution is the oracle that pins the minimizer down.
 
-mod common;
-
-use common::ClosedLoop;
 use nalgebra::{DMatrix, DVector};
-use rvdock::agent::ServicerAgent;
+use rvdock::agent::Agent;
 use rvdock::control::{MpcOutcome, MpcStatus};
 use rvdock::qp::{ClarabelSolver, QpProblem, QpSolver, QpStatus};
 use rvdock::scenario::Scenario;
+use rvdock::sim::{Monitor, Simulation};
 
 /// Residuals of the KKT conditions at `x`. (The counts and diagnostics are read through `Debug`
 /// in failure messages.)
@@ -407,7 +405,7 @@ fn assert_quadratic_growth(
 /// Check one agent's last step: KKT at the applied solution; an exact active-set solve
 /// satisfies KKT to rounding; an independent tight re-solve and the applied solution are
 /// consistent with it.
-fn check_agent(label: &str, agent: &ServicerAgent, out: &MpcOutcome) -> Measured {
+fn check_agent(label: &str, agent: &Agent, out: &MpcOutcome) -> Measured {
     assert_eq!(out.status, MpcStatus::Solved, "{label}");
     let qp = agent.mpc().last_qp();
     let x = agent.mpc().last_solution();
@@ -459,31 +457,41 @@ fn check_agent(label: &str, agent: &ServicerAgent, out: &MpcOutcome) -> Measured
     m
 }
 
-#[test]
-fn mpc_solutions_satisfy_kkt_on_recorded_steps() {
-    let mut lp = ClosedLoop::new(Scenario::paper());
-    let dt = lp.sc.sim.mpc_dt_s;
-    let mut all = Vec::new();
-    for step in 0..=20 {
-        let mut outs: Vec<MpcOutcome> = Vec::new();
-        lp.plan_all(|_, o| outs.push(*o));
-        for (i, out) in outs.iter().enumerate() {
-            let label = format!("t = {:.1} s, servicer {}", step as f64 * dt, i + 1);
-            let m = check_agent(&label, &lp.agents[i], out);
+/// Checks every MPC solution of the closed loop as it is made.
+struct KktCheck(Vec<Measured>);
+
+impl Monitor for KktCheck {
+    fn on_sample(&mut self, sim: &Simulation) {
+        for i in 0..sim.servicers() {
+            let Some(out) = sim.report(i).outcome else {
+                continue;
+            };
+            let label = format!("t = {:.1} s, servicer {}", sim.time_s(), i + 1);
+            let agent = sim.agent(i);
+            let m = check_agent(&label, agent, &out);
             // Not vacuous: rows rest on bounds with nonzero multipliers at every step.
             assert!(m.applied.strongly_active > 0, "{label}: {m:?}");
             // The oracle can fail: a 1e-3 step off the solution breaks the conditions.
-            let mut bad = lp.agents[i].mpc().last_solution().clone();
+            let mut bad = agent.mpc().last_solution().clone();
             bad[0] += 1e-3;
-            let kb = kkt(lp.agents[i].mpc().last_qp(), &bad, APPLIED.active);
+            let kb = kkt(agent.mpc().last_qp(), &bad, APPLIED.active);
             assert!(
                 !kkt_holds(&kb, &APPLIED),
                 "{label}: perturbed point passes {kb:?}"
             );
-            all.push(m);
+            self.0.push(m);
         }
-        lp.advance();
     }
+}
+
+#[test]
+fn mpc_solutions_satisfy_kkt_on_recorded_steps() {
+    let mut sc = Scenario::paper();
+    sc.sim.mpc_steps = 20;
+    let mut check = KktCheck(Vec::new());
+    Simulation::new(&sc).unwrap().run_to_end(&mut check);
+    let all = check.0;
+    assert_eq!(all.len(), 21 * sc.servicers.len());
     let max = |f: fn(&Measured) -> f64| all.iter().map(f).fold(0.0, f64::max);
     eprintln!(
         "{} solves. applied: stationarity {:.2e}, complementarity {:.2e}, sign {:.2e}, \

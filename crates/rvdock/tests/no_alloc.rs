@@ -1,12 +1,13 @@
-//! No allocation in the MPC step after set-up (issue 4).
+//! No allocation in the closed loop after set-up.
 //!
-//! This test binary installs a counting global allocator. The counter is armed per thread, and
-//! only around `agent.plan(&obs)` and `agent.command(&own, &view)`: the truth, the measurement
-//! and the test's own bookkeeping may allocate, the controller may not. After a few MPC steps
-//! of warm-up (the backends size their workspaces on the first solve), the paper scenario is
-//! run to the end in closed loop, every plan and every inner-loop command counted, and the
-//! count must be zero. A second phase drops one neighbour's message (its rows switch off) and
-//! a third runs a variant with four servicers.
+//! This test binary installs a counting global allocator. The counter is armed per thread,
+//! around each `Simulation::step` (one integrator step: sensing, the message exchange, the
+//! MPC, the inner loops, the actuator chains, the truth, and the recorder and metrics of a
+//! real run). After a few MPC steps of warm-up (the backends size their workspaces on the
+//! first solves), the paper scenario is run to the end and the count must be zero. A second
+//! case loses every neighbour message (the MPC plans with aged messages), and a third runs a
+//! variant with four servicers. Fault events are logged as text and do allocate; the counted
+//! runs have none after the warm-up.
 //!
 //! To find where an allocation comes from, run
 //! `RVDOCK_ALLOC_TRACE=1 cargo test --test no_alloc -- --nocapture`: the first allocations
@@ -16,17 +17,13 @@
 //! `unsafe_code = "deny"`: the allocator only counts and forwards to `System`.
 #![allow(unsafe_code)]
 
-mod common;
-
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use common::ClosedLoop;
-use rvdock::agent::Observation;
 use rvdock::control::MpcStatus;
 use rvdock::scenario::Scenario;
-use rvdock::sim::measure;
+use rvdock::sim::{Metrics, Monitor, Recorder, Simulation};
 
 struct Counting;
 
@@ -103,90 +100,94 @@ fn counted<T>(f: impl FnOnce() -> T) -> (T, u64) {
 /// What the counted phase saw.
 #[derive(Debug, Default)]
 struct Tally {
+    steps: u64,
     plans: u64,
-    commands: u64,
-    plan_allocations: u64,
-    command_allocations: u64,
+    allocations: u64,
     statuses: Vec<MpcStatus>,
 }
 
-/// The closed loop of `lp` for `steps` MPC steps, every plan and command counted; with
-/// `drop_first_message`, each agent's first neighbour slot is empty.
-fn counted_steps(lp: &mut ClosedLoop, steps: usize, drop_first_message: bool, tally: &mut Tally) {
-    let ns = lp.agents.len();
-    let mut slots = vec![None; ns - 1];
-    for _ in 0..steps {
-        let t = lp.time_s();
-        let view = measure::target_view(&lp.truth);
-        for i in 0..ns {
-            lp.fill_slots(i, &mut slots);
-            if drop_first_message {
-                slots[0] = None;
-            }
-            let obs = Observation {
-                time_s: t,
-                own: measure::own_state(&lp.truth, i),
-                target: view,
-                neighbours: &slots,
-            };
-            let agent = &mut lp.agents[i];
-            let (out, n) = counted(|| agent.plan(&obs));
-            tally.plans += 1;
-            tally.plan_allocations += n;
-            if !tally.statuses.contains(&out.status) {
-                tally.statuses.push(out.status);
+/// Counts the MPC solves and their outcomes.
+#[derive(Default)]
+struct Outcomes {
+    plans: u64,
+    statuses: Vec<MpcStatus>,
+}
+
+impl Monitor for Outcomes {
+    fn on_sample(&mut self, sim: &Simulation) {
+        for i in 0..sim.servicers() {
+            if let Some(o) = sim.report(i).outcome {
+                self.plans += 1;
+                if !self.statuses.contains(&o.status) {
+                    self.statuses.push(o.status);
+                }
             }
         }
-        // The inner loops at the integrator rate, each command counted.
-        let dt = lp.sc.sim.integrator_dt_s;
-        let mut forces = vec![nalgebra::Vector3::zeros(); ns];
-        let mut torques = vec![nalgebra::Vector3::zeros(); ns];
-        for _ in 0..lp.sc.sim.substeps {
-            let view = measure::target_view(&lp.truth);
-            for i in 0..ns {
-                let own = measure::own_state(&lp.truth, i);
-                let agent = &lp.agents[i];
-                let (c, n) = counted(|| agent.command(&own, &view));
-                tally.commands += 1;
-                tally.command_allocations += n;
-                let b = &lp.truth.bodies[i];
-                forces[i] = rvdock::sim::truth::saturate(&c.force_body_n, b.max_force_n).0;
-                torques[i] = rvdock::sim::truth::saturate(&c.torque_body_nm, b.max_torque_nm).0;
-            }
-            lp.truth.step(&forces, &torques, dt);
-        }
-        lp.step += 1;
     }
 }
 
-/// Warm-up MPC steps before counting starts.
-const WARM_UP: usize = 5;
+/// Warm-up integrator steps before counting starts (5 MPC steps: the backends size their
+/// workspaces on the first solves).
+const WARM_UP_STEPS: usize = 50;
+
+/// Run `sc` to the end with the recorder and the metrics of a real run, counting the
+/// allocations of every `Simulation::step` after the warm-up.
+fn counted_run(sc: &Scenario) -> Tally {
+    let mut sim = Simulation::new(sc).expect("the scenario builds");
+    let mut monitors = ((Recorder::new(sc), Metrics::new(sc)), Outcomes::default());
+    for _ in 0..WARM_UP_STEPS {
+        sim.step(&mut monitors);
+    }
+    let plans_before = monitors.1.plans;
+    let mut tally = Tally::default();
+    loop {
+        let (more, n) = counted(|| sim.step(&mut monitors));
+        tally.steps += 1;
+        tally.allocations += n;
+        if !more {
+            break;
+        }
+    }
+    tally.plans = monitors.1.plans - plans_before;
+    tally.statuses = std::mem::take(&mut monitors.1.statuses);
+    tally
+}
 
 #[test]
-fn mpc_step_allocates_nothing_after_set_up() {
+fn simulation_step_allocates_nothing_after_set_up() {
+    // The whole paper run: sensing, messages, MPC, inner loops, actuators, truth, recording
+    // and metrics; approach, keep-outs, shrinking holding radius, docking.
     let sc = Scenario::paper();
-    let steps = sc.sim.mpc_steps;
-    let mut lp = ClosedLoop::new(sc);
-    lp.run_to(WARM_UP as f64 * lp.sc.sim.mpc_dt_s);
-
-    let mut tally = Tally::default();
-    // The rest of the paper run: approach, keep-outs, shrinking holding radius, docking.
-    counted_steps(&mut lp, steps - WARM_UP, false, &mut tally);
-    // The same agents with one neighbour's message missing: its rows are switched off.
-    counted_steps(&mut lp, 20, true, &mut tally);
-    assert!(tally.plans >= 1000 && tally.commands >= 10_000, "{tally:?}");
+    let tally = counted_run(&sc);
+    assert!(tally.plans >= 1000 && tally.steps >= 3900, "{tally:?}");
     assert!(
         tally.statuses.contains(&MpcStatus::Solved),
         "the counted steps must include solves: {tally:?}"
     );
     assert_eq!(
-        (tally.plan_allocations, tally.command_allocations),
-        (0, 0),
-        "allocations in the MPC step ({} plans) or the inner loop ({} commands); \
-         rerun with RVDOCK_ALLOC_TRACE=1 -- --nocapture for backtraces",
-        tally.plans,
-        tally.commands
+        tally.allocations, 0,
+        "allocations in {} simulation steps; rerun with RVDOCK_ALLOC_TRACE=1 -- --nocapture \
+         for backtraces",
+        tally.steps
     );
+}
+
+#[test]
+fn aged_neighbour_messages_allocate_nothing() {
+    // Every message lost from 0.2 s on (before counting starts): each servicer plans with
+    // its neighbours' last messages, aged by the stabilized model (the silence that would
+    // switch them to free drift, and log an event, is set beyond the run).
+    let mut sc = Scenario::paper();
+    sc.sim.mpc_steps = 100;
+    sc.fdir.neighbour_silence_s = 100.0;
+    sc.faults.comms = Some(rvdock::scenario::CommsFault {
+        loss_probability: 1.0,
+        start_s: 0.2,
+        ..Default::default()
+    });
+    let tally = counted_run(&sc);
+    assert!(tally.plans >= 200, "{tally:?}");
+    assert_eq!(tally.allocations, 0, "{tally:?}");
 }
 
 #[test]
@@ -195,16 +196,11 @@ fn four_servicers_allocate_nothing_after_set_up() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/variants/four-servicers.toml"
     );
-    let sc = Scenario::from_file(std::path::Path::new(path)).expect("the variant loads");
-    let mut lp = ClosedLoop::new(sc);
-    lp.run_to(WARM_UP as f64 * lp.sc.sim.mpc_dt_s);
-    let mut tally = Tally::default();
-    counted_steps(&mut lp, 100, false, &mut tally);
-    assert_eq!(
-        (tally.plan_allocations, tally.command_allocations),
-        (0, 0),
-        "{tally:?}"
-    );
+    let mut sc = Scenario::from_file(std::path::Path::new(path)).expect("the variant loads");
+    sc.sim.mpc_steps = 100;
+    let tally = counted_run(&sc);
+    assert!(tally.plans >= 300, "{tally:?}");
+    assert_eq!(tally.allocations, 0, "{tally:?}");
 }
 
 /// The counter counts: a `Vec` made while armed is seen (so a zero above is not vacuous).
@@ -215,44 +211,34 @@ fn the_counter_sees_an_allocation() {
     assert!(n >= 1);
 }
 
-/// The count is taken on the path under test: an agent whose backend allocates (a
-/// `Recorder`, which copies every QP) is caught in `plan`.
+/// The count is taken on the path under test: a servicer whose backend allocates (a
+/// `Recorder`, which copies every QP) is caught in the simulation step.
 #[test]
-fn an_allocating_backend_is_caught_in_plan() {
-    use rvdock::agent::ServicerAgent;
-    use rvdock::qp::record::Recorder;
-    use rvdock::qp::SolverKind;
+fn an_allocating_backend_is_caught_in_the_step() {
+    use rvdock::qp::record::Recorder as QpRecorder;
+    use rvdock::qp::{QpSolver, SolverKind};
     use std::sync::{Arc, Mutex};
 
-    let sc = Scenario::paper();
-    let mut lp = ClosedLoop::new(sc.clone());
-    lp.run_to(WARM_UP as f64 * sc.sim.mpc_dt_s);
+    let mut sc = Scenario::paper();
+    sc.sim.mpc_steps = 10;
     let log = Arc::new(Mutex::new(Vec::new()));
-    let n = lp.truth.orbit.mean_motion_radps();
-    let mut agent = ServicerAgent::with_solver(
-        &sc.servicers[0],
-        &sc.controller,
-        &sc.obstacles,
-        sc.servicers.len() - 1,
-        n,
-        sc.sim.mpc_dt_s,
-        Box::new(Recorder::new(
-            SolverKind::ActiveSet.build(),
-            1,
-            Arc::clone(&log),
-        )),
-    )
-    .unwrap();
-    let (own, view, slots) = lp.observe(0);
-    let obs = Observation {
-        time_s: lp.time_s(),
-        own,
-        target: view,
-        neighbours: &slots,
-    };
-    for _ in 0..WARM_UP {
-        agent.plan(&obs);
+    let mut sim = Simulation::builder(&sc)
+        .with_solvers(|i| {
+            (i == 0).then(|| {
+                Box::new(QpRecorder::new(
+                    SolverKind::ActiveSet.build_default(),
+                    1,
+                    Arc::clone(&log),
+                )) as Box<dyn QpSolver>
+            })
+        })
+        .build()
+        .unwrap();
+    let mut monitors = (Recorder::new(&sc), Metrics::new(&sc));
+    for _ in 0..WARM_UP_STEPS {
+        sim.step(&mut monitors);
     }
-    let (_, n) = counted(|| agent.plan(&obs));
+    // The next step is an MPC tick: servicer 1's backend copies its QP.
+    let (_, n) = counted(|| sim.step(&mut monitors));
     assert!(n >= 1, "a recorded QP copy must be counted");
 }

@@ -663,8 +663,8 @@ fn realistic_size_matches_clarabel_and_kkt() {
 fn solver_kind_builds_the_active_set_backend() {
     let kind: SolverKind = serde_json::from_str("\"active_set\"").unwrap();
     assert_eq!(kind, SolverKind::ActiveSet);
-    assert_eq!(kind.build().name(), "active_set");
-    assert_eq!(SolverKind::Clarabel.build().name(), "clarabel");
+    assert_eq!(kind.build_default().name(), "active_set");
+    assert_eq!(SolverKind::Clarabel.build_default().name(), "clarabel");
 }
 
 /// A condensed MPC of the project's shape: a 3-axis double integrator (dt = 2 s) over

@@ -71,7 +71,7 @@ fn failures_fall_back_and_are_counted() {
         .samples
         .iter()
         .filter(|r| r.id == 1)
-        .map(|r| r.mpc_status)
+        .map(|r| r.mpc_status.as_str())
         .collect();
     let failed = statuses.iter().filter(|s| **s != "solved").count() as u64;
     assert_eq!(s.mpc.failures, failed);
@@ -96,7 +96,7 @@ fn failures_fall_back_and_are_counted() {
         .samples
         .iter()
         .filter(|r| r.id != 1)
-        .all(|r| r.mpc_status == "solved"));
+        .all(|r| r.mpc_status.as_str() == "solved"));
     assert_eq!(run.samples.last().unwrap().t_s, 5.0);
     assert!(run
         .samples
@@ -121,7 +121,10 @@ fn a_solver_that_always_fails_leaves_the_inner_loop_alone() {
     // U = 0 is the stabilizing inner loop: the PD force saturates the thrusters, which the
     // summary reports.
     assert!(s.saturated_steps > 0);
-    assert!(run.samples.iter().all(|r| r.mpc_status == "fallback_zero"));
+    assert!(run
+        .samples
+        .iter()
+        .all(|r| r.mpc_status.as_str() == "fallback_zero"));
 }
 
 /// Hands the backend corrupted data: a NaN in the linear cost every `every`-th solve.
@@ -197,7 +200,7 @@ fn nan_qp_data_never_reaches_the_plant() {
     let marked = run
         .samples
         .iter()
-        .filter(|r| r.id == 2 && r.mpc_status != "solved")
+        .filter(|r| r.id == 2 && r.mpc_status.as_str() != "solved")
         .count() as u64;
     // Every 4th of servicer 2's 31 solves had NaN data: the backend or the MPC's own check
     // refused each one, and each fell back.
@@ -224,7 +227,7 @@ fn a_solver_that_claims_success_with_nan_is_a_failure() {
         .samples
         .iter()
         .filter(|r| r.id == 1)
-        .all(|r| r.mpc_status == "fallback_zero"));
+        .all(|r| r.mpc_status.as_str() == "fallback_zero"));
     assert!(all_finite(&run));
 }
 
@@ -251,12 +254,12 @@ fn nan_measurements_are_rejected_counted_and_marked() {
     let marked: Vec<f64> = run
         .samples
         .iter()
-        .filter(|r| r.id == 1 && r.nav_status == "rejected")
+        .filter(|r| r.id == 1 && r.nav_status.as_str() == "rejected")
         .map(|r| r.t_s)
         .collect();
     assert_eq!(marked.len(), 5, "{marked:?}");
     assert!(marked.iter().all(|t| (0.5 - 1e-9..1.0).contains(t)));
-    let kinds: Vec<&str> = s.faults.events.iter().map(|e| e.kind).collect();
+    let kinds: Vec<&str> = s.faults.events.iter().map(|e| e.kind.as_str()).collect();
     assert_eq!(
         kinds,
         [
@@ -305,8 +308,8 @@ fn without_dead_reckoning_a_nan_measurement_means_zero_command() {
         .iter()
         .filter(|r| r.id == 2 && (0.5 - 1e-9..1.0).contains(&r.t_s))
     {
-        assert_eq!(r.mpc_status, "nav_lost", "t = {}", r.t_s);
-        assert_eq!(r.nav_status, "lost");
+        assert_eq!(r.mpc_status.as_str(), "nav_lost", "t = {}", r.t_s);
+        assert_eq!(r.nav_status.as_str(), "lost");
         assert_eq!(r.force_cmd_n.norm(), 0.0);
         assert_eq!(r.torque_cmd_nm.norm(), 0.0);
     }
@@ -336,12 +339,12 @@ fn the_reference_solver_rescues_backend_failures() {
     let marked = run
         .samples
         .iter()
-        .filter(|r| r.mpc_status == "solved_reference")
+        .filter(|r| r.mpc_status.as_str() == "solved_reference")
         .count();
     assert_eq!(marked, 7);
     assert!(run
         .samples
         .iter()
-        .filter(|r| r.mpc_status == "solved_reference")
+        .filter(|r| r.mpc_status.as_str() == "solved_reference")
         .all(|r| r.id == 2));
 }

@@ -1,15 +1,15 @@
-//! The controller of one servicer (SPEC §3): the inner stabilizing loop, the LTI error model,
-//! and the outer MPC.
+//! The controller of one servicer: the inner stabilizing loop, the LTI error model, and the
+//! outer MPC (`docs/design.md`, § The controller of one servicer).
 
 pub mod inner;
 pub mod model;
 pub mod mpc;
-pub mod nav;
 pub mod reference;
 
 pub use inner::{InnerLoop, OwnState};
-pub use model::ErrorModel;
+pub use model::{CostWeights, ErrorModel};
 pub use mpc::{
-    FreeDrift, Mpc, MpcOutcome, MpcSetup, MpcStatus, NeighbourState, NeighbourTracker, TrackerEvent,
+    DriftDetection, FreeDrift, Mpc, MpcLayout, MpcOutcome, MpcSetup, MpcStatus, NeighbourState,
+    NeighbourTracker, Obstacle, TrackerEvent, TrackerEvents,
 };
 pub use reference::{DockingReference, TargetView};

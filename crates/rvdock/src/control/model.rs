@@ -14,8 +14,6 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 
-use crate::scenario::ControllerConfig;
-
 /// 12×12.
 pub type Mat12 = SMatrix<f64, 12, 12>;
 /// 12×6.
@@ -36,6 +34,16 @@ pub enum ModelError {
         /// The last residual norm.
         residual: f64,
     },
+}
+
+/// The MPC's cost weights (paper eq. 22): `Q = diag(q_r I, q_v I, q_φ I, q_ω I)` on
+/// `[Δr, Δṙ, Δφ, Δω]` and `R = diag(r_α I, r_β I)` on `[Δα, Δβ]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostWeights {
+    /// `q_r`, `q_v`, `q_φ`, `q_ω`.
+    pub q: [f64; 4],
+    /// `r_α`, `r_β`.
+    pub r: [f64; 2],
 }
 
 /// The prediction model of one servicer.
@@ -60,20 +68,22 @@ pub struct ErrorModel {
 }
 
 impl ErrorModel {
-    /// Build `A, B`, discretize at `dt_s`, and solve the DARE.
-    pub fn new(c: &ControllerConfig, dt_s: f64) -> Result<Self, ModelError> {
-        let (a, b) = continuous(c.kp, c.kv, c.kc, c.kw);
+    /// Build `A, B` for the inner-loop gains `[k_p, k_v, k_c, k_w]`, discretize at `dt_s`, and
+    /// solve the DARE for `weights`.
+    pub fn new(gains: [f64; 4], weights: &CostWeights, dt_s: f64) -> Result<Self, ModelError> {
+        let [kp, kv, kc, kw] = gains;
+        let (a, b) = continuous(kp, kv, kc, kw);
         let (ad, bd) = zoh(&a, &b, dt_s);
         let mut q = Mat12::zeros();
         for blk in 0..4 {
             for i in 0..3 {
-                q[(3 * blk + i, 3 * blk + i)] = c.q_weights[blk];
+                q[(3 * blk + i, 3 * blk + i)] = weights.q[blk];
             }
         }
         let mut r = Mat6::zeros();
         for i in 0..3 {
-            r[(i, i)] = c.r_weights[0];
-            r[(3 + i, 3 + i)] = c.r_weights[1];
+            r[(i, i)] = weights.r[0];
+            r[(3 + i, 3 + i)] = weights.r[1];
         }
         let p = dare(&ad, &bd, &q, &r)?;
         Ok(Self {

@@ -68,7 +68,7 @@ impl KeplerElements {
 }
 
 /// The LVLH frame at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LvlhFrame {
     /// `R_OI`: ECI → LVLH.
     pub r_oi: Rotation3<f64>,

@@ -36,8 +36,8 @@ use serde::Serialize;
 
 use super::seed::{normal, stream, stream_seed, uniform, Stream};
 use crate::math::so3;
+use crate::plant::{NavigationNoise, Perturbations, ServicerPerturbation};
 use crate::scenario::{DispersionSection, Scenario, ScenarioError};
-use crate::sim::{NavigationNoise, Perturbations, ServicerPerturbation};
 
 /// The most initial-condition draws tried before a run is given up as [`DrawError`].
 pub const MAX_ATTEMPTS: u32 = 1000;

@@ -107,7 +107,8 @@ use nalgebra::DVector;
 use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
 
 /// Settings of [`ActiveSetSolver`], plain data.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ActiveSetSettings {
     /// Cap on iterations (working-set changes plus optimality checks). Default `500` (a cold
     /// start of the random n = 66, m = 250 stress problem with ~90 active rows takes ~370).

@@ -152,11 +152,24 @@ impl SolverKind {
         }
     }
 
-    /// A fresh backend of this kind.
-    pub fn build(self) -> Box<dyn QpSolver> {
+    /// A fresh backend of this kind with the default settings.
+    pub fn build_default(self) -> Box<dyn QpSolver> {
         match self {
             SolverKind::Clarabel => Box::new(ClarabelSolver::default()),
             SolverKind::ActiveSet => Box::new(ActiveSetSolver::default()),
         }
+    }
+
+    /// A fresh backend of this kind; `active_set` configures the active-set backend (and is
+    /// checked even when unused, so that a bad setting never waits for a fallback to matter).
+    pub fn build(
+        self,
+        active_set: &ActiveSetSettings,
+    ) -> Result<Box<dyn QpSolver>, ActiveSetSettingsError> {
+        let solver = ActiveSetSolver::with_settings(*active_set)?;
+        Ok(match self {
+            SolverKind::Clarabel => Box::new(ClarabelSolver::default()),
+            SolverKind::ActiveSet => Box::new(solver),
+        })
     }
 }

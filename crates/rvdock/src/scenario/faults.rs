@@ -30,6 +30,7 @@
 //! max_dead_reckon_s = 10.0
 //! drift_accel_tol_mps2 = 5e-4
 //! drift_detect_s = 1.0
+//! neighbour_silence_s = 2.0
 //! ```
 //!
 //! The servicers are not told of any fault: they notice what they can from their own
@@ -194,7 +195,9 @@ impl FaultsSection {
 ///   states are explained by free drift (a mean acceleration residual below
 ///   `drift_accel_tol_mps2` against the CW free motion) for `drift_detect_s` has stopped
 ///   converging to its port: it is then predicted by free drift from its last received state
-///   instead of by its stabilized model, until its motion departs from free drift again.
+///   instead of by its stabilized model, until its motion departs from free drift again. A
+///   neighbour that sends nothing for `neighbour_silence_s` is predicted by free drift from
+///   its last message until it is heard again.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FdirSection {
@@ -204,6 +207,10 @@ pub struct FdirSection {
     pub drift_accel_tol_mps2: f64,
     /// How long a neighbour must look like free drift to be predicted by it (s). Default 1.
     pub drift_detect_s: f64,
+    /// How long a neighbour may send nothing before it is predicted by free drift from its
+    /// last message (s). Default 2: twenty MPC periods, longer than the message ages that
+    /// loss and delay alone produce in the fault scenarios.
+    pub neighbour_silence_s: f64,
 }
 
 impl Default for FdirSection {
@@ -212,6 +219,7 @@ impl Default for FdirSection {
             max_dead_reckon_s: 10.0,
             drift_accel_tol_mps2: 5.0e-4,
             drift_detect_s: 1.0,
+            neighbour_silence_s: 2.0,
         }
     }
 }
@@ -383,6 +391,17 @@ pub(super) fn validate(
             file,
             "fdir.drift_detect_s",
             fdir.drift_detect_s,
+            "must be a finite time in (0, 1e4] s",
+        ));
+    }
+    if !(fdir.neighbour_silence_s.is_finite()
+        && fdir.neighbour_silence_s > 0.0
+        && fdir.neighbour_silence_s <= 1.0e4)
+    {
+        return Err(invalid(
+            file,
+            "fdir.neighbour_silence_s",
+            fdir.neighbour_silence_s,
             "must be a finite time in (0, 1e4] s",
         ));
     }

@@ -5,6 +5,7 @@
 //! every field is checked: a bad value is a [`ScenarioError::Invalid`] naming the file, the TOML
 //! path of the field, the value and the reason. Nothing downstream re-checks.
 
+mod build;
 pub mod dispersion;
 mod error;
 mod exact;
@@ -28,8 +29,9 @@ pub use schema::{
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 
+pub use crate::control::Obstacle;
 use crate::math::KeplerElements;
-use crate::qp::SolverKind;
+use crate::qp::{ActiveSetSettings, SolverKind};
 
 /// The paper scenario of SPEC §4, as shipped in `scenarios/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
@@ -128,6 +130,8 @@ pub struct ControllerConfig {
     pub holding_radius_eval_distance_m: f64,
     /// QP backend.
     pub solver: SolverKind,
+    /// Settings of the active-set backend.
+    pub active_set: ActiveSetSettings,
     /// Relative tightening of the input and rate limits inside the MPC.
     pub constraint_margin: f64,
     /// Added keep-out distance inside the MPC (m).
@@ -138,15 +142,6 @@ pub struct ControllerConfig {
     pub soft_penalty_l1: f64,
     /// `ρ₂`.
     pub soft_penalty_l2: f64,
-}
-
-/// A keep-out sphere fixed in LVLH.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Obstacle {
-    /// Centre `c_o` (m, LVLH).
-    pub center_m: Vector3<f64>,
-    /// Radius `ρ_o` (m).
-    pub radius_m: f64,
 }
 
 /// Docking tolerances (SPEC §5).

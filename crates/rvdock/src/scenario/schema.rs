@@ -266,6 +266,11 @@ pub struct ControllerSection {
     /// QP backend, `active_set` (rvdock's own) or `clarabel` (the reference). Default
     /// `active_set`.
     pub solver: crate::qp::SolverKind,
+    /// `[controller.active_set]`: settings of the active-set backend (iteration cap,
+    /// tolerances, warm start). Defaults: [`crate::qp::ActiveSetSettings::default`]. Left out of
+    /// the TOML written back when at their defaults.
+    #[serde(skip_serializing_if = "is_default_active_set")]
+    pub active_set: crate::qp::ActiveSetSettings,
     /// Relative tightening of the force, torque, velocity and angular-velocity limits inside the
     /// MPC (the checks use the true limits). It covers the digital inner loop's departure from
     /// the continuous one the model assumes, and the truth's departure from CW. Default 2e-3.
@@ -304,6 +309,7 @@ impl Default for ControllerSection {
             holding_radius_scale: 0.95,
             holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
             solver: crate::qp::SolverKind::default(),
+            active_set: crate::qp::ActiveSetSettings::default(),
             constraint_margin: 2.0e-3,
             keep_out_margin_m: 0.005,
             reference_fallback: true,
@@ -389,6 +395,10 @@ pub struct ScenarioFile {
     /// `[fdir]`: the servicers' fault handling.
     #[serde(default)]
     pub fdir: FdirSection,
+}
+
+fn is_default_active_set(s: &crate::qp::ActiveSetSettings) -> bool {
+    *s == crate::qp::ActiveSetSettings::default()
 }
 
 fn default_name() -> String {

@@ -3,11 +3,15 @@
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 
-use super::schema::{InertiaSpec, MotionKind, ScenarioFile};
+use super::schema::{
+    ControllerSection, InertiaSpec, MotionKind, ObstacleEntry, OrbitSection, ScenarioFile,
+    SimSection, SuccessSection, TargetSection,
+};
 use super::{
     ControllerConfig, Obstacle, Scenario, ScenarioError, ServicerConfig, SimConfig, SuccessConfig,
     TargetConfig,
 };
+use crate::control::MpcLayout;
 use crate::math::orbit::R_EARTH_M;
 use crate::math::KeplerElements;
 
@@ -200,11 +204,43 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
     let c = Checker {
         file: source.to_path_buf(),
     };
-
     check_name(&c, &file.name)?;
+    let sim = sim_section(&c, &file.sim)?;
+    let orbit = orbit_section(&c, &file.orbit)?;
+    let controller = controller_section(&c, &file.controller, sim.integrator_dt_s)?;
+    let target = target_section(&c, &file.target, &controller, &sim)?;
+    let obstacles = obstacle_entries(&c, &file.obstacles)?;
+    let servicers = servicer_entries(&c, &file, &controller, &obstacles)?;
+    check_port_sweep(&c, &file, &servicers, &obstacles)?;
+    check_memory(&c, &sim, &controller, servicers.len(), obstacles.len())?;
+    let success = success_section(&c, &file.success)?;
+    super::dispersion::check(&file.dispersion, source)?;
+    super::faults::validate(
+        &file.faults,
+        &file.fdir,
+        servicers.len(),
+        sim.mpc_steps as f64 * sim.mpc_dt_s,
+        source,
+    )?;
+    Ok(Scenario {
+        faults: file.faults.clone(),
+        fdir: file.fdir.clone(),
+        name: file.name.clone(),
+        source: source.to_path_buf(),
+        sim,
+        orbit,
+        j2: file.orbit.j2,
+        target,
+        servicers,
+        controller,
+        obstacles,
+        success,
+        file,
+    })
+}
 
-    // [sim]
-    let s = &file.sim;
+/// `[sim]`.
+fn sim_section(c: &Checker, s: &SimSection) -> Result<SimConfig, ScenarioError> {
     let duration_s = c.positive("sim.duration_s", s.duration_s)?;
     let mpc_dt_s = c.positive_max("sim.mpc_dt_s", s.mpc_dt_s, 3600.0, "s")?;
     let integrator_dt_s = c.positive("sim.integrator_dt_s", s.integrator_dt_s)?;
@@ -233,7 +269,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         ));
     }
     let mpc_steps = steps.round().max(1.0) as usize;
-    let sim = SimConfig {
+    Ok(SimConfig {
         duration_s,
         mpc_dt_s,
         integrator_dt_s,
@@ -241,10 +277,11 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         mpc_steps,
         truth: s.truth,
         control: s.control,
-    };
+    })
+}
 
-    // [orbit]
-    let o = &file.orbit;
+/// `[orbit]`, in radians.
+fn orbit_section(c: &Checker, o: &OrbitSection) -> Result<KeplerElements, ScenarioError> {
     let a = c.positive_max(
         "orbit.semi_major_axis_m",
         o.semi_major_axis_m,
@@ -265,7 +302,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             ),
         ));
     }
-    let orbit = KeplerElements {
+    Ok(KeplerElements {
         semi_major_axis_m: a,
         eccentricity: e,
         inclination_rad: c
@@ -278,10 +315,15 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         true_anomaly_rad: c
             .finite("orbit.true_anomaly_deg", o.true_anomaly_deg)?
             .to_radians(),
-    };
+    })
+}
 
-    // [controller]
-    let k = &file.controller;
+/// `[controller]`; `h` is the integrator step the inner loop runs at (s).
+fn controller_section(
+    c: &Checker,
+    k: &ControllerSection,
+    h: f64,
+) -> Result<ControllerConfig, ScenarioError> {
     if k.horizon == 0 || k.horizon > MAX_HORIZON {
         return Err(c.err(
             "controller.horizon",
@@ -300,7 +342,6 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         None => (4.0 * kc).sqrt(),
     };
     // The digital inner loop runs at h = integrator_dt_s; its gains must be slow against h.
-    let h = integrator_dt_s;
     for (field, gain, x) in [
         ("controller.kp", kp, h * h * kp),
         ("controller.kv", kv, h * kv),
@@ -364,7 +405,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             "must be in (0, 1) so that the radius shrinks",
         ));
     }
-    let controller = ControllerConfig {
+    Ok(ControllerConfig {
         horizon: k.horizon,
         kp,
         kv,
@@ -400,6 +441,12 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             MAX_RANGE_M,
         )?,
         solver: k.solver,
+        active_set: {
+            k.active_set
+                .validate()
+                .map_err(|e| active_set_error(c, &k.active_set, e))?;
+            k.active_set
+        },
         constraint_margin: {
             let m = c.non_negative("controller.constraint_margin", k.constraint_margin)?;
             if m >= 0.5 {
@@ -430,10 +477,16 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             MAX_WEIGHT,
             "",
         )?,
-    };
+    })
+}
 
-    // [target]
-    let t = &file.target;
+/// `[target]`, checked against the controller's rate limit over the run.
+fn target_section(
+    c: &Checker,
+    t: &TargetSection,
+    controller: &ControllerConfig,
+    sim: &SimConfig,
+) -> Result<TargetConfig, ScenarioError> {
     let w_d = c.bounded3(
         "target.angular_velocity_radps",
         t.angular_velocity_radps,
@@ -483,7 +536,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
 
     if target.motion == MotionKind::Prescribed {
         // ω_d(t) = ω_d0 + ω̇_d t must stay matchable until the end of the run.
-        let end = sim.mpc_steps as f64 * mpc_dt_s;
+        let end = sim.mpc_steps as f64 * sim.mpc_dt_s;
         let w_end = target.angular_velocity_radps + target.angular_acceleration_radps2 * end;
         for (axis, w) in w_end.iter().enumerate() {
             if w.abs() > controller.max_angular_velocity_radps {
@@ -498,17 +551,23 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             }
         }
     }
+    Ok(target)
+}
 
-    // [[obstacles]]
-    if file.obstacles.len() > MAX_BODIES {
+/// `[[obstacles]]`.
+fn obstacle_entries(
+    c: &Checker,
+    entries: &[ObstacleEntry],
+) -> Result<Vec<Obstacle>, ScenarioError> {
+    if entries.len() > MAX_BODIES {
         return Err(c.err(
             "obstacles",
-            file.obstacles.len(),
+            entries.len(),
             format!("at most {MAX_BODIES} obstacles"),
         ));
     }
-    let mut obstacles = Vec::with_capacity(file.obstacles.len());
-    for (i, ob) in file.obstacles.iter().enumerate() {
+    let mut obstacles = Vec::with_capacity(entries.len());
+    for (i, ob) in entries.iter().enumerate() {
         obstacles.push(Obstacle {
             center_m: c.bounded3(
                 &format!("obstacles[{i}].center_m"),
@@ -524,8 +583,17 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             )?,
         });
     }
+    Ok(obstacles)
+}
 
-    // [servicer_defaults] and [[servicers]]
+/// `[servicer_defaults]` and `[[servicers]]`, each checked against the keep-out zones and the
+/// servicers before it.
+fn servicer_entries(
+    c: &Checker,
+    file: &ScenarioFile,
+    controller: &ControllerConfig,
+    obstacles: &[Obstacle],
+) -> Result<Vec<ServicerConfig>, ScenarioError> {
     if file.servicers.is_empty() {
         return Err(c.err(
             "servicers",
@@ -692,8 +760,17 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         }
         servicers.push(cfg);
     }
+    Ok(servicers)
+}
 
-    // The docking ports sweep the sphere of their radius as the target tumbles.
+/// The docking ports sweep the sphere of their radius as the target tumbles: no obstacle may
+/// reach into it.
+fn check_port_sweep(
+    c: &Checker,
+    file: &ScenarioFile,
+    servicers: &[ServicerConfig],
+    obstacles: &[Obstacle],
+) -> Result<(), ScenarioError> {
     let port_radius = servicers
         .iter()
         .map(|s| s.docking_port_m.norm())
@@ -710,36 +787,45 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             ));
         }
     }
+    Ok(())
+}
 
-    // Memory: the recorded samples and the condensed QPs must stay bounded.
-    let ns = servicers.len();
+/// Memory: the recorded samples and the condensed QPs must stay bounded.
+fn check_memory(
+    c: &Checker,
+    sim: &SimConfig,
+    controller: &ControllerConfig,
+    ns: usize,
+    no: usize,
+) -> Result<(), ScenarioError> {
     let samples = (sim.mpc_steps + 1).saturating_mul(ns);
     if samples > MAX_SAMPLES {
         return Err(c.err(
             "sim.duration_s",
-            duration_s,
+            sim.duration_s,
             format!(
                 "with {ns} servicers the run would record {samples} samples, more than {MAX_SAMPLES}: shorten the run or lengthen sim.mpc_dt_s"
             ),
         ));
     }
     let n = controller.horizon;
-    let rows = (19 + (ns - 1) + obstacles.len()) * n;
-    let entries = ns * (rows * 6 * n + 108 * n * n);
+    let entries = ns.saturating_mul(MpcLayout::new(n, ns - 1, no).matrix_entries());
     if entries > MAX_QP_ENTRIES {
         return Err(c.err(
             "controller.horizon",
             n,
             format!(
                 "with {ns} servicers and {} obstacles the condensed QPs would hold {entries} matrix entries, more than {MAX_QP_ENTRIES}: shorten the horizon or use fewer bodies",
-                obstacles.len()
+                no
             ),
         ));
     }
+    Ok(())
+}
 
-    // [success]
-    let sc = &file.success;
-    let success = SuccessConfig {
+/// `[success]`.
+fn success_section(c: &Checker, sc: &SuccessSection) -> Result<SuccessConfig, ScenarioError> {
+    Ok(SuccessConfig {
         position_tol_m: c.positive("success.position_tol_m", sc.position_tol_m)?,
         velocity_tol_mps: c.positive("success.velocity_tol_mps", sc.velocity_tol_mps)?,
         attitude_tol_rad: c.positive("success.attitude_tol_rad", sc.attitude_tol_rad)?,
@@ -747,33 +833,27 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
             "success.angular_velocity_tol_radps",
             sc.angular_velocity_tol_radps,
         )?,
-    };
-
-    // [dispersion]
-    super::dispersion::check(&file.dispersion, source)?;
-    super::faults::validate(
-        &file.faults,
-        &file.fdir,
-        servicers.len(),
-        sim.mpc_steps as f64 * mpc_dt_s,
-        source,
-    )?;
-
-    Ok(Scenario {
-        faults: file.faults.clone(),
-        fdir: file.fdir.clone(),
-        name: file.name.clone(),
-        source: source.to_path_buf(),
-        sim,
-        orbit,
-        j2: file.orbit.j2,
-        target,
-        servicers,
-        controller,
-        obstacles,
-        success,
-        file,
     })
+}
+
+/// A rejected `[controller.active_set]` setting, named by its field.
+fn active_set_error(
+    c: &Checker,
+    s: &crate::qp::ActiveSetSettings,
+    e: crate::qp::ActiveSetSettingsError,
+) -> ScenarioError {
+    match e {
+        crate::qp::ActiveSetSettingsError::BadTolerance { name, value } => c.err(
+            format!("controller.active_set.{name}"),
+            value,
+            "must be a finite number ≥ 0",
+        ),
+        crate::qp::ActiveSetSettingsError::ZeroMaxIter => c.err(
+            "controller.active_set.max_iter",
+            s.max_iter,
+            "must be at least 1",
+        ),
+    }
 }
 
 /// A name is used as a directory name (`out/<name>`): it must not be able to point elsewhere.

@@ -1,120 +1,59 @@
-//! The closed-loop simulation: truth, measurement, the agents, and the record of a run.
+//! The closed-loop simulation: a [`Plant`], one [`Agent`] per servicer, and the observers of
+//! the run.
 //!
-//! Timing (SPEC §2): the plant and the inner loops run at `integrator_dt_s`; every
-//! `mpc_dt_s` each agent gets an [`Observation`] and re-plans; its correction is held in
-//! between. One sample is recorded per MPC step, `t = 0, Δt, …, duration` (the last step also
-//! solves, so that its row has a command). Limits, clearances and `Δv` are evaluated at every
-//! integrator step, the finest resolution of the truth: a "sample" in
-//! [`Violations`] is one integrator step (inputs, the commanded value before saturation) or
-//! one state after an integrator step.
+//! # Timing
+//!
+//! The plant and the servicers' inner loops run at `integrator_dt_s`; every `mpc_dt_s` each
+//! agent also runs its MPC, and its correction is held in between (zero-order hold). One
+//! sample is recorded per MPC tick, `t = 0, Δt, …, duration` (the last tick also plans, so that
+//! its row has a command). Limits, clearances and `Δv` are evaluated at every integrator step
+//! ([`Metrics`]). See `docs/design.md`, § Timing.
+//!
+//! # Stages
+//!
+//! [`Simulation::step`] advances one integrator step through named stages:
+//!
+//! 1. **sense**: the plant's sensor chain measures each listening servicer, and its agent
+//!    updates its navigation;
+//! 2. at an MPC tick, **exchange**: every servicer broadcasts its state message, and the
+//!    plant's comms link delivers what arrives;
+//! 3. at an MPC tick, **plan**: each agent runs its MPC (or reports why it is idle);
+//! 4. **decide**: each agent's inner loop commands a force and a torque;
+//! 5. **actuate**: each command passes its servicer's actuator chain, and the agent is told
+//!    what was applied;
+//! 6. **integrate**: the truth advances by one step;
+//! 7. **evaluate**: the monitors see the new state.
+//!
+//! The last MPC tick runs stages 1–5 without applying anything, records its sample, and ends
+//! the run. Faults are not stages: each acts inside the plant's effect where it physically
+//! acts (a sensor, an actuator, the link), except a stopped controller, whose agent the
+//! simulation no longer asks for commands.
 
-mod faults;
-pub mod measure;
+mod events;
+pub mod monitor;
 mod outdir;
 mod output;
-pub mod perturb;
-pub mod sensors;
 mod summary;
-pub mod truth;
 
-pub use faults::{FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS};
+pub use events::{
+    EventKind, EventLog, FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS,
+};
+pub use monitor::{Metrics, Monitor, Recorder, ServicerSample, TargetSample};
 pub use outdir::{prepare_output_dir, OutputDirError, RUN_DIRS, RUN_FILES};
 pub(crate) use output::write_atomic;
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
-pub use perturb::{Perturbations, ServicerPerturbation};
-pub use sensors::{NavigationNoise, Sensors};
 pub use summary::{MpcStats, PairSummary, ServicerSummary, Summary, Violations};
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use std::time::Instant;
 
-use crate::agent::{Observation, ServicerAgent};
-use crate::control::inner::tracking_error;
-use crate::control::model::ModelError;
-use crate::control::nav::{NavGuard, NavStatus};
-use crate::control::{MpcStatus, NeighbourState, OwnState, TargetView};
-use crate::math::so3;
+use crate::agent::{Agent, AgentError, Measurements, MpcReport, MpcState, NavStatus};
+use crate::control::{NeighbourState, TrackerEvent};
+use crate::plant::{Actuation, Plant, PlantError};
 use crate::qp::QpSolver;
-use crate::scenario::{ControlKind, Scenario};
-use truth::{saturate, Truth};
+use crate::scenario::{ControlKind, NavFaultMode, Scenario};
 
-/// One servicer at one MPC step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ServicerSample {
-    /// Time (s).
-    pub t_s: f64,
-    /// 1-based id.
-    pub id: usize,
-    /// `r` in LVLH (m).
-    pub position_m: Vector3<f64>,
-    /// `ṙ` in LVLH (m/s).
-    pub velocity_mps: Vector3<f64>,
-    /// Rotation vector of body → ECI (rad).
-    pub rotation_vector_rad: Vector3<f64>,
-    /// `ω` (rad/s, body).
-    pub angular_velocity_radps: Vector3<f64>,
-    /// Commanded body force (N).
-    pub force_cmd_n: Vector3<f64>,
-    /// Applied (saturated) body force (N).
-    pub force_n: Vector3<f64>,
-    /// Commanded body torque (N m).
-    pub torque_cmd_nm: Vector3<f64>,
-    /// Applied body torque (N m).
-    pub torque_nm: Vector3<f64>,
-    /// True ‖Δr‖ (m).
-    pub pos_err_m: f64,
-    /// True ‖Δṙ‖ (m/s).
-    pub vel_err_mps: f64,
-    /// True ‖Δφ‖ (rad).
-    pub att_err_rad: f64,
-    /// True ‖Δω‖ (rad/s).
-    pub angvel_err_radps: f64,
-    /// `r_hold` used at this step (m).
-    pub holding_radius_m: f64,
-    /// MPC outcome (`none` when control is off).
-    pub mpc_status: &'static str,
-    /// True docking reference `r_d` (m, LVLH).
-    pub ref_position_m: Vector3<f64>,
-    /// True `ṙ_d` (m/s, LVLH).
-    pub ref_velocity_mps: Vector3<f64>,
-    /// Largest soft-constraint slack of the solve (NaN if none).
-    pub max_slack: f64,
-    /// QP iterations.
-    pub qp_iterations: u32,
-    /// Backend time (µs).
-    pub solve_us: f64,
-    /// Assembly time (µs).
-    pub assembly_us: f64,
-    /// What the navigation guard made of this step's measurement
-    /// ([`NavStatus::as_str`]).
-    pub nav_status: &'static str,
-    /// The fault acting on this servicer (`none`, `stopped`, `nav_dropout`, `nav_nan`,
-    /// `actuator`, `comms`).
-    pub fault: &'static str,
-    /// How many neighbours this servicer predicts by free drift.
-    pub drifting_neighbours: usize,
-    /// The oldest neighbour state its MPC used (s).
-    pub max_neighbour_age_s: f64,
-    /// Wall time of the whole `plan` call (µs): the holding-radius update and tracking error,
-    /// assembly, solve, and the MPC's prediction and slack check after the solve (0 when
-    /// control is off).
-    pub plan_us: f64,
-}
-
-/// The target at one MPC step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TargetSample {
-    /// Time (s).
-    pub t_s: f64,
-    /// Rotation vector of `R_d` (rad).
-    pub rotation_vector_rad: Vector3<f64>,
-    /// `R_d` as a unit quaternion.
-    pub quaternion: UnitQuaternion<f64>,
-    /// `ω_d` (rad/s, body).
-    pub angular_velocity_radps: Vector3<f64>,
-    /// `R_OI` (ECI → LVLH) as a unit quaternion, for drawing.
-    pub r_oi: UnitQuaternion<f64>,
-}
+pub use crate::plant::{Perturbations, ServicerPerturbation};
 
 /// Everything a run produced.
 #[derive(Debug, Clone)]
@@ -123,7 +62,7 @@ pub struct RunResult {
     pub samples: Vec<ServicerSample>,
     /// Target samples, one per MPC step.
     pub target: Vec<TargetSample>,
-    /// The summary of SPEC §5.
+    /// The summary written to `summary.json`.
     pub summary: Summary,
 }
 
@@ -136,43 +75,583 @@ pub enum SimError {
         /// 1-based id.
         id: usize,
         /// The cause.
-        source: ModelError,
+        source: crate::control::model::ModelError,
     },
-    /// The perturbations do not match the scenario.
-    #[error("perturbations for {got} servicers, the scenario has {expected}")]
-    Perturbations {
-        /// Servicers in the scenario.
-        expected: usize,
-        /// Servicers in the perturbations.
-        got: usize,
-    },
+    /// A servicer's flight software could not be built.
+    #[error(transparent)]
+    Agent(#[from] AgentError),
+    /// The plant could not be built.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
 }
 
-/// Per-integrator-step accumulators for the summary.
-#[derive(Debug, Clone, Default)]
-struct Accum {
-    max_force: Vec<f64>,
-    max_torque: Vec<f64>,
-    max_vel: Vec<f64>,
-    max_angvel: Vec<f64>,
-    delta_v: Vec<f64>,
-    min_sep: f64,
-    min_obstacle: Vec<f64>,
-    min_target: f64,
-    violations: Violations,
-    saturated_steps: u64,
-    positions: Vec<Vector3<f64>>,
-    /// Per servicer, the violations it took part in.
-    per_servicer: Vec<Violations>,
-    /// Per pair `(i, j)`, `i < j` in row order: closest approach, when, and where.
-    pairs: Vec<(f64, f64, Vector3<f64>, Vector3<f64>)>,
-    /// Per pair, integrator steps closer than `r_CAS`.
-    pair_violations: Vec<u64>,
+/// The fault acting on one servicer at an MPC tick, for `trajectory.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultLabel {
+    /// None.
+    None,
+    /// Its controller has stopped.
+    Stopped,
+    /// Its navigation delivers nothing.
+    NavDropout,
+    /// Its navigation delivers NaN.
+    NavNan,
+    /// An actuator fault has begun.
+    Actuator,
+    /// The comms link is faulty.
+    Comms,
+}
+
+impl FaultLabel {
+    /// The name written to `trajectory.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FaultLabel::None => "none",
+            FaultLabel::Stopped => "stopped",
+            FaultLabel::NavDropout => "nav_dropout",
+            FaultLabel::NavNan => "nav_nan",
+            FaultLabel::Actuator => "actuator",
+            FaultLabel::Comms => "comms",
+        }
+    }
+}
+
+/// What the simulation asks of one servicer's flight software.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// Controlling.
+    Active,
+    /// Control is off for the run.
+    Off,
+    /// Its controller stopped (a fault); navigation and messages go on.
+    Stopped,
+}
+
+/// A steppable closed-loop run of one scenario.
+#[derive(Debug)]
+pub struct Simulation {
+    integrator_dt_s: f64,
+    mpc_dt_s: f64,
+    substeps: usize,
+    mpc_steps: usize,
+    control: bool,
+    plant: Plant,
+    agents: Vec<Agent>,
+    ports_m: Vec<Vector3<f64>>,
+    /// Per servicer, when its controller stops (the earliest `[[faults.stop_control]]`).
+    stop_at_s: Vec<Option<f64>>,
+    modes: Vec<Mode>,
+    log: EventLog,
+    /// Integrator steps taken.
+    tick: usize,
+    t_s: f64,
+    started: bool,
+    finished: bool,
+    measurements: Vec<Measurements>,
+    nav_was: Vec<NavStatus>,
+    sent: Vec<Option<NeighbourState>>,
+    inbox: Vec<Vec<Option<NeighbourState>>>,
+    reports: Vec<MpcReport>,
+    actuation: Vec<Actuation>,
+    forces: Vec<Vector3<f64>>,
+    torques: Vec<Vector3<f64>>,
+    wall: Instant,
+}
+
+/// Supplies servicer `i`'s QP backend (0-based; `None`: the scenario's choice).
+pub type SolverFactory<'a> = Box<dyn FnMut(usize) -> Option<Box<dyn QpSolver>> + 'a>;
+
+/// Builds a [`Simulation`]: the scenario, and optionally the plant's perturbations and the
+/// servicers' QP backends.
+#[must_use]
+pub struct SimulationBuilder<'a> {
+    sc: &'a Scenario,
+    perturbations: Option<&'a Perturbations>,
+    solver_for: Option<SolverFactory<'a>>,
+}
+
+impl<'a> SimulationBuilder<'a> {
+    /// The plant departs from the scenario by `p` ([`Plant::perturbed`]).
+    pub fn with_perturbations(mut self, p: &'a Perturbations) -> Self {
+        self.perturbations = Some(p);
+        self
+    }
+
+    /// `solver_for(i)` may supply servicer `i`'s QP backend (0-based; `None`: the scenario's
+    /// choice). Tests inject faulty backends, the bench a recording one.
+    pub fn with_solvers(
+        mut self,
+        solver_for: impl FnMut(usize) -> Option<Box<dyn QpSolver>> + 'a,
+    ) -> Self {
+        self.solver_for = Some(Box::new(solver_for));
+        self
+    }
+
+    /// Build the plant and every agent.
+    pub fn build(self) -> Result<Simulation, SimError> {
+        let sc = self.sc;
+        let plant = match self.perturbations {
+            Some(p) => Plant::perturbed(sc, p)?,
+            None => Plant::new(sc)?,
+        };
+        let mut solver_for = self.solver_for;
+        let mut agents = Vec::with_capacity(sc.servicers.len());
+        for (i, s) in sc.servicers.iter().enumerate() {
+            let cfg = sc
+                .agent_config(i)
+                .map_err(|source| SimError::Model { id: s.id, source })?;
+            let solver = solver_for.as_mut().and_then(|f| f(i));
+            agents.push(match solver {
+                Some(solver) => Agent::with_solver(cfg, solver),
+                None => Agent::new(cfg)?,
+            });
+        }
+        Ok(Simulation::from_parts(sc, plant, agents))
+    }
+}
+
+impl Simulation {
+    /// The nominal simulation of `sc`.
+    pub fn new(sc: &Scenario) -> Result<Self, SimError> {
+        Self::builder(sc).build()
+    }
+
+    /// A builder for `sc` (perturbations, QP backends).
+    pub fn builder(sc: &Scenario) -> SimulationBuilder<'_> {
+        SimulationBuilder {
+            sc,
+            perturbations: None,
+            solver_for: None,
+        }
+    }
+
+    fn from_parts(sc: &Scenario, plant: Plant, agents: Vec<Agent>) -> Self {
+        let ns = agents.len();
+        let control = sc.sim.control == ControlKind::Mpc;
+        let stop_at_s = (0..ns)
+            .map(|i| {
+                sc.faults
+                    .stop_control
+                    .iter()
+                    .filter(|s| s.servicer == i + 1)
+                    .map(|s| s.start_s)
+                    .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))))
+            })
+            .collect();
+        let mut agents = agents;
+        let reports = agents
+            .iter_mut()
+            .map(|a| {
+                a.idle(if control {
+                    MpcState::NavLost
+                } else {
+                    MpcState::Off
+                })
+            })
+            .collect();
+        let zero = Vector3::zeros();
+        Self {
+            integrator_dt_s: sc.sim.integrator_dt_s,
+            mpc_dt_s: sc.sim.mpc_dt_s,
+            substeps: sc.sim.substeps,
+            mpc_steps: sc.sim.mpc_steps,
+            control,
+            plant,
+            ports_m: agents.iter().map(Agent::docking_port_m).collect(),
+            agents,
+            stop_at_s,
+            modes: vec![if control { Mode::Active } else { Mode::Off }; ns],
+            log: EventLog::new(ns, !sc.faults.is_empty()),
+            tick: 0,
+            t_s: 0.0,
+            started: false,
+            finished: false,
+            measurements: vec![Measurements::none(); ns],
+            nav_was: vec![NavStatus::Measured; ns],
+            sent: Vec::with_capacity(ns),
+            inbox: vec![vec![None; ns.saturating_sub(1)]; ns],
+            reports,
+            actuation: vec![
+                Actuation {
+                    force_cmd_n: zero,
+                    torque_cmd_nm: zero,
+                    blocked: false,
+                    force_saturated_n: zero,
+                    torque_saturated_nm: zero,
+                    saturated: false,
+                    fault_clipped: false,
+                    force_n: zero,
+                    torque_nm: zero,
+                };
+                ns
+            ],
+            forces: vec![zero; ns],
+            torques: vec![zero; ns],
+            wall: Instant::now(),
+        }
+    }
+
+    /// Advance one integrator step through the stages of the [module docs](self), telling
+    /// `monitor` what happened. Returns `false` once the run has ended: the call that handles
+    /// the last MPC tick records its sample and integrates nothing.
+    pub fn step(&mut self, monitor: &mut impl Monitor) -> bool {
+        if self.finished {
+            return false;
+        }
+        if !self.started {
+            self.started = true;
+            self.wall = Instant::now();
+            monitor.on_start(self);
+        }
+        let step = self.tick / self.substeps;
+        let sub = self.tick % self.substeps;
+        // The same sum at every tick (not an accumulated time), so that the tick times carry
+        // no drift.
+        let t = step as f64 * self.mpc_dt_s + sub as f64 * self.integrator_dt_s;
+        self.t_s = t;
+        let mpc_tick = sub == 0;
+        let last = mpc_tick && step == self.mpc_steps;
+        self.sense(t, mpc_tick);
+        if mpc_tick {
+            self.update_modes(t);
+        }
+        if !last {
+            self.count_nav(t);
+        }
+        if mpc_tick {
+            if self.control {
+                self.exchange(step, t);
+            }
+            self.plan(t);
+        }
+        self.decide_and_actuate(t, !last);
+        if mpc_tick {
+            monitor.on_sample(self);
+        }
+        if last {
+            self.finished = true;
+            return false;
+        }
+        monitor.on_inputs(self);
+        self.integrate();
+        self.t_s = t + self.integrator_dt_s;
+        self.tick += 1;
+        monitor.on_state(self);
+        true
+    }
+
+    /// Step until the run ends.
+    pub fn run_to_end(&mut self, monitor: &mut impl Monitor) {
+        while self.step(monitor) {}
+    }
+
+    /// Stage 1: the measurements of every servicer that listens at `t` (all at an MPC tick;
+    /// between ticks, those that control), and their navigation updates.
+    fn sense(&mut self, t: f64, mpc_tick: bool) {
+        for i in 0..self.agents.len() {
+            if mpc_tick || self.modes[i] == Mode::Active {
+                self.measurements[i] = self.plant.measure(i, t, &mut self.log);
+                self.agents[i].sense(t, &self.measurements[i]);
+            }
+        }
+    }
+
+    /// At an MPC tick: which controllers have stopped.
+    fn update_modes(&mut self, t: f64) {
+        if !self.control {
+            return;
+        }
+        for i in 0..self.agents.len() {
+            let Some(t0) = self.stop_at_s[i].filter(|t0| t >= t0 - 1e-9) else {
+                continue;
+            };
+            if self.modes[i] != Mode::Stopped {
+                self.modes[i] = Mode::Stopped;
+                self.log.counts.control_stopped_at_s[i] = Some(t0);
+                self.log.push(
+                    t,
+                    i + 1,
+                    EventKind::ControlStopped,
+                    format!(
+                        "servicer {}'s controller stopped: no force, no torque, it drifts",
+                        i + 1
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The navigation statuses of the servicers that control, counted per integrator step,
+    /// with an event at every change.
+    fn count_nav(&mut self, t: f64) {
+        for i in 0..self.agents.len() {
+            if self.modes[i] != Mode::Active {
+                continue;
+            }
+            let s = self.agents[i].nav_status();
+            let nav = &mut self.log.counts.nav;
+            match s {
+                NavStatus::Measured => {}
+                NavStatus::DeadReckoned => nav.dead_reckoned_steps += 1,
+                NavStatus::Rejected => nav.rejected_steps += 1,
+                NavStatus::Lost => nav.lost_steps += 1,
+            }
+            if s != self.nav_was[i] {
+                let (kind, detail) = match s {
+                    NavStatus::Measured => (EventKind::NavRecovered, "valid measurements again"),
+                    NavStatus::DeadReckoned => (
+                        EventKind::NavDeadReckoning,
+                        "no measurement: dead-reckoning the last valid one",
+                    ),
+                    NavStatus::Rejected => (
+                        EventKind::NavMeasurementRejected,
+                        "non-finite measurement discarded: dead-reckoning the last valid one",
+                    ),
+                    NavStatus::Lost => (
+                        EventKind::NavLost,
+                        "no valid estimate: zero command, MPC idle",
+                    ),
+                };
+                self.log.push(t, i + 1, kind, detail.to_owned());
+                self.nav_was[i] = s;
+            }
+        }
+    }
+
+    /// Stage 2: every servicer's state message over the comms link.
+    fn exchange(&mut self, step: usize, t: f64) {
+        self.sent.clear();
+        for a in &self.agents {
+            self.sent.push(a.state_message());
+        }
+        self.plant
+            .exchange(step, t, &self.sent, &mut self.inbox, &mut self.log);
+    }
+
+    /// Stage 3: each agent's MPC tick.
+    fn plan(&mut self, t: f64) {
+        for i in 0..self.agents.len() {
+            let agent = &mut self.agents[i];
+            self.reports[i] = match self.modes[i] {
+                Mode::Off => agent.idle(MpcState::Off),
+                Mode::Stopped => agent.idle(MpcState::Stopped),
+                Mode::Active => {
+                    let r = agent.plan(t, &self.inbox[i]);
+                    if r.state.planned() {
+                        for &(slot, e) in agent.neighbour_events() {
+                            let j = if slot < i { slot } else { slot + 1 };
+                            tracker_event(&mut self.log, t, i, j, e);
+                        }
+                        let m = &mut self.log.counts.messages;
+                        m.max_age_used_s = m.max_age_used_s.max(r.max_neighbour_age_s);
+                    }
+                    r
+                }
+            };
+        }
+    }
+
+    /// Stages 4 and 5: commands through the actuator chains; when `apply`, the agents are
+    /// told what was applied and the plant's effects record what they did.
+    fn decide_and_actuate(&mut self, t: f64, apply: bool) {
+        let dt = self.integrator_dt_s;
+        for i in 0..self.agents.len() {
+            let c = match self.modes[i] {
+                Mode::Active => self.agents[i].command(),
+                Mode::Off | Mode::Stopped => crate::agent::Command::zero(),
+            };
+            let log = apply.then_some(&mut self.log);
+            let a = self
+                .plant
+                .actuate(i, t, &c.force_body_n, &c.torque_body_nm, log);
+            if apply {
+                self.agents[i].applied(&a.force_saturated_n, &a.torque_saturated_nm, dt);
+                self.forces[i] = a.force_n;
+                self.torques[i] = a.torque_nm;
+            }
+            self.actuation[i] = a;
+        }
+    }
+
+    /// Stage 6.
+    fn integrate(&mut self) {
+        self.plant
+            .step(&self.forces, &self.torques, self.integrator_dt_s);
+    }
+
+    /// The current time (s): of the tick being handled, or after an integrator step, of the
+    /// state it reached.
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// The integrator step (s).
+    pub fn integrator_dt_s(&self) -> f64 {
+        self.integrator_dt_s
+    }
+
+    /// Whether the run has ended.
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Number of servicers.
+    pub fn servicers(&self) -> usize {
+        self.agents.len()
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Servicer `i`'s flight software.
+    pub fn agent(&self, i: usize) -> &Agent {
+        &self.agents[i]
+    }
+
+    /// Servicer `i`'s flight software, mutable (benchmarks and tools re-plan with it; the
+    /// agent still sees only what its API hands it).
+    pub fn agent_mut(&mut self, i: usize) -> &mut Agent {
+        &mut self.agents[i]
+    }
+
+    /// What servicer `i`'s sensors delivered at its last measurement.
+    pub fn measurements(&self, i: usize) -> &Measurements {
+        &self.measurements[i]
+    }
+
+    /// The neighbour messages servicer `i` received at the last MPC tick (slot order).
+    pub fn inbox(&self, i: usize) -> &[Option<NeighbourState>] {
+        &self.inbox[i]
+    }
+
+    /// Servicer `i`'s docking port (m, target body).
+    pub fn docking_port_m(&self, i: usize) -> Vector3<f64> {
+        self.ports_m[i]
+    }
+
+    /// Servicer `i`'s report of its last MPC tick.
+    pub fn report(&self, i: usize) -> &MpcReport {
+        &self.reports[i]
+    }
+
+    /// Servicer `i`'s current holding radius (m), as its last report gave it.
+    pub fn holding_radius_m(&self, i: usize) -> f64 {
+        self.reports[i].holding_radius_m
+    }
+
+    /// Servicer `i`'s navigation status at its last measurement.
+    pub fn nav_status(&self, i: usize) -> NavStatus {
+        self.agents[i].nav_status()
+    }
+
+    /// Servicer `i`'s actuation at the current tick.
+    pub fn actuation(&self, i: usize) -> &Actuation {
+        &self.actuation[i]
+    }
+
+    /// The fault acting on servicer `i` now (the first of: stopped, a navigation fault, an
+    /// actuator fault, a faulty comms link).
+    pub fn fault_label(&self, i: usize) -> FaultLabel {
+        let t = self.t_s;
+        if self.modes[i] == Mode::Stopped {
+            return FaultLabel::Stopped;
+        }
+        match self.plant.sensors().fault(i, t) {
+            Some(NavFaultMode::Dropout) => return FaultLabel::NavDropout,
+            Some(NavFaultMode::Nan) => return FaultLabel::NavNan,
+            None => {}
+        }
+        if self.plant.actuator(i).faulty(t) {
+            return FaultLabel::Actuator;
+        }
+        if self.control && self.plant.comms().faulty(t) {
+            return FaultLabel::Comms;
+        }
+        FaultLabel::None
+    }
+
+    /// The event log so far.
+    pub fn events(&self) -> &EventLog {
+        &self.log
+    }
+
+    /// Wall time since the first step (s).
+    pub fn wall_s(&self) -> f64 {
+        self.wall.elapsed().as_secs_f64()
+    }
+
+    /// The event log, with the agents' counts of rejected messages added.
+    pub fn into_fault_report(self) -> FaultReport {
+        let mut r = self.log.into_report();
+        for a in &self.agents {
+            r.messages.rejected_nonfinite += a.rejected_messages();
+        }
+        r
+    }
+}
+
+fn tracker_event(log: &mut EventLog, t: f64, observer: usize, neighbour: usize, e: TrackerEvent) {
+    let (kind, detail) = match e {
+        TrackerEvent::DriftDetected => {
+            log.counts.drift_detections += 1;
+            (
+                EventKind::NeighbourDriftDetected,
+                format!(
+                    "servicer {} sees servicer {} drifting: predicts it by free drift",
+                    observer + 1,
+                    neighbour + 1
+                ),
+            )
+        }
+        TrackerEvent::DriftCleared => (
+            EventKind::NeighbourDriftCleared,
+            format!(
+                "servicer {} sees servicer {} thrusting again: back to its stabilized model",
+                observer + 1,
+                neighbour + 1
+            ),
+        ),
+        TrackerEvent::Silent => (
+            EventKind::NeighbourSilent,
+            format!(
+                "servicer {} hears nothing from servicer {}: predicts it by free drift from its last message",
+                observer + 1,
+                neighbour + 1
+            ),
+        ),
+        TrackerEvent::Heard => (
+            EventKind::NeighbourHeard,
+            format!(
+                "servicer {} hears servicer {} again",
+                observer + 1,
+                neighbour + 1
+            ),
+        ),
+    };
+    log.push(t, observer + 1, kind, detail);
+}
+
+/// Run a scenario to the end with a recorder and the metrics, and summarize it.
+pub fn run_simulation(sc: &Scenario, mut sim: Simulation) -> RunResult {
+    let mut monitors = (Recorder::new(sc), Metrics::new(sc));
+    sim.run_to_end(&mut monitors);
+    let wall_s = sim.wall_s();
+    let faults = sim.into_fault_report();
+    let (rec, metrics) = monitors;
+    let summary = summary::summarize(sc, &rec, &metrics, wall_s, faults);
+    RunResult {
+        samples: rec.samples,
+        target: rec.target,
+        summary,
+    }
 }
 
 /// Run a scenario with the backend it names.
 pub fn run(sc: &Scenario) -> Result<RunResult, SimError> {
-    run_with(sc, |_| None)
+    Ok(run_simulation(sc, Simulation::new(sc)?))
 }
 
 /// Run a scenario; `solver_for(i)` may supply servicer i's QP backend (0-based; `None`: the
@@ -181,414 +660,18 @@ pub fn run_with(
     sc: &Scenario,
     solver_for: impl FnMut(usize) -> Option<Box<dyn QpSolver>>,
 ) -> Result<RunResult, SimError> {
-    run_impl(sc, solver_for, None)
+    Ok(run_simulation(
+        sc,
+        Simulation::builder(sc).with_solvers(solver_for).build()?,
+    ))
 }
 
-/// Run a scenario whose truth departs from it by `p` (see [`perturb`]): the controllers are
-/// built from `sc` (the nominal model), the plant, the actuators and the sensors from `sc` with
-/// `p` applied. With [`Perturbations::none`] this is bitwise [`run`].
+/// Run a scenario whose plant departs from it by `p` ([`Perturbations`]): the agents are
+/// built from `sc` (the nominal model), the plant from `sc` with `p` applied. With
+/// [`Perturbations::none`] this is bitwise [`run`].
 pub fn run_perturbed(sc: &Scenario, p: &Perturbations) -> Result<RunResult, SimError> {
-    run_impl(sc, |_| None, Some(p))
-}
-
-/// Servicer `i`'s measurement of itself and of the target: noisy when there are sensors,
-/// otherwise exact (`view` is the exact target view).
-fn measured(
-    truth: &Truth,
-    sensors: Option<&Sensors>,
-    view: &TargetView,
-    i: usize,
-) -> (OwnState, TargetView) {
-    match sensors {
-        Some(s) => (s.own_state(i), s.target_view(i)),
-        None => (measure::own_state(truth, i), *view),
-    }
-}
-
-/// What the actuator delivers for a saturated command `u`: `E u`, or `u` when exact.
-fn deliver(e: Option<&Matrix3<f64>>, u: Vector3<f64>) -> Vector3<f64> {
-    e.map_or(u, |e| e * u)
-}
-
-fn run_impl(
-    sc: &Scenario,
-    mut solver_for: impl FnMut(usize) -> Option<Box<dyn QpSolver>>,
-    perturb: Option<&Perturbations>,
-) -> Result<RunResult, SimError> {
-    let wall = Instant::now();
-    let ns = sc.servicers.len();
-    let mut truth = Truth::new(sc);
-    let mut actuators = vec![(None, None); ns];
-    let mut sensors = None;
-    if let Some(p) = perturb {
-        if p.servicers.len() != ns {
-            return Err(SimError::Perturbations {
-                expected: ns,
-                got: p.servicers.len(),
-            });
-        }
-        for (i, q) in p.servicers.iter().enumerate() {
-            let b = &mut truth.bodies[i];
-            b.mass_kg = q.mass_kg;
-            b.inertia_kgm2 = q.inertia_kgm2;
-            b.inertia_inv = q
-                .inertia_kgm2
-                .try_inverse()
-                .unwrap_or_else(Matrix3::identity);
-            actuators[i] = (q.force_error, q.torque_error);
-        }
-        sensors = p.sensors();
-        if let Some(s) = sensors.as_mut() {
-            s.refresh(&truth);
-        }
-    }
-    let n = truth.orbit.mean_motion_radps();
-    let mut agents = Vec::with_capacity(ns);
-    for (i, s) in sc.servicers.iter().enumerate() {
-        let a = match solver_for(i) {
-            Some(solver) => ServicerAgent::with_solver(
-                s,
-                &sc.controller,
-                &sc.obstacles,
-                ns - 1,
-                n,
-                sc.sim.mpc_dt_s,
-                solver,
-            ),
-            None => {
-                ServicerAgent::new(s, &sc.controller, &sc.obstacles, ns - 1, n, sc.sim.mpc_dt_s)
-            }
-        }
-        .map_err(|source| SimError::Model { id: s.id, source })?;
-        agents.push(a);
-    }
-    let control = sc.sim.control == ControlKind::Mpc;
-    let dt = sc.sim.integrator_dt_s;
-    let steps = sc.sim.mpc_steps;
-    let mut samples = Vec::with_capacity((steps + 1) * ns);
-    let mut target_samples = Vec::with_capacity(steps + 1);
-    let mut acc = Accum {
-        max_force: vec![0.0; ns],
-        max_torque: vec![0.0; ns],
-        max_vel: vec![0.0; ns],
-        max_angvel: vec![0.0; ns],
-        delta_v: vec![0.0; ns],
-        min_sep: f64::INFINITY,
-        min_obstacle: vec![f64::INFINITY; sc.obstacles.len()],
-        min_target: f64::INFINITY,
-        per_servicer: vec![Violations::default(); ns],
-        pairs: vec![
-            (f64::INFINITY, 0.0, Vector3::zeros(), Vector3::zeros());
-            ns * ns.saturating_sub(1) / 2
-        ],
-        pair_violations: vec![0; ns * ns.saturating_sub(1) / 2],
-        ..Default::default()
-    };
-    let mut stats = summary::MpcAccum::default();
-    let mut forces = vec![Vector3::zeros(); ns];
-    let mut torques = vec![Vector3::zeros(); ns];
-    // Faults, the navigation guards, and the message boxes (one slot per other servicer).
-    let mut faults = faults::Faults::new(sc);
-    let mut guards: Vec<NavGuard> = agents
-        .iter()
-        .map(|a| NavGuard::new(a.mpc().setup().inner, sc.fdir.max_dead_reckon_s))
-        .collect();
-    for a in &mut agents {
-        a.set_fdir(&sc.fdir);
-    }
-    let mut sent: Vec<NeighbourState> = Vec::with_capacity(ns);
-    let mut inbox: Vec<Vec<Option<NeighbourState>>> = vec![vec![None; ns.saturating_sub(1)]; ns];
-    let mut estimates = vec![None; ns];
-    let mut nav_now = vec![NavStatus::Measured; ns];
-    // Per servicer at this MPC step: "" when it controls, else why not.
-    let mut idle: Vec<&'static str> = vec![""; ns];
-    let mut outcomes = Vec::with_capacity(ns);
-    evaluate_state(sc, &truth, &agents, &mut acc, 0.0);
-
-    for step in 0..=steps {
-        let t = step as f64 * sc.sim.mpc_dt_s;
-        let view = measure::target_view(&truth);
-        if control {
-            sent.clear();
-            for (j, a) in agents.iter().enumerate() {
-                let port = a.docking_port_m();
-                sent.push(match &sensors {
-                    Some(s) => s.neighbour_message(j, &port),
-                    None => measure::neighbour_message(&truth, j, &port),
-                });
-            }
-            faults.exchange(step, t, &sent, &mut inbox);
-        }
-        outcomes.clear();
-        for i in 0..ns {
-            let meas = faults.measure(i, t, measured(&truth, sensors.as_ref(), &view, i));
-            let (nav, est) = guards[i].update(meas);
-            nav_now[i] = nav;
-            estimates[i] = est;
-            idle[i] = if !control {
-                "none"
-            } else if !faults.controlling(i, t) {
-                "stopped"
-            } else if est.is_none() {
-                "nav_lost"
-            } else {
-                ""
-            };
-            match est {
-                Some((own, tv)) if idle[i].is_empty() => {
-                    let obs = Observation {
-                        time_s: t,
-                        own,
-                        target: tv,
-                        neighbours: &inbox[i],
-                    };
-                    let t_plan = Instant::now();
-                    let out = agents[i].plan(&obs);
-                    let plan_us = t_plan.elapsed().as_secs_f64() * 1e6;
-                    stats.add(&out);
-                    for &(slot, e) in agents[i].neighbour_events() {
-                        let j = if slot < i { slot } else { slot + 1 };
-                        faults.tracker_event(t, i, j, e);
-                    }
-                    for nb in agents[i].neighbours_known().iter().flatten() {
-                        faults.age_used(nb.age_s);
-                    }
-                    outcomes.push(Some((out, plan_us)));
-                }
-                _ => {
-                    // Control off or stopped, or no valid estimate: the MPC stays idle and
-                    // holds nothing.
-                    agents[i].clear_correction();
-                    outcomes.push(None);
-                }
-            }
-        }
-        // Record this step (with the command of its first integrator step).
-        let true_view = measure::target_view(&truth);
-        for i in 0..ns {
-            let own = measure::own_state(&truth, i);
-            let (f_cmd, t_cmd) = match estimates[i] {
-                Some((o, tv)) if idle[i].is_empty() => {
-                    let c = agents[i].command(&o, &tv);
-                    (c.force_body_n, c.torque_body_nm)
-                }
-                _ => (Vector3::zeros(), Vector3::zeros()),
-            };
-            let (f_cmd, t_cmd, _) = finite_or_zero(f_cmd, t_cmd);
-            let b = &truth.bodies[i];
-            let (mut f, _) = saturate(&f_cmd, b.max_force_n);
-            let (mut tq, _) = saturate(&t_cmd, b.max_torque_nm);
-            faults.clip(i, t, &mut f, &mut tq);
-            let f = deliver(actuators[i].0.as_ref(), f);
-            let tq = deliver(actuators[i].1.as_ref(), tq);
-            let port = agents[i].docking_port_m();
-            let rf = true_view.docking_reference(&port);
-            let x = tracking_error(&own, &true_view, &rf);
-            let plan_us = outcomes[i].map_or(0.0, |o: (crate::control::MpcOutcome, f64)| o.1);
-            let out = outcomes[i].map(|o| o.0);
-            let known = agents[i].neighbours_known();
-            samples.push(ServicerSample {
-                t_s: t,
-                id: i + 1,
-                position_m: own.position_m,
-                velocity_mps: own.velocity_mps,
-                rotation_vector_rad: so3::log(&own.attitude),
-                angular_velocity_radps: own.angular_velocity_radps,
-                force_cmd_n: f_cmd,
-                force_n: f,
-                torque_cmd_nm: t_cmd,
-                torque_nm: tq,
-                pos_err_m: x.fixed_rows::<3>(0).norm(),
-                vel_err_mps: x.fixed_rows::<3>(3).norm(),
-                att_err_rad: x.fixed_rows::<3>(6).norm(),
-                angvel_err_radps: x.fixed_rows::<3>(9).norm(),
-                holding_radius_m: agents[i].holding_radius_m(),
-                mpc_status: match out {
-                    Some(o) => o.status.as_str(),
-                    None if idle[i].is_empty() => "none",
-                    None => idle[i],
-                },
-                ref_position_m: rf.position_m,
-                ref_velocity_mps: rf.velocity_mps,
-                max_slack: out.map_or(f64::NAN, |o| o.max_slack),
-                qp_iterations: out.map_or(0, |o| o.qp.iterations),
-                solve_us: out.map_or(0.0, |o| o.solve_us),
-                assembly_us: out.map_or(0.0, |o| o.assembly_us),
-                nav_status: nav_now[i].as_str(),
-                fault: faults.label(i, t),
-                drifting_neighbours: known.iter().flatten().filter(|n| n.drifting).count(),
-                max_neighbour_age_s: known.iter().flatten().map(|n| n.age_s).fold(0.0, f64::max),
-                plan_us,
-            });
-        }
-        let rd = truth.target.state.r;
-        target_samples.push(TargetSample {
-            t_s: t,
-            rotation_vector_rad: so3::log(&rd),
-            quaternion: UnitQuaternion::from_rotation_matrix(&rd),
-            angular_velocity_radps: truth.target.state.omega_radps,
-            r_oi: UnitQuaternion::from_rotation_matrix(&true_view.lvlh.r_oi),
-        });
-        if step == steps {
-            break;
-        }
-        // Integrate to the next MPC step with the inner loops at the integrator rate.
-        for sub in 0..sc.sim.substeps {
-            let ts = t + sub as f64 * dt;
-            let view = measure::target_view(&truth);
-            for i in 0..ns {
-                let b = truth.bodies[i];
-                // A servicer without a valid estimate keeps listening: once one returns, the
-                // inner loop acts on it (with no correction until the next MPC step).
-                let (f_cmd, t_cmd) = if idle[i].is_empty() || idle[i] == "nav_lost" {
-                    let meas = faults.measure(i, ts, measured(&truth, sensors.as_ref(), &view, i));
-                    let (nav, est) = guards[i].update(meas);
-                    faults.nav_status(i, ts, nav);
-                    match est {
-                        Some((o, tv)) => {
-                            let c = agents[i].command(&o, &tv);
-                            (c.force_body_n, c.torque_body_nm)
-                        }
-                        None => (Vector3::zeros(), Vector3::zeros()),
-                    }
-                } else {
-                    (Vector3::zeros(), Vector3::zeros())
-                };
-                // The last line: nothing non-finite reaches the plant.
-                let (f_cmd, t_cmd, blocked) = finite_or_zero(f_cmd, t_cmd);
-                faults.command_blocked(i, ts, blocked);
-                evaluate_input(&mut acc, i, &f_cmd, &t_cmd, b.max_force_n, b.max_torque_nm);
-                let (f, cf) = saturate(&f_cmd, b.max_force_n);
-                let (tq, ct) = saturate(&t_cmd, b.max_torque_nm);
-                if cf || ct {
-                    acc.saturated_steps += 1;
-                }
-                // The servicer dead-reckons with what it believes it applied.
-                guards[i].propagate(&f, &tq, dt);
-                let (mut fa, mut ta) = (f, tq);
-                faults.actuate(i, ts, &mut fa, &mut ta);
-                let fa = deliver(actuators[i].0.as_ref(), fa);
-                let ta = deliver(actuators[i].1.as_ref(), ta);
-                acc.delta_v[i] += fa.norm() / b.mass_kg * dt;
-                forces[i] = fa;
-                torques[i] = ta;
-            }
-            truth.step(&forces, &torques, dt);
-            if let Some(s) = sensors.as_mut() {
-                s.refresh(&truth);
-            }
-            evaluate_state(sc, &truth, &agents, &mut acc, ts + dt);
-        }
-    }
-    for a in &agents {
-        faults.report.messages.rejected_nonfinite += a.rejected_messages();
-    }
-    let wall_s = wall.elapsed().as_secs_f64();
-    let summary = summary::summarize(sc, &samples, &acc, stats, wall_s, faults.report);
-    Ok(RunResult {
-        samples,
-        target: target_samples,
-        summary,
-    })
-}
-
-/// `(f, τ)` if both are finite, else zeros; and whether they were replaced.
-fn finite_or_zero(f: Vector3<f64>, t: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, bool) {
-    if f.iter().chain(t.iter()).all(|v| v.is_finite()) {
-        (f, t, false)
-    } else {
-        (Vector3::zeros(), Vector3::zeros(), true)
-    }
-}
-
-fn beyond(value: f64, limit: f64) -> bool {
-    value > limit * (1.0 + 1e-6)
-}
-
-fn evaluate_input(
-    acc: &mut Accum,
-    i: usize,
-    f: &Vector3<f64>,
-    t: &Vector3<f64>,
-    f_max: f64,
-    t_max: f64,
-) {
-    let fa = f.amax();
-    let ta = t.amax();
-    acc.max_force[i] = acc.max_force[i].max(fa);
-    acc.max_torque[i] = acc.max_torque[i].max(ta);
-    if beyond(fa, f_max) {
-        acc.violations.force += 1;
-        acc.per_servicer[i].force += 1;
-    }
-    if beyond(ta, t_max) {
-        acc.violations.torque += 1;
-        acc.per_servicer[i].torque += 1;
-    }
-}
-
-fn evaluate_state(
-    sc: &Scenario,
-    truth: &Truth,
-    agents: &[ServicerAgent],
-    acc: &mut Accum,
-    t_s: f64,
-) {
-    let ns = agents.len();
-    let c = &sc.controller;
-    let pos = &mut acc.positions;
-    pos.clear();
-    for i in 0..ns {
-        let own = measure::own_state(truth, i);
-        let va = own.velocity_mps.amax();
-        let wa = own.angular_velocity_radps.amax();
-        acc.max_vel[i] = acc.max_vel[i].max(va);
-        acc.max_angvel[i] = acc.max_angvel[i].max(wa);
-        if beyond(va, c.max_velocity_mps) {
-            acc.violations.velocity += 1;
-            acc.per_servicer[i].velocity += 1;
-        }
-        if beyond(wa, c.max_angular_velocity_radps) {
-            acc.violations.angular_velocity += 1;
-            acc.per_servicer[i].angular_velocity += 1;
-        }
-        let r_hold = agents[i].holding_radius_m();
-        let clearance = own.position_m.norm() - r_hold;
-        acc.min_target = acc.min_target.min(clearance);
-        if clearance < -1e-6 * r_hold {
-            acc.violations.target += 1;
-            acc.per_servicer[i].target += 1;
-        }
-        for (o, ob) in sc.obstacles.iter().enumerate() {
-            let d = (own.position_m - ob.center_m).norm() - ob.radius_m;
-            acc.min_obstacle[o] = acc.min_obstacle[o].min(d);
-            if d < -1e-6 * ob.radius_m {
-                acc.violations.obstacle += 1;
-                acc.per_servicer[i].obstacle += 1;
-            }
-        }
-        pos.push(own.position_m);
-    }
-    let mut pair = 0;
-    for i in 0..ns {
-        for j in i + 1..ns {
-            let d = (pos[i] - pos[j]).norm();
-            acc.min_sep = acc.min_sep.min(d);
-            if d < c.servicer_safety_distance_m * (1.0 - 1e-6) {
-                acc.violations.servicer += 1;
-                acc.per_servicer[i].servicer += 1;
-                acc.per_servicer[j].servicer += 1;
-                acc.pair_violations[pair] += 1;
-            }
-            if d < acc.pairs[pair].0 {
-                acc.pairs[pair] = (d, t_s, pos[i], pos[j]);
-            }
-            pair += 1;
-        }
-    }
-}
-
-/// `true` when `s` is a failed solve (for counting).
-pub(crate) fn is_failure(s: MpcStatus) -> bool {
-    matches!(s, MpcStatus::FallbackShifted | MpcStatus::FallbackZero)
+    Ok(run_simulation(
+        sc,
+        Simulation::builder(sc).with_perturbations(p).build()?,
+    ))
 }

@@ -85,7 +85,7 @@ pub fn trajectory_csv(run: &RunResult) -> String {
             r.att_err_rad,
             r.angvel_err_radps,
             r.holding_radius_m,
-            r.mpc_status
+            r.mpc_status.as_str()
         );
         v3(&mut s, &r.ref_position_m);
         v3(&mut s, &r.ref_velocity_mps);
@@ -95,8 +95,8 @@ pub fn trajectory_csv(run: &RunResult) -> String {
             r.max_slack,
             r.qp_iterations,
             r.solve_us,
-            r.nav_status,
-            r.fault,
+            r.nav_status.as_str(),
+            r.fault.as_str(),
             r.drifting_neighbours,
             r.max_neighbour_age_s
         );

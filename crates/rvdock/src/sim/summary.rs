@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
-use super::faults::FaultReport;
-use super::{is_failure, Accum, ServicerSample};
+use super::events::FaultReport;
+use super::monitor::{is_failure, Metrics, Recorder, ServicerSample};
 use crate::control::{MpcOutcome, MpcStatus};
 use crate::scenario::Scenario;
 
@@ -158,7 +158,7 @@ pub struct Summary {
 }
 
 #[derive(Debug, Clone, Default)]
-pub(super) struct MpcAccum {
+struct MpcAccum {
     solve_us: Vec<f64>,
     assembly_us: Vec<f64>,
     iterations: Vec<f64>,
@@ -172,7 +172,7 @@ pub(super) struct MpcAccum {
 }
 
 impl MpcAccum {
-    pub(super) fn add(&mut self, o: &MpcOutcome) {
+    fn add(&mut self, o: &MpcOutcome) {
         self.solve_us.push(o.solve_us);
         self.assembly_us.push(o.assembly_us);
         self.iterations.push(o.qp.iterations as f64);
@@ -223,12 +223,16 @@ fn convergence_time(times: &[f64], err: &[f64], tol: f64) -> Option<f64> {
 
 pub(super) fn summarize(
     sc: &Scenario,
-    samples: &[ServicerSample],
-    acc: &Accum,
-    mpc: MpcAccum,
+    rec: &Recorder,
+    acc: &Metrics,
     wall_s: f64,
     faults: FaultReport,
 ) -> Summary {
+    let samples = &rec.samples;
+    let mut mpc = MpcAccum::default();
+    for o in &rec.outcomes {
+        mpc.add(o);
+    }
     let ns = sc.servicers.len();
     let tol = &sc.success;
     let end = sc.sim.mpc_steps as f64 * sc.sim.mpc_dt_s;

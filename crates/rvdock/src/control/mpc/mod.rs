@@ -42,16 +42,21 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::time::Instant;
 
+mod layout;
 mod neighbours;
 
-pub use neighbours::{FreeDrift, NeighbourTracker, TrackerEvent};
+pub use layout::MpcLayout;
+
+pub use neighbours::{DriftDetection, FreeDrift, NeighbourTracker, TrackerEvent, TrackerEvents};
 
 use super::inner::{InnerLoop, OwnState};
 use super::model::{ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
 use crate::math::so3;
-use crate::qp::{ClarabelSolver, QpOutcome, QpProblem, QpSolver, QpStatus, SolverKind};
-use crate::scenario::Obstacle;
+use crate::qp::{
+    ActiveSetSettings, ActiveSetSettingsError, ClarabelSolver, QpOutcome, QpProblem, QpSolver,
+    QpStatus, SolverKind,
+};
 
 /// What the MPC needs that does not change during a run.
 #[derive(Debug, Clone)]
@@ -88,9 +93,20 @@ pub struct MpcSetup {
     pub soft_penalty_l2: f64,
     /// QP backend.
     pub solver: SolverKind,
+    /// Settings of the active-set backend (when `solver` is [`SolverKind::ActiveSet`]).
+    pub active_set: ActiveSetSettings,
     /// When the backend fails, re-solve with the reference (Clarabel) before falling back to the
     /// shifted plan.
     pub reference_fallback: bool,
+}
+
+/// A keep-out sphere fixed in LVLH (an obstacle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// Centre `c_o` (m, LVLH).
+    pub center_m: Vector3<f64>,
+    /// Radius `ρ_o` (m).
+    pub radius_m: f64,
 }
 
 /// A neighbour as servicer i knows it: the relative state j sent to i, its port, how old the
@@ -180,25 +196,10 @@ pub struct MpcOutcome {
     pub solve_us: f64,
 }
 
-/// Row offsets of each constraint group.
-#[derive(Debug, Clone, Copy)]
-struct Layout {
-    force: usize,
-    torque: usize,
-    force_end: usize,
-    torque_end: usize,
-    velocity: usize,
-    angular_velocity: usize,
-    target: usize,
-    servicer: usize,
-    obstacle: usize,
-    rows: usize,
-}
-
 /// The MPC of one servicer, with every buffer allocated at construction.
 pub struct Mpc {
     setup: MpcSetup,
-    layout: Layout,
+    layout: MpcLayout,
     /// `A_d^k`, k = 0 … N+1.
     pow: Vec<Mat12>,
     /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
@@ -246,9 +247,13 @@ impl std::fmt::Debug for Mpc {
 }
 
 impl Mpc {
-    /// Build the condensed matrices, the constant Hessian, and the workspace.
-    pub fn new(setup: MpcSetup) -> Self {
-        Self::with_solver(setup.solver.build(), setup)
+    /// Build the condensed matrices, the constant Hessian, and the workspace, with the
+    /// backend `setup.solver` names.
+    pub fn new(setup: MpcSetup) -> Result<Self, ActiveSetSettingsError> {
+        Ok(Self::with_solver(
+            setup.solver.build(&setup.active_set)?,
+            setup,
+        ))
     }
 
     /// As [`Mpc::new`] with a given backend (tests inject faulty ones).
@@ -301,30 +306,9 @@ impl Mpc {
             }
         }
 
-        let nb = setup.neighbours;
-        let no = setup.obstacles.len();
-        let force = 0;
-        let torque = force + 3 * n;
-        let force_end = torque + 3 * n;
-        let torque_end = force_end + 3 * n;
-        let velocity = torque_end + 3 * n;
-        let angular_velocity = velocity + 3 * n;
-        let target = angular_velocity + 3 * n;
-        let servicer = target + n;
-        let obstacle = servicer + nb * n;
-        let rows = obstacle + no * n;
-        let layout = Layout {
-            force,
-            torque,
-            force_end,
-            torque_end,
-            velocity,
-            angular_velocity,
-            target,
-            servicer,
-            obstacle,
-            rows,
-        };
+        let layout = MpcLayout::new(n, setup.neighbours, setup.obstacles.len());
+        let rows = layout.rows;
+        let force_end = layout.force_end;
         let mut qp = QpProblem::zeros(nu, rows);
         qp.h = h;
         qp.h_version = 1;
@@ -392,6 +376,11 @@ impl Mpc {
     /// The set-up this MPC was built from.
     pub fn setup(&self) -> &MpcSetup {
         &self.setup
+    }
+
+    /// Where each constraint group sits in the rows of its QP.
+    pub fn layout(&self) -> &MpcLayout {
+        &self.layout
     }
 
     /// The QP of the last step (for recording and benchmarks).
@@ -943,45 +932,40 @@ fn mat_pow(a: &Mat12, k: usize) -> Mat12 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::{Observation, ServicerAgent};
+    use crate::agent::{Agent, Measurements};
+    use crate::plant::{exact_own_state, exact_target_view, Truth};
     use crate::scenario::Scenario;
-    use crate::sim::{measure, truth::Truth};
 
     /// The scalar-gain fast path of the row assembly gives the same QP as the general path.
     #[test]
     fn scalar_markov_path_matches_general_path() {
         let sc = Scenario::paper();
         let truth = Truth::new(&sc);
-        let n = truth.orbit.mean_motion_radps();
-        let mut agent =
-            ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 2, n, 0.1).unwrap();
         let slots: Vec<Option<NeighbourState>> = (1..3)
             .map(|j| {
-                Some(measure::neighbour_message(
-                    &truth,
-                    j,
-                    &sc.servicers[j].docking_port_m,
+                let own = exact_own_state(&truth, j);
+                Some(NeighbourState::new(
+                    own.position_m,
+                    own.velocity_mps,
+                    sc.servicers[j].docking_port_m,
                 ))
             })
             .collect();
-        let obs = Observation {
-            time_s: 0.0,
-            own: measure::own_state(&truth, 0),
-            target: measure::target_view(&truth),
-            neighbours: &slots,
-        };
-        agent.plan(&obs);
-        agent.plan(&obs);
+        let meas = Measurements::complete(&exact_own_state(&truth, 0), &exact_target_view(&truth));
+        let mut agent = Agent::new(sc.agent_config(0).unwrap()).unwrap();
+        agent.sense(0.0, &meas);
+        agent.plan(0.0, &slots);
+        agent.plan(0.0, &slots);
         let fast = agent.mpc().last_qp().clone();
         assert!(
             agent.mpc().scalar_markov.is_some(),
             "paper gains are scalar"
         );
-        let mut general =
-            ServicerAgent::new(&sc.servicers[0], &sc.controller, &sc.obstacles, 2, n, 0.1).unwrap();
+        let mut general = Agent::new(sc.agent_config(0).unwrap()).unwrap();
         general.mpc.scalar_markov = None;
-        general.plan(&obs);
-        general.plan(&obs);
+        general.sense(0.0, &meas);
+        general.plan(0.0, &slots);
+        general.plan(0.0, &slots);
         let slow = general.mpc().last_qp();
         let da = (&fast.a - &slow.a).amax();
         assert!(da < 1e-12 * fast.a.amax(), "A differs by {da}");

@@ -14,21 +14,23 @@
 //! `ε` is the mean acceleration that free drift leaves unexplained over the window (the CW
 //! transition `Φ_CW` is exact for the CW model; the truth's departure from it is ~1e-7 m/s² at
 //! these ranges). A controlling servicer thrusts, tracking its rotating port (the paper's
-//! docked servicers need `‖w × (w × r_d)‖ ≈ 0.3 m/s²`), so `ε` exceeds `drift_accel_tol_mps2`
+//! docked servicers need `‖w × (w × r_d)‖ ≈ 0.3 m/s²`), so `ε` exceeds [`DriftDetection::accel_tol_mps2`]
 //! and the anchor moves to the new state. Once the window has been free drift for
-//! `drift_detect_s`, j is flagged `drifting` and the MPC predicts it by `Φ_CW` from its last
+//! [`DriftDetection::detect_s`], j is flagged `drifting` and the MPC predicts it by `Φ_CW` from its last
 //! received state; the flag clears at the first state that free drift does not explain.
 //! Averaging over the window (not one step) keeps the test usable with noisy navigation.
 //!
 //! A message is also aged: without a new one the last is reused and the MPC propagates it by
 //! its age (the stabilized model from the target view back-predicted to the send time, or free
-//! drift).
+//! drift). A neighbour that has sent nothing for longer than [`DriftDetection::silence_s`]
+//! (its computer or its navigation may have died, or its link) is predicted by free drift from
+//! its last message, the passively safe assumption about a vehicle that may no longer control,
+//! until it is heard again.
 
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 use super::NeighbourState;
 use crate::control::model::{zoh, Mat12, Mat12x6};
-use crate::scenario::FdirSection;
 
 /// The CW free motion (no thrust) of a relative state `[r, ṙ]` over whole MPC periods.
 #[derive(Debug, Clone)]
@@ -93,6 +95,19 @@ impl FreeDrift {
     }
 }
 
+/// When a neighbour counts as drifting: its received states are explained by CW free drift,
+/// to a mean acceleration residual `ε ≤ accel_tol_mps2`, over a window of at least
+/// `detect_s` (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriftDetection {
+    /// Free-drift residual threshold (m/s²).
+    pub accel_tol_mps2: f64,
+    /// How long a neighbour must look like free drift to be predicted by it (s).
+    pub detect_s: f64,
+    /// How long a neighbour may be silent before it is predicted by free drift (s).
+    pub silence_s: f64,
+}
+
 /// What changed in a tracker's judgement at one update.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TrackerEvent {
@@ -100,7 +115,14 @@ pub enum TrackerEvent {
     DriftDetected,
     /// The neighbour thrusts again: back to its stabilized model.
     DriftCleared,
+    /// Nothing heard from the neighbour for `silence_s`: it is predicted by free drift.
+    Silent,
+    /// A message from a silent neighbour arrived.
+    Heard,
 }
+
+/// What changed at one tracker update: at most a silence change and a drift change.
+pub type TrackerEvents = [Option<TrackerEvent>; 2];
 
 /// One neighbour slot of one servicer.
 #[derive(Debug, Clone, Default)]
@@ -110,6 +132,7 @@ pub struct NeighbourTracker {
     /// Start of the current free-drift window: `[r, ṙ]` and its send time.
     anchor: Option<(Vector6<f64>, f64)>,
     drifting: bool,
+    silent: bool,
     /// Messages dropped because a number in them was not finite.
     pub rejected: u64,
 }
@@ -124,14 +147,15 @@ fn finite(m: &NeighbourState) -> bool {
 
 impl NeighbourTracker {
     /// Take this step's message (`None`: none arrived) at time `now_s`, and return the state
-    /// the MPC should use: the newest message, aged to `now_s`, flagged `drifting` if it is.
+    /// the MPC should use: the newest message, aged to `now_s`, flagged `drifting` if it is
+    /// drifting or silent; and what changed.
     pub fn update(
         &mut self,
         now_s: f64,
         msg: Option<&NeighbourState>,
         drift: &FreeDrift,
-        fdir: &FdirSection,
-    ) -> (Option<NeighbourState>, Option<TrackerEvent>) {
+        detect: &DriftDetection,
+    ) -> (Option<NeighbourState>, TrackerEvents) {
         let mut event = None;
         if let Some(m) = msg {
             if !finite(m) {
@@ -141,16 +165,33 @@ impl NeighbourTracker {
                 let newer = self.last.is_none_or(|(_, t)| sent > t + 1e-9);
                 if newer {
                     self.last = Some((*m, sent));
-                    event = self.check_drift(m, sent, drift, fdir);
+                    event = self.check_drift(m, sent, drift, detect);
                 }
+            }
+        }
+        let mut heard = None;
+        if let Some((_, sent)) = self.last {
+            let silent = now_s - sent > detect.silence_s + 1e-9;
+            if silent != self.silent {
+                self.silent = silent;
+                heard = Some(if silent {
+                    TrackerEvent::Silent
+                } else {
+                    TrackerEvent::Heard
+                });
             }
         }
         let out = self.last.map(|(m, sent)| NeighbourState {
             age_s: (now_s - sent).max(0.0),
-            drifting: self.drifting,
+            drifting: self.drifting || self.silent,
             ..m
         });
-        (out, event)
+        (out, [heard, event])
+    }
+
+    /// Whether nothing has been heard from the neighbour for longer than `silence_s`.
+    pub fn silent(&self) -> bool {
+        self.silent
     }
 
     /// Whether the neighbour is now predicted by free drift.
@@ -163,7 +204,7 @@ impl NeighbourTracker {
         m: &NeighbourState,
         sent: f64,
         drift: &FreeDrift,
-        fdir: &FdirSection,
+        detect: &DriftDetection,
     ) -> Option<TrackerEvent> {
         let mut x = Vector6::zeros();
         x.fixed_rows_mut::<3>(0).copy_from(&m.position_m);
@@ -181,8 +222,8 @@ impl NeighbourTracker {
         let e = x - drift.power(steps) * xa;
         let resid =
             (e.fixed_rows::<3>(3).norm() / t).max(2.0 * e.fixed_rows::<3>(0).norm() / (t * t));
-        if resid <= fdir.drift_accel_tol_mps2 {
-            if !self.drifting && t >= fdir.drift_detect_s - 1e-9 {
+        if resid <= detect.accel_tol_mps2 {
+            if !self.drifting && t >= detect.detect_s - 1e-9 {
                 self.drifting = true;
                 return Some(TrackerEvent::DriftDetected);
             }

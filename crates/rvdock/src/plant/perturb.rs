@@ -2,25 +2,16 @@
 //! true mass properties, actuator errors, and navigation noise.
 //!
 //! A [`Scenario`] describes one vehicle per servicer, and by default the truth and the
-//! controller share it. [`Perturbations`] separate them: [`super::run_perturbed`] builds the
-//! controllers from the scenario (the *nominal* model) and the truth from the scenario with
-//! these changes applied. [`Perturbations::none`] changes nothing, and a run with it is
-//! bitwise the run of [`super::run`].
-//!
-//! # Actuator model
-//!
-//! The controller's command is first saturated per body axis at `f_max`, `τ_max` (that is the
-//! actuator's rated limit, SPEC §2, and what the violation counts judge), then the actuator
-//! delivers `f = E_f sat(f_cmd)`, `τ = E_τ sat(τ_cmd)` with
-//! `E = exp(θ^×) diag(1 + s₁, 1 + s₂, 1 + s₃)`: a per-axis scale-factor error `s` and a
-//! misalignment rotation `θ`. The delivered force may therefore exceed `f_max` by the scale
-//! error, as a real thruster stronger than its rating would. The recorded applied force and
-//! torque, and `Δv`, are the delivered ones.
+//! controller share it. [`Perturbations`] separate them: [`crate::sim::run_perturbed`] builds
+//! the agents from the scenario (the *nominal* model) and the [`Plant`](super::Plant) from the
+//! scenario with these changes applied ([`super::Plant::perturbed`]): the true mass
+//! properties, the actuator errors `E_f`, `E_τ` of the [actuator chain](super::actuator), and
+//! the navigation noise of the [sensor chain](super::sensor). [`Perturbations::none`] changes
+//! nothing, and a run with it is bitwise the run of [`crate::sim::run`].
 
 use nalgebra::Matrix3;
-use rand_pcg::Pcg64;
 
-use super::sensors::{NavigationNoise, Sensors};
+use super::sensor::NavigationNoise;
 use crate::scenario::Scenario;
 
 /// One servicer's truth where it departs from the nominal configuration.
@@ -64,13 +55,5 @@ impl Perturbations {
             navigation: NavigationNoise::default(),
             navigation_seed: (0, 0),
         }
-    }
-
-    /// The sensors of a run: `None` when the noise is off (the exact measurements are used).
-    pub fn sensors(&self) -> Option<Sensors> {
-        (!self.navigation.is_zero()).then(|| {
-            let (state, stream) = self.navigation_seed;
-            Sensors::new(self.navigation, Pcg64::new(state, stream))
-        })
     }
 }

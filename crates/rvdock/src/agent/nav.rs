@@ -1,5 +1,5 @@
-//! The navigation guard of one servicer: no missing or non-finite measurement ever reaches the
-//! controller.
+//! The servicer's navigation: what its sensors deliver ([`Measurements`]), and the guard that
+//! keeps any missing or non-finite measurement from reaching the controller.
 //!
 //! Every measurement of the own state and of the target passes through [`NavGuard::update`]
 //! before the inner loop or the MPC sees it:
@@ -21,10 +21,77 @@
 //! `max_dead_reckon_s` bounds.
 
 use nalgebra::{Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
 
-use super::inner::{InnerLoop, OwnState};
-use super::reference::TargetView;
-use crate::math::so3;
+use crate::control::{InnerLoop, OwnState, TargetView};
+use crate::math::{so3, LvlhFrame};
+
+/// What one servicer's sensors deliver at one control tick. A field is `None` when that
+/// sensor delivered nothing at this tick.
+///
+/// The fields are the relative navigation of the servicer (its position and velocity in the
+/// target's LVLH frame, which is the relative state of the target seen from the servicer),
+/// its own attitude and body rate, the target's attitude and rate as seen by its pose
+/// sensor, and its orbit knowledge (the LVLH frame). Attitudes are body → ECI, rates in the
+/// own body frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Measurements {
+    /// `r` in LVLH (m).
+    pub position_m: Option<Vector3<f64>>,
+    /// `ṙ` in LVLH, rotating-frame derivative (m/s).
+    pub velocity_mps: Option<Vector3<f64>>,
+    /// `R`: own body → ECI.
+    pub attitude: Option<Rotation3<f64>>,
+    /// `ω` (rad/s, own body).
+    pub angular_velocity_radps: Option<Vector3<f64>>,
+    /// `R_d`: target body → ECI.
+    pub target_attitude: Option<Rotation3<f64>>,
+    /// `ω_d` (rad/s, target body).
+    pub target_angular_velocity_radps: Option<Vector3<f64>>,
+    /// `ω̇_d` (rad/s², target body).
+    pub target_angular_acceleration_radps2: Option<Vector3<f64>>,
+    /// The LVLH frame: `R_OI`, `ω_O`, `ω̇_O`.
+    pub lvlh: Option<LvlhFrame>,
+}
+
+impl Measurements {
+    /// A complete measurement of the own state and of the target.
+    pub fn complete(own: &OwnState, target: &TargetView) -> Self {
+        Self {
+            position_m: Some(own.position_m),
+            velocity_mps: Some(own.velocity_mps),
+            attitude: Some(own.attitude),
+            angular_velocity_radps: Some(own.angular_velocity_radps),
+            target_attitude: Some(target.attitude),
+            target_angular_velocity_radps: Some(target.angular_velocity_radps),
+            target_angular_acceleration_radps2: Some(target.angular_acceleration_radps2),
+            lvlh: Some(target.lvlh),
+        }
+    }
+
+    /// No sensor delivered anything.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// The own state and target view, when every field is present.
+    pub fn solution(&self) -> Option<Measurement> {
+        Some((
+            OwnState {
+                position_m: self.position_m?,
+                velocity_mps: self.velocity_mps?,
+                attitude: self.attitude?,
+                angular_velocity_radps: self.angular_velocity_radps?,
+            },
+            TargetView {
+                attitude: self.target_attitude?,
+                angular_velocity_radps: self.target_angular_velocity_radps?,
+                angular_acceleration_radps2: self.target_angular_acceleration_radps2?,
+                lvlh: self.lvlh?,
+            },
+        ))
+    }
+}
 
 /// What the guard made of one measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,7 +107,7 @@ pub enum NavStatus {
 }
 
 impl NavStatus {
-    /// The name written to `trajectory.csv`.
+    /// The name written to `trajectory.csv` and the event log.
     pub fn as_str(self) -> &'static str {
         match self {
             NavStatus::Measured => "measured",
@@ -51,7 +118,7 @@ impl NavStatus {
     }
 }
 
-/// One measurement: the own state and the target view.
+/// A navigation solution: the own state and the target view.
 pub type Measurement = (OwnState, TargetView);
 
 /// `true` when every number in `m` is finite.

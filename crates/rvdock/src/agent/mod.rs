@@ -1,0 +1,457 @@
+//! One servicer's on-board guidance, navigation and control: the unit of flight software.
+//!
+//! An [`Agent`] is built from one [`AgentConfig`] (what the servicer knows before the run: its
+//! nominal vehicle, its gains and limits, its docking port, the obstacle map, how many
+//! neighbours it may hear from; [`crate::scenario::Scenario::agent_config`] builds it from a
+//! scenario). It owns everything on board: its navigation ([`nav`]: the guard and the dead
+//! reckoning), its MPC and inner loop, its holding-radius schedule, its neighbour trackers and
+//! the decision to stay idle when it has no navigation.
+//!
+//! # The decentralization boundary
+//!
+//! The paper's decentralization is a property of this API, not a convention. At run time an
+//! agent's only inputs are its own sensors' [`Measurements`], the [`NeighbourState`] messages
+//! that reach it (each neighbour's *current* relative position and velocity and its docking
+//! port, with the message's age), and what its actuators report they applied. There is no way
+//! to hand it another servicer's plan, its inputs, or any truth state.
+//!
+//! # The embedding API
+//!
+//! A caller's loop (rvdock's own [`crate::sim::Simulation`], a process on a middleware, or a
+//! Python simulator such as Basilisk) drives an agent at its control rate (the integrator
+//! step, 100 Hz in the paper) and every `mpc_dt_s` (10 Hz) also runs its MPC:
+//!
+//! ```text
+//! every control tick t:
+//!     agent.sense(t, &measurements)                  // navigation update
+//!     if t is an MPC tick:
+//!         broadcast agent.state_message()            // to every neighbour
+//!         agent.plan(t, &inbox)                      // inbox: one slot per neighbour
+//!     command = agent.command()                      // inner loop, correction held
+//!     (actuators saturate and apply it over the next step)
+//!     agent.applied(force, torque, dt)               // what the actuators report
+//! ```
+//!
+//! The messages of one MPC tick are exchanged after every servicer has sensed and before any
+//! plans, so that each plans with its neighbours' states of the same instant (as the paper
+//! assumes); a message that arrives late is simply older ([`NeighbourState::age_s`]).
+//!
+//! On rvdock's own [`Plant`](crate::plant::Plant), one servicer alone for 5 s:
+//!
+//! ```
+//! use rvdock::agent::Agent;
+//! use rvdock::plant::Plant;
+//! use rvdock::scenario::Scenario;
+//! use rvdock::sim::EventLog;
+//!
+//! let mut sc = Scenario::paper();
+//! sc.servicers.truncate(1);
+//! let mut plant = Plant::new(&sc)?;
+//! let mut agent = Agent::new(sc.agent_config(0)?)?;
+//! let mut log = EventLog::default();
+//! let dt = sc.sim.integrator_dt_s;
+//! for k in 0..500 {
+//!     let t = k as f64 * dt;
+//!     agent.sense(t, &plant.measure(0, t, &mut log));
+//!     if k % sc.sim.substeps == 0 {
+//!         agent.plan(t, &[]); // no neighbours to hear from
+//!     }
+//!     let c = agent.command();
+//!     let a = plant.actuate(0, t, &c.force_body_n, &c.torque_body_nm, Some(&mut log));
+//!     agent.applied(&a.force_saturated_n, &a.torque_saturated_nm, dt);
+//!     plant.step(&[a.force_n], &[a.torque_nm], dt);
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! `examples/embed_agent.rs` flies an agent in a plant written by hand, with nothing of
+//! rvdock's, as a Basilisk or testbed user would.
+
+pub mod nav;
+
+use nalgebra::Vector3;
+use std::time::Instant;
+
+pub use nav::{Measurement, Measurements, NavGuard, NavStatus};
+
+use crate::control::inner::{tracking_error, InnerLoop, OwnState};
+use crate::control::model::{Input6, State12};
+use crate::control::mpc::{
+    DriftDetection, Mpc, MpcOutcome, MpcSetup, MpcStatus, NeighbourState, NeighbourTracker,
+    TrackerEvent,
+};
+use crate::control::reference::TargetView;
+use crate::qp::{ActiveSetSettingsError, QpSolver};
+
+/// The inner-loop command at one control tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Body force (N), before saturation.
+    pub force_body_n: Vector3<f64>,
+    /// Body torque (N m), before saturation.
+    pub torque_body_nm: Vector3<f64>,
+    /// The tracking error the command was computed from (zero when the agent is idle).
+    pub error: State12,
+}
+
+impl Command {
+    /// No force, no torque.
+    pub fn zero() -> Self {
+        Self {
+            force_body_n: Vector3::zeros(),
+            torque_body_nm: Vector3::zeros(),
+            error: State12::zeros(),
+        }
+    }
+}
+
+/// The holding-radius schedule (paper §II-D): when `‖r‖ − r_hold ≤ η`, `r_hold ←
+/// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoldingRadius {
+    /// Current `r_hold` (m).
+    pub radius_m: f64,
+    /// `r_hold,min` (m).
+    pub min_m: f64,
+    /// `γ`.
+    pub scale: f64,
+    /// `η` (m).
+    pub eval_distance_m: f64,
+}
+
+impl HoldingRadius {
+    /// Apply the schedule for a servicer at distance `distance_m` from the target centre.
+    pub fn update(&mut self, distance_m: f64) {
+        if distance_m - self.radius_m <= self.eval_distance_m {
+            self.radius_m = (self.scale * self.radius_m).max(self.min_m);
+        }
+    }
+}
+
+/// The servicer's own fault handling (the scenario's `[fdir]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FdirSettings {
+    /// Longest dead reckoning before the servicer stops commanding (s).
+    pub max_dead_reckon_s: f64,
+    /// When a neighbour counts as drifting.
+    pub drift: DriftDetection,
+}
+
+/// Everything one servicer's flight software is configured with before the run.
+#[derive(Debug, Clone)]
+pub struct AgentConfig {
+    /// 1-based id.
+    pub id: usize,
+    /// The docking port `p_i` (m, target body).
+    pub docking_port_m: Vector3<f64>,
+    /// The MPC: horizon, model, nominal vehicle and gains, limits, keep-outs, backend.
+    pub mpc: MpcSetup,
+    /// The holding-radius schedule, with its initial radius.
+    pub holding: HoldingRadius,
+    /// Fault handling.
+    pub fdir: FdirSettings,
+}
+
+/// Why an agent could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// The active-set backend's settings are invalid.
+    #[error("servicer {id}: {source}")]
+    Solver {
+        /// 1-based id.
+        id: usize,
+        /// The cause.
+        source: ActiveSetSettingsError,
+    },
+}
+
+/// What an agent is doing at an MPC tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MpcState {
+    /// The MPC ran and ended as this.
+    Planned(MpcStatus),
+    /// Control is off for the run (free drift).
+    Off,
+    /// The servicer's controller has stopped (a fault): no force, no torque.
+    Stopped,
+    /// No valid navigation estimate: zero command, MPC idle.
+    NavLost,
+}
+
+impl MpcState {
+    /// Whether the MPC ran.
+    pub fn planned(self) -> bool {
+        matches!(self, MpcState::Planned(_))
+    }
+
+    /// The name written to `trajectory.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MpcState::Planned(s) => s.as_str(),
+            MpcState::Off => "none",
+            MpcState::Stopped => "stopped",
+            MpcState::NavLost => "nav_lost",
+        }
+    }
+}
+
+/// What one MPC tick of an agent reports (its telemetry).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcReport {
+    /// What the agent did.
+    pub state: MpcState,
+    /// The MPC step's outcome, when it planned.
+    pub outcome: Option<MpcOutcome>,
+    /// Wall time of the whole plan (µs): the holding-radius update, the tracking error, the
+    /// neighbour trackers, assembly, solve, and the prediction and slack check after it (0
+    /// when idle).
+    pub plan_us: f64,
+    /// `r_hold` after this tick (m).
+    pub holding_radius_m: f64,
+    /// Neighbours predicted by free drift.
+    pub drifting_neighbours: usize,
+    /// The oldest neighbour state the MPC used (s).
+    pub max_neighbour_age_s: f64,
+}
+
+/// One servicer's flight software.
+#[derive(Debug)]
+pub struct Agent {
+    id: usize,
+    port_m: Vector3<f64>,
+    inner: InnerLoop,
+    pub(crate) mpc: Mpc,
+    nav: NavGuard,
+    /// The estimate of the last [`Agent::sense`], `None` when navigation is lost.
+    estimate: Option<Measurement>,
+    nav_status: NavStatus,
+    correction: Input6,
+    holding: HoldingRadius,
+    /// `Δφ` at the last MPC step, the branch the inner loop keeps until the next one.
+    phi_at_plan: Vector3<f64>,
+    /// One tracker per neighbour slot, and what it hands the MPC.
+    trackers: Vec<NeighbourTracker>,
+    known: Vec<Option<NeighbourState>>,
+    /// The tracker events of the last plan: (slot, event).
+    events: Vec<(usize, TrackerEvent)>,
+    fdir: FdirSettings,
+}
+
+impl Agent {
+    /// Build the flight software of `cfg.id` with the QP backend `cfg.mpc.solver` names.
+    pub fn new(cfg: AgentConfig) -> Result<Self, AgentError> {
+        let id = cfg.id;
+        let mpc = Mpc::new(cfg.mpc.clone()).map_err(|source| AgentError::Solver { id, source })?;
+        Ok(Self::from_parts(cfg, mpc))
+    }
+
+    /// As [`Agent::new`] with a given QP backend (tests inject faulty ones, the bench a
+    /// recording one).
+    pub fn with_solver(cfg: AgentConfig, solver: Box<dyn QpSolver>) -> Self {
+        let mpc = Mpc::with_solver(solver, cfg.mpc.clone());
+        Self::from_parts(cfg, mpc)
+    }
+
+    fn from_parts(cfg: AgentConfig, mpc: Mpc) -> Self {
+        let nb = cfg.mpc.neighbours;
+        let inner = cfg.mpc.inner;
+        Self {
+            id: cfg.id,
+            port_m: cfg.docking_port_m,
+            inner,
+            mpc,
+            nav: NavGuard::new(inner, cfg.fdir.max_dead_reckon_s),
+            estimate: None,
+            nav_status: NavStatus::Lost,
+            correction: Input6::zeros(),
+            holding: cfg.holding,
+            phi_at_plan: Vector3::zeros(),
+            trackers: vec![NeighbourTracker::default(); nb],
+            known: vec![None; nb],
+            events: Vec::with_capacity(2 * nb),
+            fdir: cfg.fdir,
+        }
+    }
+
+    /// 1-based id.
+    pub fn id(&self) -> usize {
+        self.id
+    }
+
+    /// The docking port `p_i` (m, target body).
+    pub fn docking_port_m(&self) -> Vector3<f64> {
+        self.port_m
+    }
+
+    /// Take the measurements of control tick `t_s` (s): the navigation update. A complete,
+    /// finite measurement becomes the estimate; a missing or non-finite one is replaced by the
+    /// dead-reckoned estimate, until that is too old ([`nav`]).
+    pub fn sense(&mut self, _t_s: f64, measurements: &Measurements) -> NavStatus {
+        let (status, estimate) = self.nav.update(measurements.solution());
+        self.nav_status = status;
+        self.estimate = estimate;
+        status
+    }
+
+    /// The status of the last [`Agent::sense`].
+    pub fn nav_status(&self) -> NavStatus {
+        self.nav_status
+    }
+
+    /// The own state and target view the controller uses now (`None`: navigation lost).
+    pub fn estimate(&self) -> Option<&Measurement> {
+        self.estimate.as_ref()
+    }
+
+    /// The message this servicer broadcasts to its neighbours: its estimated relative position
+    /// and velocity and its docking port (`None` while its navigation is lost).
+    pub fn state_message(&self) -> Option<NeighbourState> {
+        self.estimate
+            .map(|(own, _)| NeighbourState::new(own.position_m, own.velocity_mps, self.port_m))
+    }
+
+    /// One MPC tick at `t_s` (s) with the neighbour messages that arrived (`inbox`, one slot
+    /// per other servicer in id order, `None`: nothing arrived): update `r_hold`, the neighbour
+    /// trackers, solve, and hold the new correction. Without a navigation estimate the MPC
+    /// stays idle and holds no correction.
+    pub fn plan(&mut self, t_s: f64, inbox: &[Option<NeighbourState>]) -> MpcReport {
+        let Some((own, target)) = self.estimate else {
+            self.correction = Input6::zeros();
+            return self.report(MpcState::NavLost, None, 0.0);
+        };
+        let t0 = Instant::now();
+        self.holding.update(own.position_m.norm());
+        let rf = target.docking_reference(&self.port_m);
+        let x0 = tracking_error(&own, &target, &rf);
+        self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
+        self.events.clear();
+        for k in 0..self.trackers.len() {
+            let msg = inbox.get(k).and_then(Option::as_ref);
+            let (state, events) =
+                self.trackers[k].update(t_s, msg, self.mpc.free_drift(), &self.fdir.drift);
+            self.known[k] = state;
+            for e in events.into_iter().flatten() {
+                self.events.push((k, e));
+            }
+        }
+        let out = self.mpc.step(
+            &x0,
+            &own,
+            &target,
+            &self.port_m,
+            &self.known,
+            self.holding.radius_m,
+        );
+        self.correction = out.correction;
+        let plan_us = t0.elapsed().as_secs_f64() * 1e6;
+        self.report(MpcState::Planned(out.status), Some(out), plan_us)
+    }
+
+    /// An MPC tick at which the agent does not plan (control off, or its controller
+    /// stopped): it holds no correction, and reports `state`.
+    pub fn idle(&mut self, state: MpcState) -> MpcReport {
+        self.correction = Input6::zeros();
+        self.report(state, None, 0.0)
+    }
+
+    fn report(&self, state: MpcState, outcome: Option<MpcOutcome>, plan_us: f64) -> MpcReport {
+        let known = self.known.iter().flatten();
+        MpcReport {
+            state,
+            outcome,
+            plan_us,
+            holding_radius_m: self.holding.radius_m,
+            drifting_neighbours: known.clone().filter(|n| n.drifting).count(),
+            max_neighbour_age_s: known.map(|n| n.age_s).fold(0.0, f64::max),
+        }
+    }
+
+    /// The inner loop at this control tick: force and torque from the current estimate with
+    /// the held correction (zero-order hold between MPC ticks); zero without an estimate.
+    pub fn command(&self) -> Command {
+        match &self.estimate {
+            Some((own, target)) => self.command_for(own, target),
+            None => Command::zero(),
+        }
+    }
+
+    /// The inner-loop command for a given own state and target view (tests and tools).
+    pub fn command_for(&self, own: &OwnState, target: &TargetView) -> Command {
+        let rf = target.docking_reference(&self.port_m);
+        let mut x = tracking_error(own, target, &rf);
+        keep_branch(&mut x, &self.phi_at_plan);
+        let d_alpha = self.correction.fixed_rows::<3>(0).into_owned();
+        let d_beta = self.correction.fixed_rows::<3>(3).into_owned();
+        Command {
+            force_body_n: self.inner.force_body(own, target, &x, &rf, &d_alpha),
+            torque_body_nm: self.inner.torque_body(own, target, &x, &d_beta),
+            error: x,
+        }
+    }
+
+    /// What the actuators report they applied over the next `dt_s` (s): the body force and
+    /// torque after saturation. The navigation dead-reckons with it.
+    pub fn applied(
+        &mut self,
+        force_body_n: &Vector3<f64>,
+        torque_body_nm: &Vector3<f64>,
+        dt_s: f64,
+    ) {
+        self.nav.propagate(force_body_n, torque_body_nm, dt_s);
+    }
+
+    /// The neighbours as the last plan used them (slot order; aged, drift flags set).
+    pub fn neighbours_known(&self) -> &[Option<NeighbourState>] {
+        &self.known
+    }
+
+    /// What the neighbour trackers noticed at the last plan: (slot, event).
+    pub fn neighbour_events(&self) -> &[(usize, TrackerEvent)] {
+        &self.events
+    }
+
+    /// Neighbour messages dropped because they held a non-finite number.
+    pub fn rejected_messages(&self) -> u64 {
+        self.trackers.iter().map(|t| t.rejected).sum()
+    }
+
+    /// The current holding radius `r_hold` (m).
+    pub fn holding_radius_m(&self) -> f64 {
+        self.holding.radius_m
+    }
+
+    /// The correction `[Δα, Δβ]` now held.
+    pub fn correction(&self) -> Input6 {
+        self.correction
+    }
+
+    /// Hold `u` as the correction until the next [`plan`](Self::plan) (tests and tools).
+    pub fn set_correction(&mut self, u: Input6) {
+        self.correction = u;
+    }
+
+    /// The MPC (for inspection: its last QP, prediction, set-up).
+    pub fn mpc(&self) -> &Mpc {
+        &self.mpc
+    }
+}
+
+/// Keep the attitude error on the branch the MPC planned with.
+///
+/// `Δφ = log(ΔR)` jumps from `+π â` to `−π â` when the error rotation passes through π. Within
+/// one MPC period that jump would make the inner torque `−J R_dᵀ K_c Δφ` leap by `2π k_c J`
+/// against a correction `Δβ` planned for the other side. Between two MPC steps the inner loop
+/// therefore uses the representative `φ − 2π φ/|φ|` of the same rotation when it lies closer to
+/// the planned `Δφ`; the next MPC step re-bases on the principal value.
+pub fn keep_branch(x: &mut State12, phi_at_plan: &Vector3<f64>) {
+    let phi = x.fixed_rows::<3>(6).into_owned();
+    let th = phi.norm();
+    if th < std::f64::consts::FRAC_PI_2 {
+        return;
+    }
+    let other = phi - phi * (2.0 * std::f64::consts::PI / th);
+    if (other - phi_at_plan).norm() < (phi - phi_at_plan).norm() {
+        x.fixed_rows_mut::<3>(6).copy_from(&other);
+    }
+}

@@ -1,0 +1,110 @@
+//! Where each constraint group sits in the rows of the condensed QP.
+
+/// Row offsets of each constraint group of one servicer's QP (`N_p` = horizon), in the order
+/// of the table in the [module docs](super):
+///
+/// | group | rows | soft |
+/// |---|---|---|
+/// | body force at the start of hold interval k = 0 … N−1 | 3 N | hard |
+/// | body torque at the start of interval k | 3 N | hard |
+/// | body force at the end of interval k | 3 N | soft |
+/// | body torque at the end of interval k | 3 N | soft |
+/// | LVLH velocity, k = 1 … N | 3 N | soft |
+/// | body rate, k = 1 … N | 3 N | soft |
+/// | target keep-out, k = 1 … N | N | soft |
+/// | servicer keep-out, per neighbour slot | N each | soft |
+/// | obstacle keep-out, per obstacle | N each | soft |
+///
+/// The MPC, the scenario validation (to bound memory) and the benchmark all count rows
+/// with this one type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MpcLayout {
+    /// First body-force row.
+    pub force: usize,
+    /// First body-torque row.
+    pub torque: usize,
+    /// First end-of-hold body-force row.
+    pub force_end: usize,
+    /// First end-of-hold body-torque row.
+    pub torque_end: usize,
+    /// First velocity row.
+    pub velocity: usize,
+    /// First body-rate row.
+    pub angular_velocity: usize,
+    /// First target keep-out row.
+    pub target: usize,
+    /// First servicer keep-out row (neighbour slot `j` at `servicer + j N`).
+    pub servicer: usize,
+    /// First obstacle row (obstacle `o` at `obstacle + o N`).
+    pub obstacle: usize,
+    /// Number of rows `m`.
+    pub rows: usize,
+    /// Number of variables `n = 6 N`.
+    pub variables: usize,
+}
+
+impl MpcLayout {
+    /// The layout for a horizon of `horizon` steps, `neighbours` neighbour slots and
+    /// `obstacles` obstacles.
+    pub const fn new(horizon: usize, neighbours: usize, obstacles: usize) -> Self {
+        let n = horizon;
+        let force = 0;
+        let torque = force + 3 * n;
+        let force_end = torque + 3 * n;
+        let torque_end = force_end + 3 * n;
+        let velocity = torque_end + 3 * n;
+        let angular_velocity = velocity + 3 * n;
+        let target = angular_velocity + 3 * n;
+        let servicer = target + n;
+        let obstacle = servicer + neighbours * n;
+        let rows = obstacle + obstacles * n;
+        Self {
+            force,
+            torque,
+            force_end,
+            torque_end,
+            velocity,
+            angular_velocity,
+            target,
+            servicer,
+            obstacle,
+            rows,
+            variables: 6 * n,
+        }
+    }
+
+    /// Matrix entries of the condensed QP: the constraint matrix (`m × n`), the condensed
+    /// prediction `Γ` (`12 N × n`) and the Hessian (`n × n`).
+    pub const fn matrix_entries(&self) -> usize {
+        let n = self.variables;
+        self.rows * n + 2 * n * n + n * n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_tile_the_rows_in_order() {
+        let l = MpcLayout::new(11, 2, 3);
+        let starts = [
+            l.force,
+            l.torque,
+            l.force_end,
+            l.torque_end,
+            l.velocity,
+            l.angular_velocity,
+            l.target,
+            l.servicer,
+            l.obstacle,
+            l.rows,
+        ];
+        let sizes = [33, 33, 33, 33, 33, 33, 11, 22, 33];
+        for (k, size) in sizes.iter().enumerate() {
+            assert_eq!(starts[k + 1] - starts[k], *size, "group {k}");
+        }
+        assert_eq!(l.rows, 264, "the paper's QP has 264 rows");
+        assert_eq!(l.variables, 66);
+    }
+}
