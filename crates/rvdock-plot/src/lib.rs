@@ -4,3 +4,13 @@
 //! the animation, the interactive viewer and the report pages. The core library
 //! ([`rvdock`]) stays free of every drawing dependency.
 #![warn(missing_docs)]
+
+mod page;
+pub mod report;
+pub mod rundir;
+pub mod viewer;
+
+pub use page::PageWriteError;
+pub use report::{write_mc_report, write_run_report, ReportError};
+pub use rundir::{read_run_dir, RunDirError, RunFiles};
+pub use viewer::{write_viewer, ViewerData, ViewerError, ViewerOptions};
