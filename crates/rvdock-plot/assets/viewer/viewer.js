@@ -191,8 +191,17 @@
         cone.translate(0, -length / 2, 0); // apex at the origin, opening along −y
         const mesh = new THREE.Mesh(cone, new THREE.MeshBasicMaterial({ color: servicerColor(s.id),
           transparent: true, opacity: 0.14, side: THREE.DoubleSide, depthWrite: false }));
-        mesh.add(new THREE.LineSegments(new THREE.EdgesGeometry(cone, 1),
-          new THREE.LineBasicMaterial({ color: servicerColor(s.id), transparent: true, opacity: 0.5 })));
+        // Outline: the rim where the corridor starts and four generators from the apex.
+        const rim = [];
+        for (let k = 0; k <= 64; k++) {
+          const a = (k / 64) * Math.PI * 2;
+          rim.push(new THREE.Vector3(radius * Math.cos(a), -length, radius * Math.sin(a)));
+        }
+        const lineMat = new THREE.LineBasicMaterial({ color: servicerColor(s.id), transparent: true, opacity: 0.7 });
+        mesh.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(rim), lineMat));
+        const gen = [];
+        for (let k = 0; k < 4; k++) gen.push(new THREE.Vector3(), rim[k * 16]);
+        mesh.add(new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(gen), lineMat));
         mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, -1, 0), new THREE.Vector3(...c.axis).normalize());
         mesh.position.set(...c.apex_m);
         mesh.userData.corridor = s.id;
@@ -693,6 +702,8 @@
   const toArray3 = (v) => [v.x, v.y, v.z];
   window.rvdockViewer = {
     ready: true,
+    /** Milliseconds from the start of navigation to the first drawn frame. */
+    loadMs: performance.now(),
     data: D,
     setTime,
     time: () => now,
