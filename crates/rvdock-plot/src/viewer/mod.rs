@@ -63,7 +63,7 @@ pub struct ViewerOptions {
 impl Default for ViewerOptions {
     fn default() -> Self {
         Self {
-            max_body_samples: 40_000,
+            max_body_samples: 32_000,
             max_fault_events: 500,
         }
     }
