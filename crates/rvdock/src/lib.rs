@@ -44,6 +44,7 @@
 //! - [`scenario`]: the TOML schema (SPEC §4) and its validation.
 //! - [`sim`]: the closed loop, the measurement interface, the summary and the output files
 //!   (SPEC §5).
+//! - [`time`]: the scenario epoch in UTC, with leap seconds.
 #![warn(missing_docs)]
 
 pub mod agent;
@@ -54,3 +55,4 @@ pub mod mc;
 pub mod qp;
 pub mod scenario;
 pub mod sim;
+pub mod time;
