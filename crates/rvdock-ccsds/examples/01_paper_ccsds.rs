@@ -1,0 +1,149 @@
+//! Run a scenario and write its CCSDS messages.
+//!
+//! ```text
+//! cargo run --release -p rvdock-ccsds --example 01_paper_ccsds -- OUT_DIR \
+//!     [--scenario FILE.toml] [--epoch 2016-12-31T23:59:40Z] [--inputs inputs.csv]
+//! ```
+//!
+//! The run's target ECI states are not recorded by the simulator, so they are rebuilt here by
+//! propagating [`TargetOrbit`] with the run's integrator step (the same RK4 steps the plant
+//! takes; the exporter checks them against the recorded `R_OI`). The epoch defaults to
+//! `2000-01-01T12:00:00Z`; `CREATION_DATE` is fixed to the epoch so the files are
+//! reproducible. `--inputs` also writes the exporter's inputs at full precision (shortest
+//! round-trip decimals) for an independent check of the messages
+//! (`crates/rvdock-ccsds/tests/check_messages.py`). Prints the time taken by the export
+//! alone.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use rvdock::dynamics::{step_translation, TargetOrbit, TranslationModel};
+use rvdock::math::so3;
+use rvdock::scenario::{Scenario, TruthKind};
+use rvdock::sim::RunResult;
+use rvdock::time::UtcEpoch;
+use rvdock_ccsds::{ExportOptions, RunEphemeris, ServicerSample, TargetSample};
+
+/// The run's states as the exporter's typed input.
+fn ephemeris(sc: &Scenario, run: &RunResult, epoch: UtcEpoch) -> RunEphemeris {
+    let model = match sc.sim.truth {
+        TruthKind::Nonlinear => TranslationModel::Nonlinear { j2: sc.j2 },
+        TruthKind::Cw => TranslationModel::Cw,
+    };
+    let mut orbit = TargetOrbit::new(&sc.orbit, model);
+    let target = run
+        .target
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            if k > 0 {
+                for _ in 0..sc.sim.substeps {
+                    step_translation(&mut orbit, &mut [], &[], sc.sim.integrator_dt_s);
+                }
+            }
+            let (r, v) = orbit.eci_state();
+            TargetSample {
+                t_s: t.t_s,
+                position_eci_m: r,
+                velocity_eci_mps: v,
+                q_body_to_eci: t.quaternion,
+                q_eci_to_lvlh: t.r_oi,
+            }
+        })
+        .collect();
+    let n = sc.servicers.len();
+    let mut servicers = vec![Vec::with_capacity(run.target.len()); n];
+    for s in &run.samples {
+        servicers[s.id - 1].push(ServicerSample {
+            position_lvlh_m: s.position_m,
+            velocity_lvlh_mps: s.velocity_mps,
+            q_body_to_eci: nalgebra::UnitQuaternion::from_rotation_matrix(&so3::exp(
+                &s.rotation_vector_rad,
+            )),
+        });
+    }
+    RunEphemeris {
+        epoch,
+        j2: matches!(model, TranslationModel::Nonlinear { j2: true }),
+        target,
+        servicers,
+    }
+}
+
+/// The inputs as CSV: `body,k,t_s,x,y,z,vx,vy,vz,qw,qx,qy,qz,ow,ox,oy,oz` with, for the
+/// target, its ECI state, `q_IB` and `R_OI`; for `servicer<i>`, its LVLH state and `q_IB`.
+fn inputs_csv(e: &RunEphemeris) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "# epoch={} j2={} mu_m3ps2={:e}\nbody,k,t_s,x,y,z,vx,vy,vz,qw,qx,qy,qz,ow,ox,oy,oz\n",
+        e.epoch,
+        e.j2,
+        rvdock::math::MU_EARTH_M3PS2
+    );
+    let q = |q: &nalgebra::UnitQuaternion<f64>| format!("{:e},{:e},{:e},{:e}", q.w, q.i, q.j, q.k);
+    let v = |v: &nalgebra::Vector3<f64>| format!("{:e},{:e},{:e}", v.x, v.y, v.z);
+    for (k, t) in e.target.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "target,{k},{:e},{},{},{},{}",
+            t.t_s,
+            v(&t.position_eci_m),
+            v(&t.velocity_eci_mps),
+            q(&t.q_body_to_eci),
+            q(&t.q_eci_to_lvlh)
+        );
+    }
+    for (i, ss) in e.servicers.iter().enumerate() {
+        for (k, x) in ss.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "servicer{},{k},{:e},{},{},{},,,,",
+                i + 1,
+                e.target[k].t_s,
+                v(&x.position_lvlh_m),
+                v(&x.velocity_lvlh_mps),
+                q(&x.q_body_to_eci)
+            );
+        }
+    }
+    s
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let usage = "usage: 01_paper_ccsds OUT_DIR [--scenario FILE] [--epoch UTC] [--inputs FILE]";
+    let out = PathBuf::from(args.next().ok_or(usage)?);
+    let (mut sc, mut epoch, mut inputs) = (Scenario::paper(), UtcEpoch::default(), None);
+    while let Some(flag) = args.next() {
+        let value = args.next().ok_or(usage)?;
+        match flag.as_str() {
+            "--scenario" => sc = Scenario::from_file(value.as_ref())?,
+            "--epoch" => epoch = UtcEpoch::parse(&value)?,
+            "--inputs" => inputs = Some(PathBuf::from(value)),
+            _ => return Err(usage.into()),
+        }
+    }
+    let t0 = Instant::now();
+    let run = rvdock::sim::run(&sc)?;
+    let sim_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let eph = ephemeris(&sc, &run, epoch);
+    let mut opts = ExportOptions::new(epoch);
+    opts.run_comment = Some(format!("Scenario {}", sc.name.to_uppercase()));
+    let paths = rvdock_ccsds::write_dir(&out, &eph, &opts)?;
+    let export_s = t1.elapsed().as_secs_f64();
+    if let Some(p) = inputs {
+        std::fs::write(&p, inputs_csv(&eph)).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    println!(
+        "{} servicers, {} samples, {:.1} s simulated: run {:.3} s, CCSDS export {:.1} ms ({} files in {})",
+        eph.servicers.len(),
+        eph.target.len(),
+        sc.sim.duration_s,
+        sim_s,
+        export_s * 1e3,
+        paths.len(),
+        out.display()
+    );
+    Ok(())
+}
