@@ -17,58 +17,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rvdock::dynamics::{step_translation, TargetOrbit, TranslationModel};
-use rvdock::math::so3;
-use rvdock::scenario::{Scenario, TruthKind};
-use rvdock::sim::RunResult;
+use rvdock::scenario::Scenario;
 use rvdock::time::UtcEpoch;
-use rvdock_ccsds::{ExportOptions, RunEphemeris, ServicerSample, TargetSample};
+use rvdock_ccsds::{ExportOptions, RunEphemeris};
 
-/// The run's states as the exporter's typed input.
-fn ephemeris(sc: &Scenario, run: &RunResult, epoch: UtcEpoch) -> RunEphemeris {
-    let model = match sc.sim.truth {
-        TruthKind::Nonlinear => TranslationModel::Nonlinear { j2: sc.j2 },
-        TruthKind::Cw => TranslationModel::Cw,
-    };
-    let mut orbit = TargetOrbit::new(&sc.orbit, model);
-    let target = run
-        .target
-        .iter()
-        .enumerate()
-        .map(|(k, t)| {
-            if k > 0 {
-                for _ in 0..sc.sim.substeps {
-                    step_translation(&mut orbit, &mut [], &[], sc.sim.integrator_dt_s);
-                }
-            }
-            let (r, v) = orbit.eci_state();
-            TargetSample {
-                t_s: t.t_s,
-                position_eci_m: r,
-                velocity_eci_mps: v,
-                q_body_to_eci: t.quaternion,
-                q_eci_to_lvlh: t.r_oi,
-            }
-        })
-        .collect();
-    let n = sc.servicers.len();
-    let mut servicers = vec![Vec::with_capacity(run.target.len()); n];
-    for s in &run.samples {
-        servicers[s.id - 1].push(ServicerSample {
-            position_lvlh_m: s.position_m,
-            velocity_lvlh_mps: s.velocity_mps,
-            q_body_to_eci: nalgebra::UnitQuaternion::from_rotation_matrix(&so3::exp(
-                &s.rotation_vector_rad,
-            )),
-        });
-    }
-    RunEphemeris {
-        epoch,
-        j2: matches!(model, TranslationModel::Nonlinear { j2: true }),
-        target,
-        servicers,
-    }
-}
+#[path = "../tests/common/run.rs"]
+mod run;
+use run::ephemeris;
 
 /// The inputs as CSV: `body,k,t_s,x,y,z,vx,vy,vz,qw,qx,qy,qz,ow,ox,oy,oz` with, for the
 /// target, its ECI state, `q_IB` and `R_OI`; for `servicer<i>`, its LVLH state and `q_IB`.

@@ -43,13 +43,13 @@ Q_TOL = 1e-9
 T_TOL = 1e-6
 
 failures = []
+passes = []
 
 
 def report(name, err, tol, unit):
     ok = err <= tol
     print(f"{'ok  ' if ok else 'FAIL'} {name}: max error {err:.3e} {unit} (tolerance {tol:g})")
-    if not ok:
-        failures.append(name)
+    (passes if ok else failures).append(name)
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -387,8 +387,7 @@ def main():
                 pr.append([p.getX(), p.getY(), p.getZ()])
             report(f"kepler {name} (Orekit reader, KeplerianPropagator) position", err(np.array(pr), r2), MM, "m")
 
-    checks = "all checks passed" if not failures else f"{len(failures)} checks failed"
-    print(checks)
+    print(f"{len(passes)} passed, {len(failures)} failed")
     return 1 if failures else 0
 
 
