@@ -83,21 +83,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sim_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let eph = ephemeris(&sc, &run, epoch);
+    let rebuild_s = t1.elapsed().as_secs_f64();
     let mut opts = ExportOptions::new(epoch);
     opts.run_comment = Some(format!("Scenario {}", sc.name.to_uppercase()));
+    // The messages as text (best of 5), then written to files.
+    let mut text_s = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        std::hint::black_box(rvdock_ccsds::export(&eph, &opts)?);
+        text_s = text_s.min(t.elapsed().as_secs_f64());
+    }
+    let t2 = Instant::now();
     let paths = rvdock_ccsds::write_dir(&out, &eph, &opts)?;
-    let export_s = t1.elapsed().as_secs_f64();
+    let write_s = t2.elapsed().as_secs_f64();
     if let Some(p) = inputs {
         std::fs::write(&p, inputs_csv(&eph)).map_err(|e| format!("{}: {e}", p.display()))?;
     }
+    let bytes: u64 = paths
+        .iter()
+        .map(|p| std::fs::metadata(p).map_or(0, |m| m.len()))
+        .sum();
     println!(
-        "{} servicers, {} samples, {:.1} s simulated: run {:.3} s, CCSDS export {:.1} ms ({} files in {})",
+        "{} servicers, {} samples, {:.1} s simulated: run {:.3} s; target orbit rebuilt {:.2} ms, \
+         messages as text {:.2} ms, written {:.2} ms ({} files, {} kB in {})",
         eph.servicers.len(),
         eph.target.len(),
         sc.sim.duration_s,
         sim_s,
-        export_s * 1e3,
+        rebuild_s * 1e3,
+        text_s * 1e3,
+        write_s * 1e3,
         paths.len(),
+        bytes / 1000,
         out.display()
     );
     Ok(())

@@ -14,7 +14,7 @@
 //!
 //! The servicers' absolute states come from the target's orbit and their relative LVLH states
 //! (`r_I = r_T + R_IO r`, `v_I = v_T + R_IO (ṙ + ω_O × r)`), with the core library's LVLH
-//! frame; see [`export`]. Times are SI seconds from the scenario epoch, labelled in UTC with
+//! frame; see [`mod@export`]. Times are SI seconds from the scenario epoch, labelled in UTC with
 //! leap seconds ([`rvdock::time`]).
 //!
 //! Entry points: [`export::export`] (messages as text) and [`export::write_dir`] (files), from

@@ -19,9 +19,12 @@ use rvdock_ccsds::{RunEphemeris, ServicerSample, TargetSample};
 
 const MU: f64 = MU_EARTH_M3PS2;
 
+/// ECI position (m) and velocity (m/s).
+type State = (Vector3<f64>, Vector3<f64>);
+
 /// Two-body state after `dt` (elliptic): Kepler's equation by Newton, from the perifocal
 /// frame of the initial state.
-fn kepler(r0: Vector3<f64>, v0: Vector3<f64>, dt: f64) -> (Vector3<f64>, Vector3<f64>) {
+fn kepler(r0: Vector3<f64>, v0: Vector3<f64>, dt: f64) -> State {
     let h = r0.cross(&v0);
     let e_vec = v0.cross(&h) / MU - r0.normalize();
     let e = e_vec.norm();
@@ -97,7 +100,7 @@ fn elements() -> KeplerElements {
 }
 
 /// Servicers' ECI offsets at t = 0 (m, m/s): a docking-range one and one kilometres away.
-fn offsets() -> [(Vector3<f64>, Vector3<f64>); 2] {
+fn offsets() -> [State; 2] {
     [
         (
             Vector3::new(-8.0, 15.0, 16.0),
@@ -118,8 +121,8 @@ fn simulate(
     steps: usize,
     every: usize,
     dt_s: f64,
-    mut truth: impl FnMut(usize, f64) -> Vec<(Vector3<f64>, Vector3<f64>)>,
-) -> (RunEphemeris, Vec<Vec<(Vector3<f64>, Vector3<f64>)>>) {
+    mut truth: impl FnMut(usize, f64) -> Vec<State>,
+) -> (RunEphemeris, Vec<Vec<State>>) {
     let mut orbit = TargetOrbit::new(&elements(), model);
     let j2 = matches!(model, TranslationModel::Nonlinear { j2: true });
     let (r0, v0) = orbit.eci_state();
@@ -176,10 +179,7 @@ fn simulate(
     (run, truths)
 }
 
-fn max_err(
-    got: &[(Vector3<f64>, Vector3<f64>)],
-    want: &[(Vector3<f64>, Vector3<f64>)],
-) -> (f64, f64) {
+fn max_err(got: &[State], want: &[State]) -> (f64, f64) {
     got.iter()
         .zip(want)
         .fold((0.0f64, 0.0f64), |(ep, ev), (g, w)| {

@@ -570,5 +570,16 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(err.contains("too short"), "{err}");
+        // In a table, toml points at the line and column of the value.
+        #[derive(serde::Deserialize)]
+        #[allow(dead_code)]
+        struct F {
+            orbit: S,
+        }
+        let err = toml::from_str::<F>("[orbit]\nepoch = \"2026-13-01T00:00:00Z\"")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("month 13") && err.contains("line 2"), "{err}");
     }
 }
