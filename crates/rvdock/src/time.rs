@@ -241,8 +241,7 @@ impl UtcEpoch {
         let tai = self.tai.to_tai_duration();
         // The last step whose leap second has begun: ΔAT_k starts (in TAI) at T_k + ΔAT_k, and
         // its inserted second occupies [T_k + ΔAT_k − 1 s, T_k + ΔAT_k).
-        let mut steps = iers_steps().peekable();
-        let first = *steps.peek().expect("hifitime has IERS leap seconds");
+        let first = iers_steps().next().expect("hifitime has IERS leap seconds");
         let (t_k, delta_k) = iers_steps()
             .rev()
             .find(|(t_k, d_k)| tai >= *t_k + *d_k - one_second())
@@ -275,6 +274,37 @@ impl UtcEpoch {
             });
         }
         Ok(e)
+    }
+
+    /// The instant of a Unix time (s since 1970-01-01T00:00:00Z, leap seconds not counted:
+    /// the UTC label read as a count). A Unix time inside an inserted leap second names the
+    /// second after it.
+    pub fn from_unix_seconds(unix_s: f64) -> Result<Self, EpochError> {
+        if !unix_s.is_finite() || unix_s.abs() > 1e12 {
+            return Err(EpochError::Offset { t_s: unix_s });
+        }
+        // 1900-01-01 → 1970-01-01: 25 567 days.
+        let ns = (unix_s * 1e9).round() as i128 + 25_567 * 86_400 * 1_000_000_000;
+        let (year, month, day, hour, minute, second, nanosecond) =
+            Epoch::from_tai_duration(Duration::from_total_nanoseconds(ns)).to_gregorian_tai();
+        Self::from_utc_calendar(&UtcCalendar {
+            year,
+            month,
+            day,
+            hour,
+            minute,
+            second,
+            nanosecond,
+        })
+    }
+
+    /// Now, from the system clock (a Unix clock, see [`UtcEpoch::from_unix_seconds`]).
+    pub fn now() -> Result<Self, EpochError> {
+        let unix_s = match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+            Ok(d) => d.as_secs_f64(),
+            Err(e) => -e.duration().as_secs_f64(),
+        };
+        Self::from_unix_seconds(unix_s)
     }
 
     /// SI seconds from `earlier` to `self`.
@@ -511,6 +541,18 @@ mod tests {
             let t = t.plus_seconds((x % 1_000_000_000) as f64 * 1e-9).unwrap();
             assert_eq!(e(&t.to_string()), t, "{t}");
         }
+    }
+
+    /// Unix times of known instants (`date -u -d @…`).
+    #[test]
+    fn unix_seconds() {
+        let u = |s: f64| UtcEpoch::from_unix_seconds(s).unwrap().to_string();
+        assert_eq!(u(1e9), "2001-09-09T01:46:40Z");
+        assert_eq!(u(1_483_228_800.0), "2017-01-01T00:00:00Z");
+        assert_eq!(u(1_483_228_799.5), "2016-12-31T23:59:59.5Z");
+        assert!(UtcEpoch::from_unix_seconds(0.0).is_err());
+        let (a, b) = (UtcEpoch::now().unwrap(), UtcEpoch::now().unwrap());
+        assert!(b >= a && b.seconds_since(&a) < 60.0, "{a} {b}");
     }
 
     #[test]
