@@ -11,9 +11,9 @@
 //! where `UTC_label` is the calendar label counted without leap seconds and `ΔAT` steps by
 //! +1 s at the end of the UTC days IERS chose. During an inserted second the label reads
 //! `23:59:60.x`. `ΔAT` comes from hifitime's leap-second table; the labelling itself is done
-//! here because hifitime 4.3 switches `ΔAT` at the TAI instant whose TAI calendar reads the
-//! new UTC day, 10–37 s before the real leap second, and never writes `:60` (open upstream
-//! bug nyx-space/hifitime#417). Epochs before 1972-01-01 (no integer `ΔAT`) are refused.
+//! here because hifitime 4.3 switches `ΔAT` when the *TAI* calendar reaches the new UTC day,
+//! `ΔAT_{k−1}` (10 to 36) seconds before the real leap second, and never writes `:60` (a
+//! known upstream defect). Epochs before 1972-01-01 (no integer `ΔAT`) are refused.
 //!
 //! Text form ([`UtcEpoch::parse`], [`std::fmt::Display`]): ISO 8601 in UTC,
 //! `YYYY-MM-DDThh:mm:ss[.f…]Z` with 1 to 9 fraction digits.
