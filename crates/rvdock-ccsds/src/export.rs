@@ -30,6 +30,9 @@
 //! | `servicer_<i>.aem` | AEM 2.0 | `EME2000` → `SC_BODY_1` | servicer `q_IB` |
 //! | `servicer_<i>_lvlh.oem` | OEM 3.0 (optional) | `RSW_ROTATING`, centre: the target's `OBJECT_ID` | `r`, `ṙ` |
 //!
+//! With the CW truth model the target's state is the model's circular reference orbit
+//! (`TargetOrbit::eci_state`), whose LVLH frame is the CW frame (`ω_O = [0, 0, n]`).
+//!
 //! The simulator's inertial frame is written as `EME2000` (the scenario's elements are taken
 //! as EME2000 elements; the truth model has no precession or nutation to distinguish them).
 //! `RSW_ROTATING` (SANA orbit-relative frames; RSW = RTN of ODM annex C8) is the target's LVLH
