@@ -316,9 +316,9 @@ impl RunFiles {
             c.torque_nm.push(v3(&s.torque_nm));
             c.pos_err_m.push(s.pos_err_m);
             c.holding_radius_m.push(s.holding_radius_m);
-            c.mpc_status.push(s.mpc_status.to_owned());
-            c.nav_status.push(s.nav_status.to_owned());
-            c.fault.push(s.fault.to_owned());
+            c.mpc_status.push(s.mpc_status.as_str().to_owned());
+            c.nav_status.push(s.nav_status.as_str().to_owned());
+            c.fault.push(s.fault.as_str().to_owned());
         }
         let recording = Recording {
             t_s: run.target.iter().map(|t| t.t_s).collect(),
