@@ -28,8 +28,8 @@ pub mod stats;
 
 pub use dispersion::{draw, DispersedRun, DrawError, DrawRecord, ServicerDraw};
 pub use output::{
-    campaign_meta, merge, read_campaign, runs_csv, write_campaign, CampaignDir, CampaignIoError,
-    CampaignMeta,
+    campaign_meta, merge, prepare_campaign_dir, read_campaign, runs_csv, write_campaign,
+    CampaignDir, CampaignIoError, CampaignMeta, CAMPAIGN_FILES,
 };
 pub use record::{RunRecord, RunStatus, ServicerRecord};
 pub use runner::{run_campaign, run_one, simulate_seed, RunError, Shard, ShardError};

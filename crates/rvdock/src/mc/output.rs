@@ -22,6 +22,25 @@ use super::stats::{summarize, McSummary};
 use crate::scenario::Scenario;
 use crate::sim::write_atomic;
 
+/// Every file [`write_campaign`] writes into a campaign directory; the figures of the
+/// command-line tool go to its `figures/` subdirectory.
+pub const CAMPAIGN_FILES: &[&str] = &[
+    "runs.csv",
+    "mc_summary.json",
+    "campaign.json",
+    "scenario.toml",
+];
+
+/// Make `dir` ready for a campaign, as [`crate::sim::prepare_output_dir`] does for a run: a
+/// non-empty directory is refused unless `force`, and then only the files of an earlier
+/// campaign ([`CAMPAIGN_FILES`], `figures/`) are removed. Returns the entries left in place.
+pub fn prepare_campaign_dir(
+    dir: &Path,
+    force: bool,
+) -> Result<Vec<PathBuf>, crate::sim::OutputDirError> {
+    crate::sim::prepare_output_dir_for(dir, force, CAMPAIGN_FILES, crate::sim::RUN_DIRS)
+}
+
 /// `campaign.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CampaignMeta {

@@ -18,7 +18,9 @@ mod summary;
 pub mod truth;
 
 pub use faults::{FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS};
-pub use outdir::{prepare_output_dir, OutputDirError, RUN_DIRS, RUN_FILES};
+pub use outdir::{
+    prepare_output_dir, prepare_output_dir_for, DirOp, OutputDirError, RUN_DIRS, RUN_FILES,
+};
 pub(crate) use output::write_atomic;
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
 pub use perturb::{Perturbations, ServicerPerturbation};
