@@ -42,6 +42,8 @@ use rvdock::scenario::schema::ServicerEntry;
 use rvdock::scenario::Scenario;
 use serde_json::{json, Value};
 
+use crate::console::{count, fixed, sig, Align, Table};
+
 mod oracle;
 
 /// Tolerance of the reference re-solve (Clarabel's gap and feasibility tolerances).
@@ -342,10 +344,17 @@ pub fn paper_bench(
     let mut loops = Vec::new();
     let mut last_runs = Vec::new();
     for kind in BACKENDS {
+        note!(
+            "bench: {} closed-loop {} with the {} backend",
+            repeats.max(1),
+            if repeats.max(1) == 1 { "run" } else { "runs" },
+            kind.as_str()
+        );
         let runs = timed_runs(sc, kind, repeats)?;
         loops.push(summarize_runs(&runs));
         last_runs.push(runs.last().cloned());
     }
+    note!("bench: recording every QP of one run, then re-solving them with each backend");
     let qps = record(sc, SolverKind::default())?;
     let resolves: Vec<Resolve> = BACKENDS
         .iter()
@@ -414,21 +423,20 @@ pub fn paper_bench(
             backends[kind.as_str()]["resolve_cold_cache_us_p99"] =
                 json!(round(quantile(&cold.us, 0.99), 3));
         }
-        rows.push(format!(
-            "{:<11} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>6} {:>10.1} {:>10.2e} {:>10.2e} {:>7.1} {:>6.1}",
-            kind.as_str(),
-            l.step_us_median,
-            l.step_us_p99,
-            l.step_us_max,
-            l.assembly_us_median,
-            l.solve_us_median,
-            l.iterations_median,
-            median(&r.us),
-            diff,
-            diff_exact,
-            l.run_wall_ms,
-            l.run_cpu_ms,
-        ));
+        rows.push(vec![
+            kind.as_str().to_owned(),
+            fixed(l.step_us_median, 1),
+            fixed(l.step_us_p99, 1),
+            fixed(l.step_us_max, 1),
+            fixed(l.assembly_us_median, 1),
+            fixed(l.solve_us_median, 1),
+            sig(l.iterations_median, 3),
+            fixed(median(&r.us), 1),
+            sig(diff, 2),
+            sig(diff_exact, 2),
+            fixed(l.run_wall_ms, 1),
+            fixed(l.run_cpu_ms, 1),
+        ]);
     }
     let mach = machine();
     let obj = json!({
@@ -453,55 +461,81 @@ pub fn paper_bench(
 
     let mut text = String::new();
     text.push_str(&format!(
-        "rvdock bench: scenario {}, {} servicers, {} QPs of n = {n}, m = {m}; medians over {} runs per backend\n",
+        "rvdock bench: {}, {} servicers, {} QPs (n = {n} variables, m = {m} rows); medians over {} per backend\n",
         sc.name,
         sc.servicers.len(),
         qps.len(),
-        repeats.max(1)
+        count(repeats.max(1) as u64, "closed-loop run", "closed-loop runs")
     ));
     text.push_str(&format!(
-        "machine: {}, {} cores, load {} -> {}\n\n",
+        "machine: {}, {} cores; load average {} before, {} after\n\n",
         mach["cpu"].as_str().unwrap_or("unknown"),
         mach["cores"],
         load_before.map_or("?".into(), |l| format!("{l:.2}")),
         load_after.map_or("?".into(), |l| format!("{l:.2}")),
     ));
-    text.push_str(
-        "              ------ MPC step (µs) -----  assembly   solve  iters   re-solve  max ‖x − x_ref‖∞     run (ms)\n",
-    );
-    text.push_str(
-        "backend       median      p99       max    median  median median  median µs  Clarabel     exact   wall    cpu\n",
-    );
-    for r in &rows {
-        text.push_str(r);
-        text.push('\n');
+    let mut t = Table::new().column("backend", "", Align::Left);
+    for (name, unit) in [
+        ("step p50", "µs"),
+        ("step p99", "µs"),
+        ("step max", "µs"),
+        ("assembly p50", "µs"),
+        ("solve p50", "µs"),
+        ("iterations p50", ""),
+        ("re-solve p50", "µs"),
+        ("‖x − x_ref‖∞", "max"),
+        ("‖x − x*‖∞", "max"),
+        ("run wall", "ms"),
+        ("run CPU", "ms"),
+    ] {
+        t = t.column(name, unit, Align::Right);
     }
+    for r in rows {
+        t.row(r);
+    }
+    text.push_str(&t.render(""));
     text.push_str(&format!(
-        "\nx_ref: Clarabel at tolerance {REFERENCE_TOL:e} on the {} recorded QPs ({ref_failures} unsolved); \"exact\": that solution polished to the KKT point ({exact_failures} not polished).\nstep = assembly + solve in the closed loop; cpu = CPU time of the run's thread.\nre-solve: the recorded QPs in order, warm-started, cache warmed before each (active set from a cold cache: median {:.1} µs).\n",
+        "\nstep = assembly + solve of one MPC step in the closed loop (wall time); run = the whole simulation.\n\
+         x_ref: Clarabel at tolerance {REFERENCE_TOL:e} on the {} recorded QPs ({ref_failures} unsolved); \
+         x*: x_ref polished to its KKT point ({exact_failures} not polished).\n\
+         re-solve: the recorded QPs in order, warm-started, each QP's data in cache \
+         (the active set from a cold cache: median {:.1} µs).\n\n",
         qps.len(),
         median(&cold.us)
     ));
     for (kind, l) in BACKENDS.iter().zip(&loops) {
+        let share = if l.run_wall_ms > 0.0 {
+            100.0 * l.step_ms_total / l.run_wall_ms
+        } else {
+            f64::NAN
+        };
         text.push_str(&format!(
-            "{}: {} MPC steps took {:.1} ms of the run's {:.1} ms CPU; whole plan() median {:.1} µs, p99 {:.1} µs; docked_all = {}, {} MPC failures; step median {}\n",
+            "{}: {} MPC steps took {} ms in all, {} % of the run's {} ms wall time (the run's thread had {} ms of CPU); \
+             plan() median {} µs, p99 {} µs; step median {}; {}, {}\n",
             kind.as_str(),
             l.steps,
-            l.step_ms_total,
-            l.run_cpu_ms,
-            l.plan_us_median,
-            l.plan_us_p99,
-            l.docked_all,
-            l.failures,
+            sig(l.step_ms_total, 3),
+            fixed(share, 0),
+            sig(l.run_wall_ms, 3),
+            sig(l.run_cpu_ms, 3),
+            fixed(l.plan_us_median, 1),
+            fixed(l.plan_us_p99, 1),
             WINDOWS_S
                 .iter()
                 .zip(&l.step_us_median_by_window)
                 .map(|(&(a, b), v)| if b.is_finite() {
-                    format!("{v:.1} µs in [{a}, {b}) s")
+                    format!("{v:.1} µs in {a}–{b} s")
                 } else {
                     format!("{v:.1} µs after {a} s")
                 })
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            if l.docked_all {
+                "every servicer docked".to_owned()
+            } else {
+                format!("{} of {} servicers docked", l.docked, sc.servicers.len())
+            },
+            count(l.failures, "MPC failure", "MPC failures"),
         ));
     }
 
@@ -527,7 +561,7 @@ const EXPORT_README: &str = "\
   The problem is
   `min ½xᵀHx + fᵀx + Σ_soft (ρ₁ sᵢ + ½ρ₂ sᵢ²)` s.t. `lb ≤ Ax ≤ ub` on hard rows and
   `lbᵢ − sᵢ ≤ aᵢᵀx ≤ ubᵢ + sᵢ, sᵢ ≥ 0` on soft rows.
-- `rvdock.json`: the `rvdock bench --json` figures of the same session, and under `per_qp`
+- `rvdock.json`: the `rvdock bench --json` figures of the same invocation, and under `per_qp`
   arrays aligned with the lines of `qps.jsonl`: `active_set_resolve_us` and
   `clarabel_resolve_us` (re-solve of exactly these QPs in order, warm-started per servicer,
   each QP's data read once before its timed solve), `active_set_resolve_cold_cache_us` (the
@@ -546,12 +580,14 @@ fn export_qps(
     cold: &Resolve,
     active_loop: &Option<LoopRun>,
 ) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("cannot create the export directory {}: {e}", dir.display()))?;
     let path = dir.join("qps.jsonl");
-    let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file = std::fs::File::create(&path)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    write_jsonl(&mut w, qps).map_err(|e| format!("{}: {e}", path.display()))?;
-    std::io::Write::flush(&mut w).map_err(|e| format!("{}: {e}", path.display()))?;
+    write_jsonl(&mut w, qps).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    std::io::Write::flush(&mut w).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
 
     let mut per_qp = serde_json::Map::new();
     per_qp.insert(
@@ -583,9 +619,10 @@ fn export_qps(
         &path,
         serde_json::to_string(&obj).map_err(|e| e.to_string())?,
     )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     let path = dir.join("README.md");
-    std::fs::write(&path, EXPORT_README).map_err(|e| format!("{}: {e}", path.display()))?;
+    std::fs::write(&path, EXPORT_README)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(())
 }
 
@@ -708,11 +745,25 @@ pub fn scaling_bench(
     let mut points = Vec::new();
     let mut text = String::new();
     text.push_str(&format!(
-        "rvdock bench --scaling: {} derived, no obstacles, ports on a {port_radius:.2} m sphere, starts on a {SCALING_START_RADIUS_M:.0} m shell; medians over {} runs\n\n",
+        "rvdock bench --scaling: {} derived, no obstacles, ports on a {port_radius:.2} m sphere, starts on a {SCALING_START_RADIUS_M:.0} m shell; medians over {}\n\n",
         base.name,
-        repeats.max(1)
+        count(repeats.max(1) as u64, "run", "runs")
     ));
-    text.push_str("servicers neighbours rows  step med  step p99  assembly med  solve med  iters  docked  run ms\n");
+    let mut table = Table::new()
+        .column("servicers", "", Align::Right)
+        .column("neighbours", "", Align::Right)
+        .column("QP rows", "", Align::Right);
+    for (name, unit) in [
+        ("step p50", "µs"),
+        ("step p99", "µs"),
+        ("assembly p50", "µs"),
+        ("solve p50", "µs"),
+        ("iterations p50", ""),
+        ("docked", ""),
+        ("run wall", "ms"),
+    ] {
+        table = table.column(name, unit, Align::Right);
+    }
     // Sweeps interleaved (1 … max, then again): a load spike on the shared machine then
     // spoils one run of several counts, not every run of one count.
     let counts: Vec<usize> = (1..=max_servicers.max(1)).collect();
@@ -726,23 +777,24 @@ pub fn scaling_bench(
             runs[k].extend(timed_runs(sc, SolverKind::default(), 1)?);
         }
     }
-    for ((&count, sc), runs) in counts.iter().zip(&scenarios).zip(&runs) {
+    for ((&ns, sc), runs) in counts.iter().zip(&scenarios).zip(&runs) {
         let l = summarize_runs(runs);
         let rows = rows_of(sc);
-        text.push_str(&format!(
-            "{count:>9} {:>10} {rows:>4} {:>9.2} {:>9.2} {:>13.2} {:>10.2} {:>6} {:>4}/{:<3} {:>6.1}\n",
-            count - 1,
-            l.step_us_median,
-            l.step_us_p99,
-            l.assembly_us_median,
-            l.solve_us_median,
-            l.iterations_median,
-            l.docked,
-            count,
-            l.run_wall_ms
-        ));
-        points.push((count, rows, l));
+        table.row(vec![
+            ns.to_string(),
+            (ns - 1).to_string(),
+            rows.to_string(),
+            fixed(l.step_us_median, 2),
+            fixed(l.step_us_p99, 2),
+            fixed(l.assembly_us_median, 2),
+            fixed(l.solve_us_median, 2),
+            sig(l.iterations_median, 3),
+            format!("{}/{ns}", l.docked),
+            fixed(l.run_wall_ms, 1),
+        ]);
+        points.push((ns, rows, l));
     }
+    text.push_str(&table.render(""));
     let nb: Vec<f64> = points.iter().map(|(c, _, _)| (*c - 1) as f64).collect();
     let mut fits = serde_json::Map::new();
     text.push_str("\nleast-squares fits against the number of neighbours k (µs):\n");

@@ -4,10 +4,14 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+#[macro_use]
+mod console;
 mod bench;
 mod mc;
 mod mc_plot;
+mod model;
 mod plot;
+mod run_report;
 
 use clap::{Parser, Subcommand};
 use rvdock::scenario::{Scenario, PAPER_TOML};
@@ -15,19 +19,24 @@ use rvdock::scenario::{Scenario, PAPER_TOML};
 #[derive(Parser)]
 #[command(
     name = "rvdock",
-    version,
+    version = env!("RVDOCK_VERSION"),
     about = "Decentralized multi-servicer rendezvous and docking with a tumbling target (dual-loop MPC)"
 )]
 struct Cli {
+    /// Print nothing but warnings and errors (a --json document is still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Simulate a scenario and write summary.json, trajectory.csv and target.csv.
+    /// Simulate a scenario; write summary.json, trajectory.csv, target.csv, scenario.toml, the
+    /// figures and the animation.
     Run {
-        /// Scenario file (TOML, SPEC §4); the embedded paper scenario if omitted.
+        /// Scenario file (TOML; `rvdock scenario` prints a complete example, docs/scenarios.md
+        /// describes every field); the embedded paper scenario if omitted.
         scenario: Option<PathBuf>,
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
@@ -45,15 +54,19 @@ enum Cmd {
         #[arg(long, requires = "seed")]
         dispersed: bool,
         /// Replace the earlier run in an existing, non-empty output directory (only rvdock's
-        /// own files are removed; a directory that holds no rvdock run is still refused).
+        /// own files are removed; a directory that holds no rvdock output is still refused).
         #[arg(long)]
         force: bool,
+        /// Print the run's summary (the content of summary.json) as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
     },
     /// Print the prediction model (A_d, B_d, Q, R, P, n, initial references).
     Model {
         /// Scenario file; the embedded paper scenario if omitted.
         scenario: Option<PathBuf>,
-        /// Print JSON (the only format).
+        /// Print one JSON object (keys dt_s, n, Ad, Bd, Q, R, P, servicers) instead of the
+        /// matrices.
         #[arg(long)]
         json: bool,
     },
@@ -101,16 +114,14 @@ fn load(path: Option<&Path>) -> Result<Scenario, String> {
     }
 }
 
-/// `println!` that tolerates a closed stdout (`rvdock run | head`).
-macro_rules! say {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($t)*);
-    }};
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let json = match &cli.cmd {
+        Cmd::Run { json, .. } | Cmd::Model { json, .. } | Cmd::Bench { json, .. } => *json,
+        Cmd::Mc(args) => args.json(),
+        Cmd::Scenario | Cmd::Plot { .. } => false,
+    };
+    console::set_mode(cli.quiet, json);
     let result = match cli.cmd {
         Cmd::Run {
             scenario,
@@ -120,15 +131,19 @@ fn main() -> ExitCode {
             seed,
             dispersed: _,
             force,
+            json,
         } => cmd_run(
             scenario.as_deref(),
             out,
             force,
+            json,
             !no_figures,
             !no_animation,
             seed,
         ),
-        Cmd::Model { scenario, json: _ } => cmd_model(scenario.as_deref()),
+        Cmd::Model { scenario, json } => {
+            load(scenario.as_deref()).and_then(|sc| model::cmd_model(&sc, json))
+        }
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
         Cmd::Bench {
             scenario,
@@ -145,10 +160,8 @@ fn main() -> ExitCode {
             scaling.then_some(max_servicers),
         ),
         Cmd::Scenario => {
-            {
-                use std::io::Write as _;
-                let _ = std::io::stdout().write_all(PAPER_TOML.as_bytes());
-            }
+            // The scenario is the command's output: printed whatever --quiet says.
+            let _ = std::io::stdout().write_all(PAPER_TOML.as_bytes());
             Ok(())
         }
         Cmd::Mc(args) => mc::cmd_mc(args),
@@ -194,13 +207,25 @@ fn plot_context(sc: &Scenario) -> plot::PlotContext {
 }
 
 fn report(r: &plot::PlotReport) {
-    say!(
-        "figures: {} files in {:.2} s (figures {:.2} s, animation {:.2} s)",
-        r.files.len(),
-        r.figures_s + r.animation_s,
-        r.figures_s,
-        r.animation_s
-    );
+    let animated = r
+        .files
+        .iter()
+        .any(|f| f.extension().is_some_and(|x| x == "gif"));
+    if animated {
+        say!(
+            "figures: {} files in {:.2} s (figures {:.2} s, animation {:.2} s)",
+            r.files.len(),
+            r.figures_s + r.animation_s,
+            r.figures_s,
+            r.animation_s
+        );
+    } else {
+        say!(
+            "figures: {} files in {:.2} s (no animation)",
+            r.files.len(),
+            r.figures_s
+        );
+    }
 }
 
 /// Draw the figures of the run in `dir`. A failure to draw is reported, never fatal: the data
@@ -231,6 +256,7 @@ fn cmd_run(
     scenario: Option<&Path>,
     out: Option<PathBuf>,
     force: bool,
+    json: bool,
     figures: bool,
     animation: bool,
     seed: Option<u64>,
@@ -252,47 +278,16 @@ fn cmd_run(
             (sc, run)
         }
     };
-    rvdock::sim::write_run(&dir, &sc, &run).map_err(|e| e.to_string())?;
-    let s = &run.summary;
-    say!(
-        "scenario {} ({} truth): docked_all = {}, wall {:.3} s",
-        s.scenario,
-        s.truth,
-        s.docked_all,
-        s.wall_s
-    );
-    for v in &s.servicers {
-        let t = |x: Option<f64>| x.map_or("never".to_owned(), |t| format!("{t:.1} s"));
+    rvdock::sim::write_run(&dir, &sc, &run)
+        .map_err(|e| format!("cannot write the run's outputs: {e}"))?;
+    if json {
+        console::print_json(&run.summary)?;
+    } else {
         say!(
-            "  servicer {}: docked {}  pos {}  vel {}  att {}  rate {}  dv {:.3} m/s  |f|max {:.1} N  |v|max {:.3} m/s  |w|max {:.3} rad/s",
-            v.id,
-            v.docked,
-            t(v.t_pos_conv_s),
-            t(v.t_vel_conv_s),
-            t(v.t_att_conv_s),
-            t(v.t_angvel_conv_s),
-            v.delta_v_mps,
-            v.max_abs_force_n,
-            v.max_abs_velocity_mps,
-            v.max_abs_angular_velocity_radps
+            "{}",
+            run_report::run_report(&sc, &run.summary, &dir).trim_end()
         );
     }
-    say!(
-        "  min separation {:?} m, obstacle clearance {:?} m, target clearance {:.4} m",
-        s.min_servicer_separation_m,
-        s.min_obstacle_clearance_m,
-        s.min_target_clearance_m
-    );
-    say!("  violations {:?}", s.violations);
-    say!(
-        "  mpc: {} solves, {} failures, solve median {:.1} µs p99 {:.1} µs; max slack {:.2e}",
-        s.mpc.solves,
-        s.mpc.failures,
-        s.mpc.solve_us_median,
-        s.mpc.solve_us_p99,
-        s.mpc.max_slack
-    );
-    say!("wrote {}", dir.display());
     if figures {
         draw(&dir, &sc, animation);
     }
@@ -312,45 +307,9 @@ fn cmd_bench(
         None => bench::paper_bench(&sc, repeats, export)?,
     };
     if json {
-        say!("{}", report.json);
+        console::print_json(&report.json)?;
     } else {
         say!("{}", report.text.trim_end());
     }
-    Ok(())
-}
-
-fn cmd_model(scenario: Option<&Path>) -> Result<(), String> {
-    let sc = load(scenario)?;
-    let model = rvdock::control::ErrorModel::new(&sc.controller, sc.sim.mpc_dt_s)
-        .map_err(|e| e.to_string())?;
-    let truth = rvdock::sim::truth::Truth::new(&sc);
-    let view = rvdock::sim::measure::target_view(&truth);
-    let rows = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Vec<Vec<f64>> {
-        (0..r).map(|i| (0..c).map(|j| m(i, j)).collect()).collect()
-    };
-    let refs: Vec<serde_json::Value> = sc
-        .servicers
-        .iter()
-        .map(|s| {
-            let rf = view.docking_reference(&s.docking_port_m);
-            serde_json::json!({
-                "id": s.id,
-                "r_d_m": [rf.position_m.x, rf.position_m.y, rf.position_m.z],
-                "rdot_d_mps": [rf.velocity_mps.x, rf.velocity_mps.y, rf.velocity_mps.z],
-            })
-        })
-        .collect();
-    let j = serde_json::json!({
-        "dt_s": model.dt_s,
-        "n": truth.orbit.mean_motion_radps(),
-        "Ad": rows(&|i, j| model.ad[(i, j)], 12, 12),
-        "Bd": rows(&|i, j| model.bd[(i, j)], 12, 6),
-        "Q": rows(&|i, j| model.q[(i, j)], 12, 12),
-        "R": rows(&|i, j| model.r[(i, j)], 6, 6),
-        "P": rows(&|i, j| model.p[(i, j)], 12, 12),
-        "servicers": refs,
-    });
-    let text = serde_json::to_string_pretty(&j).map_err(|e| e.to_string())?;
-    say!("{text}");
     Ok(())
 }

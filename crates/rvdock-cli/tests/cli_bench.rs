@@ -1,4 +1,4 @@
-//! `rvdock bench` end to end on a shortened paper scenario: the JSON keys of issue 4, the
+//! `rvdock bench` end to end on a shortened paper scenario: its JSON keys, the
 //! export files, and the scaling mode.
 
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! The `rvdock` command end to end: files, columns and summary keys of SPEC §5.
+//! `rvdock run` end to end: the files, columns and summary keys of a run (docs/outputs.md).
 
 use std::path::PathBuf;
 use std::process::Command;

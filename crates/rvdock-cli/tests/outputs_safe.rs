@@ -127,7 +127,7 @@ fn force_never_writes_into_a_directory_that_holds_no_run() {
     let o = run(&sc, &out, true);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr.contains("holds no rvdock run"), "{stderr}");
+    assert!(stderr.contains("holds no rvdock output"), "{stderr}");
     assert_eq!(names(&out), ["thesis.tex"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
