@@ -42,7 +42,7 @@ use rvdock::scenario::schema::ServicerEntry;
 use rvdock::scenario::Scenario;
 use serde_json::{json, Value};
 
-use crate::console::{count, fixed, sig, Align, Table};
+use crate::console::{count, fixed, num, sig, Align, Table};
 
 mod oracle;
 
@@ -430,7 +430,7 @@ pub fn paper_bench(
             fixed(l.step_us_max, 1),
             fixed(l.assembly_us_median, 1),
             fixed(l.solve_us_median, 1),
-            sig(l.iterations_median, 3),
+            num(l.iterations_median, 3),
             fixed(median(&r.us), 1),
             sig(diff, 2),
             sig(diff_exact, 2),
@@ -788,7 +788,7 @@ pub fn scaling_bench(
             fixed(l.step_us_p99, 2),
             fixed(l.assembly_us_median, 2),
             fixed(l.solve_us_median, 2),
-            sig(l.iterations_median, 3),
+            num(l.iterations_median, 3),
             format!("{}/{ns}", l.docked),
             fixed(l.run_wall_ms, 1),
         ]);
