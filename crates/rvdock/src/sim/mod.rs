@@ -39,7 +39,9 @@ pub use events::{
     EventKind, EventLog, FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS,
 };
 pub use monitor::{Metrics, Monitor, Recorder, ServicerSample, TargetSample};
-pub use outdir::{prepare_output_dir, OutputDirError, RUN_DIRS, RUN_FILES};
+pub use outdir::{
+    prepare_output_dir, prepare_output_dir_for, DirOp, OutputDirError, RUN_DIRS, RUN_FILES,
+};
 pub(crate) use output::write_atomic;
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};
 pub use summary::{MpcStats, PairSummary, ServicerSummary, Summary, Violations};
