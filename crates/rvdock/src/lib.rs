@@ -44,6 +44,8 @@
 //! - [`scenario`]: the TOML schema (SPEC §4) and its validation.
 //! - [`sim`]: the closed loop, the measurement interface, the summary and the output files
 //!   (SPEC §5).
+//! - [`mc`]: Monte Carlo campaigns: dispersions, the seeded parallel runner, statistics.
+//! - [`runfile`]: the rows of `trajectory.csv`, `target.csv` and `runs.csv`, written and read.
 #![warn(missing_docs)]
 
 pub mod agent;
@@ -52,5 +54,6 @@ pub mod dynamics;
 pub mod math;
 pub mod mc;
 pub mod qp;
+pub mod runfile;
 pub mod scenario;
 pub mod sim;

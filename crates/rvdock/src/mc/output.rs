@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::record::{RecordParseError, RunRecord};
+use super::record::RunRecord;
 use super::stats::{summarize, McSummary};
 use crate::scenario::Scenario;
 use crate::sim::write_atomic;
@@ -69,6 +69,9 @@ pub enum CampaignIoError {
         /// What is wrong.
         reason: String,
     },
+    /// `runs.csv` cannot be read.
+    #[error(transparent)]
+    Runs(#[from] crate::runfile::RunFileError),
     /// The directories do not form one campaign.
     #[error("cannot merge: {0}")]
     Merge(String),
@@ -88,13 +91,7 @@ pub fn ranges(indices: impl IntoIterator<Item = usize>) -> Vec<[usize; 2]> {
 
 /// `runs.csv` as text.
 pub fn runs_csv(servicers: usize, obstacles: usize, records: &[RunRecord]) -> String {
-    let mut s = RunRecord::csv_header(servicers, obstacles);
-    s.push('\n');
-    for r in records {
-        s.push_str(&r.csv_row());
-        s.push('\n');
-    }
-    s
+    crate::runfile::runs_csv(servicers, obstacles, records)
 }
 
 /// Write a campaign (its rows in any order) to `dir`; returns its summary.
@@ -180,25 +177,7 @@ pub fn read_campaign(dir: &Path) -> Result<CampaignDir, CampaignIoError> {
             reason: e.to_string(),
         })?;
     let scenario_toml = read(&dir.join("scenario.toml"))?;
-    let rp = dir.join("runs.csv");
-    let text = read(&rp)?;
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .ok_or_else(|| CampaignIoError::Format {
-            path: rp.clone(),
-            reason: "empty file".into(),
-        })?
-        .to_owned();
-    let records = lines
-        .enumerate()
-        .filter(|(_, l)| !l.is_empty())
-        .map(|(i, l)| RunRecord::parse_csv(&header, l, i + 2))
-        .collect::<Result<Vec<_>, RecordParseError>>()
-        .map_err(|e| CampaignIoError::Format {
-            path: rp.clone(),
-            reason: e.to_string(),
-        })?;
+    let (header, records) = crate::runfile::read_runs_csv(&dir.join("runs.csv"))?;
     Ok(CampaignDir {
         meta,
         scenario_toml,

@@ -7,34 +7,11 @@
 //! second servicer, no obstacle). Wall-clock times are deliberately absent: a row depends on
 //! the scenario and the seed only.
 //!
-//! Columns, with `{i}` the 1-based servicer id and `{o}` the 1-based obstacle:
-//!
-//! | column | meaning |
-//! |---|---|
-//! | `run` | 0-based run index in the campaign |
-//! | `seed` | run seed (`rvdock run --seed SEED --dispersed SCENARIO` re-runs it) |
-//! | `status` | `ok`, `draw_failed` (no valid initial condition) or `sim_failed` |
-//! | `redraws` | rejected initial-condition draws before this one |
-//! | `docked_all` | every servicer docked (SPEC §5) |
-//! | `t_dock_s` | the last servicer's docking time (s), if all docked |
-//! | `initial_distance_m` | largest initial distance of a servicer to its port, `‖r_i(0) − r_d,i(0)‖` (m) |
-//! | `min_servicer_separation_m` | smallest servicer–servicer distance (m) |
-//! | `min_obstacle_clearance_m` | smallest obstacle clearance, distance to centre − radius (m) |
-//! | `min_target_clearance_m` | smallest `‖r‖ − r_hold(t)` (m) |
-//! | `min_safety_margin_m` | the smallest of separation − `r_CAS` and the two clearances (m) |
-//! | `viol_force` … `viol_obstacle` | violation counts of SPEC §5 |
-//! | `max_abs_force_cmd_n`, `max_abs_torque_cmd_nm` | largest commanded body component (N, N m) |
-//! | `max_abs_velocity_mps`, `max_abs_angular_velocity_radps` | largest true LVLH velocity / body-rate component |
-//! | `mpc_solves`, `mpc_failures`, `soft_slack_events`, `max_slack` | MPC statistics |
-//! | `saturated_steps` | integrator steps with a clipped command |
-//! | `delta_v_mps` | `Δv` summed over servicers (m/s) |
-//! | `s{i}_docked`, `s{i}_t_dock_s`, `s{i}_t_pos_conv_s`, `s{i}_t_vel_conv_s`, `s{i}_t_att_conv_s`, `s{i}_t_angvel_conv_s` | per servicer |
-//! | `s{i}_initial_distance_m`, `s{i}_final_pos_err_m`, `s{i}_delta_v_mps` | per servicer |
-//! | `obs{o}_min_clearance_m` | per obstacle |
-//! | `error` | why a run failed (empty when `ok`) |
+//! The columns are those of [`RunColumns`](crate::runfile::RunColumns), then per servicer
+//! `s{i}_` and the fields of [`ServicerRecord`], per obstacle `obs{o}_min_clearance_m`, then
+//! `error` ([`crate::runfile`] writes and reads them).
 
-use std::collections::HashMap;
-use std::fmt::Write as _;
+use serde::{Deserialize, Serialize};
 
 use crate::sim::{RunResult, Violations};
 
@@ -59,7 +36,8 @@ impl RunStatus {
         }
     }
 
-    fn parse(s: &str) -> Option<Self> {
+    /// The status of its CSV spelling.
+    pub(crate) fn parse(s: &str) -> Option<Self> {
         match s {
             "ok" => Some(Self::Ok),
             "draw_failed" => Some(Self::DrawFailed),
@@ -69,26 +47,35 @@ impl RunStatus {
     }
 }
 
-/// One servicer's part of a row.
-#[derive(Debug, Clone, PartialEq)]
+/// One servicer's part of a row. Its field names are the per-servicer columns of `runs.csv`,
+/// after the prefix `s{i}_` ([`crate::runfile`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ServicerRecord {
     /// Docked (SPEC §5).
     pub docked: bool,
     /// Docking time: the latest of the four convergence times, if docked (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_dock_s: Option<f64>,
     /// Convergence time of ‖Δr‖ (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_pos_conv_s: Option<f64>,
     /// Convergence time of ‖Δṙ‖ (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_vel_conv_s: Option<f64>,
     /// Convergence time of ‖Δφ‖ (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_att_conv_s: Option<f64>,
     /// Convergence time of ‖Δω‖ (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_angvel_conv_s: Option<f64>,
     /// `‖r(0) − r_d(0)‖` (m).
+    #[serde(serialize_with = "crate::runfile::exact")]
     pub initial_distance_m: f64,
     /// Final ‖Δr‖ (m).
+    #[serde(serialize_with = "crate::runfile::exact")]
     pub final_pos_err_m: f64,
     /// `Δv` (m/s).
+    #[serde(serialize_with = "crate::runfile::exact")]
     pub delta_v_mps: f64,
 }
 
@@ -145,16 +132,6 @@ pub struct RunRecord {
     pub obstacle_clearances_m: Vec<f64>,
     /// Why a run failed; empty when it did not.
     pub error: String,
-}
-
-/// A `runs.csv` row that cannot be read.
-#[derive(Debug, thiserror::Error)]
-#[error("line {line}: {reason}")]
-pub struct RecordParseError {
-    /// 1-based line in the file.
-    pub line: usize,
-    /// What is wrong.
-    pub reason: String,
 }
 
 impl RunRecord {
@@ -361,263 +338,5 @@ impl RunRecord {
             }
         }
         (!r.is_empty()).then(|| r.join("; "))
-    }
-
-    /// The `runs.csv` header for `servicers` servicers and `obstacles` obstacles.
-    pub fn csv_header(servicers: usize, obstacles: usize) -> String {
-        let mut h: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
-        for i in 1..=servicers {
-            for c in PER_SERVICER {
-                h.push(format!("s{i}_{c}"));
-            }
-        }
-        for o in 1..=obstacles {
-            h.push(format!("obs{o}_min_clearance_m"));
-        }
-        h.push("error".into());
-        h.join(",")
-    }
-
-    /// This run as a `runs.csv` line (no newline).
-    pub fn csv_row(&self) -> String {
-        let mut s = String::with_capacity(512);
-        let v = &self.violations;
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.index,
-            self.seed,
-            self.status.as_str(),
-            self.redraws,
-            self.docked_all,
-            opt(self.t_dock_s),
-            self.initial_distance_m,
-            opt(self.min_servicer_separation_m),
-            opt(self.min_obstacle_clearance_m),
-            self.min_target_clearance_m,
-            self.min_safety_margin_m,
-            v.force,
-            v.torque,
-            v.velocity,
-            v.angular_velocity,
-            v.target,
-            v.servicer,
-            v.obstacle,
-            self.max_abs_force_cmd_n,
-            self.max_abs_torque_cmd_nm,
-            self.max_abs_velocity_mps,
-            self.max_abs_angular_velocity_radps,
-            self.mpc_solves,
-            self.mpc_failures,
-            self.soft_slack_events,
-            self.max_slack,
-            self.saturated_steps,
-            self.delta_v_mps,
-        );
-        for r in &self.servicers {
-            let _ = write!(
-                s,
-                ",{},{},{},{},{},{},{},{},{}",
-                r.docked,
-                opt(r.t_dock_s),
-                opt(r.t_pos_conv_s),
-                opt(r.t_vel_conv_s),
-                opt(r.t_att_conv_s),
-                opt(r.t_angvel_conv_s),
-                r.initial_distance_m,
-                r.final_pos_err_m,
-                r.delta_v_mps
-            );
-        }
-        for c in &self.obstacle_clearances_m {
-            let _ = write!(s, ",{c}");
-        }
-        s.push(',');
-        s.push_str(&sanitize(&self.error));
-        s
-    }
-
-    /// Read a row written by [`csv_row`](Self::csv_row) under `header`. `line` (1-based) names it
-    /// in errors.
-    pub fn parse_csv(header: &str, row: &str, line: usize) -> Result<Self, RecordParseError> {
-        let names: Vec<&str> = header.split(',').collect();
-        let values: Vec<&str> = row.split(',').collect();
-        let err = |reason: String| RecordParseError { line, reason };
-        if names.len() != values.len() {
-            return Err(err(format!(
-                "{} fields, the header has {}",
-                values.len(),
-                names.len()
-            )));
-        }
-        let map: HashMap<&str, &str> = names.iter().copied().zip(values).collect();
-        let f = Fields { map: &map, line };
-        let ns = names
-            .iter()
-            .filter(|n| n.starts_with('s') && n.ends_with("_docked"))
-            .count();
-        let no = names
-            .iter()
-            .filter(|n| n.starts_with("obs") && n.ends_with("_min_clearance_m"))
-            .count();
-        let status = f.str("status")?;
-        let status = RunStatus::parse(status).ok_or_else(|| {
-            err(format!(
-                "`status` = {status:?} is not ok/draw_failed/sim_failed"
-            ))
-        })?;
-        let mut servicers = Vec::with_capacity(ns);
-        for i in 1..=ns {
-            let k = |c: &str| format!("s{i}_{c}");
-            servicers.push(ServicerRecord {
-                docked: f.bool(&k("docked"))?,
-                t_dock_s: f.opt(&k("t_dock_s"))?,
-                t_pos_conv_s: f.opt(&k("t_pos_conv_s"))?,
-                t_vel_conv_s: f.opt(&k("t_vel_conv_s"))?,
-                t_att_conv_s: f.opt(&k("t_att_conv_s"))?,
-                t_angvel_conv_s: f.opt(&k("t_angvel_conv_s"))?,
-                initial_distance_m: f.f64(&k("initial_distance_m"))?,
-                final_pos_err_m: f.f64(&k("final_pos_err_m"))?,
-                delta_v_mps: f.f64(&k("delta_v_mps"))?,
-            });
-        }
-        let mut obstacle_clearances_m = Vec::with_capacity(no);
-        for o in 1..=no {
-            obstacle_clearances_m.push(f.f64(&format!("obs{o}_min_clearance_m"))?);
-        }
-        Ok(Self {
-            index: f.parse("run")?,
-            seed: f.parse("seed")?,
-            status,
-            redraws: f.parse("redraws")?,
-            docked_all: f.bool("docked_all")?,
-            t_dock_s: f.opt("t_dock_s")?,
-            initial_distance_m: f.f64("initial_distance_m")?,
-            min_servicer_separation_m: f.opt("min_servicer_separation_m")?,
-            min_obstacle_clearance_m: f.opt("min_obstacle_clearance_m")?,
-            min_target_clearance_m: f.f64("min_target_clearance_m")?,
-            min_safety_margin_m: f.f64("min_safety_margin_m")?,
-            violations: Violations {
-                force: f.parse("viol_force")?,
-                torque: f.parse("viol_torque")?,
-                velocity: f.parse("viol_velocity")?,
-                angular_velocity: f.parse("viol_angular_velocity")?,
-                target: f.parse("viol_target")?,
-                servicer: f.parse("viol_servicer")?,
-                obstacle: f.parse("viol_obstacle")?,
-            },
-            max_abs_force_cmd_n: f.f64("max_abs_force_cmd_n")?,
-            max_abs_torque_cmd_nm: f.f64("max_abs_torque_cmd_nm")?,
-            max_abs_velocity_mps: f.f64("max_abs_velocity_mps")?,
-            max_abs_angular_velocity_radps: f.f64("max_abs_angular_velocity_radps")?,
-            mpc_solves: f.parse("mpc_solves")?,
-            mpc_failures: f.parse("mpc_failures")?,
-            soft_slack_events: f.parse("soft_slack_events")?,
-            max_slack: f.f64("max_slack")?,
-            saturated_steps: f.parse("saturated_steps")?,
-            delta_v_mps: f.f64("delta_v_mps")?,
-            servicers,
-            obstacle_clearances_m,
-            error: f.str("error")?.to_owned(),
-        })
-    }
-}
-
-const FIXED: [&str; 28] = [
-    "run",
-    "seed",
-    "status",
-    "redraws",
-    "docked_all",
-    "t_dock_s",
-    "initial_distance_m",
-    "min_servicer_separation_m",
-    "min_obstacle_clearance_m",
-    "min_target_clearance_m",
-    "min_safety_margin_m",
-    "viol_force",
-    "viol_torque",
-    "viol_velocity",
-    "viol_angular_velocity",
-    "viol_target",
-    "viol_servicer",
-    "viol_obstacle",
-    "max_abs_force_cmd_n",
-    "max_abs_torque_cmd_nm",
-    "max_abs_velocity_mps",
-    "max_abs_angular_velocity_radps",
-    "mpc_solves",
-    "mpc_failures",
-    "soft_slack_events",
-    "max_slack",
-    "saturated_steps",
-    "delta_v_mps",
-];
-
-const PER_SERVICER: [&str; 9] = [
-    "docked",
-    "t_dock_s",
-    "t_pos_conv_s",
-    "t_vel_conv_s",
-    "t_att_conv_s",
-    "t_angvel_conv_s",
-    "initial_distance_m",
-    "final_pos_err_m",
-    "delta_v_mps",
-];
-
-fn opt(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |x| x.to_string())
-}
-
-/// A free-text field without the CSV's separators.
-fn sanitize(s: &str) -> String {
-    s.chars()
-        .map(|c| match c {
-            ',' => ';',
-            '\n' | '\r' => ' ',
-            c => c,
-        })
-        .collect()
-}
-
-struct Fields<'a> {
-    map: &'a HashMap<&'a str, &'a str>,
-    line: usize,
-}
-
-impl Fields<'_> {
-    fn str(&self, k: &str) -> Result<&str, RecordParseError> {
-        self.map.get(k).copied().ok_or_else(|| RecordParseError {
-            line: self.line,
-            reason: format!("no column `{k}`"),
-        })
-    }
-
-    fn parse<T: std::str::FromStr>(&self, k: &str) -> Result<T, RecordParseError> {
-        let v = self.str(k)?;
-        v.parse().map_err(|_| RecordParseError {
-            line: self.line,
-            reason: format!(
-                "`{k}` = {v:?} is not a valid {}",
-                std::any::type_name::<T>()
-            ),
-        })
-    }
-
-    fn f64(&self, k: &str) -> Result<f64, RecordParseError> {
-        self.parse(k)
-    }
-
-    fn bool(&self, k: &str) -> Result<bool, RecordParseError> {
-        self.parse(k)
-    }
-
-    fn opt(&self, k: &str) -> Result<Option<f64>, RecordParseError> {
-        if self.str(k)?.is_empty() {
-            Ok(None)
-        } else {
-            self.parse(k).map(Some)
-        }
     }
 }

@@ -1,19 +1,22 @@
-//! Writing a run to disk (SPEC §5): `summary.json`, `trajectory.csv`, `target.csv`, and the
-//! resolved `scenario.toml`. Each file is written to a temporary name in the same directory
-//! and renamed into place, so a reader never sees half a file.
+//! Writing a run to disk (SPEC §5): `summary.json`, `trajectory.csv`, `target.csv` (rows of
+//! [`crate::runfile`]), and the resolved `scenario.toml`. Each file is written to a temporary
+//! name in the same directory and renamed into place, so a reader never sees half a file.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::LazyLock;
 
 use super::RunResult;
+use crate::runfile::{column_names, csv_text, TargetRow, TrajectoryRow};
 use crate::scenario::Scenario;
 
-/// The header of `trajectory.csv`.
-pub const TRAJECTORY_CSV_HEADER: &str = "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps,max_slack,qp_iterations,solve_us,nav_status,fault,drifting_neighbours,max_neighbour_age_s";
+/// The header of `trajectory.csv`: the columns of [`TrajectoryRow`], comma-separated.
+pub static TRAJECTORY_CSV_HEADER: LazyLock<String> =
+    LazyLock::new(|| column_names::<TrajectoryRow>().join(","));
 
-/// The header of `target.csv`.
-pub const TARGET_CSV_HEADER: &str = "t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps,r_oi_qw,r_oi_qx,r_oi_qy,r_oi_qz";
+/// The header of `target.csv`: the columns of [`TargetRow`], comma-separated.
+pub static TARGET_CSV_HEADER: LazyLock<String> =
+    LazyLock::new(|| column_names::<TargetRow>().join(","));
 
 /// Why the outputs could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -54,71 +57,16 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
     written.map_err(err)
 }
 
-fn v3(s: &mut String, v: &nalgebra::Vector3<f64>) {
-    let _ = write!(s, ",{:.9e},{:.9e},{:.9e}", v.x, v.y, v.z);
-}
-
 /// `trajectory.csv` as text.
 pub fn trajectory_csv(run: &RunResult) -> String {
-    let mut s = String::with_capacity(run.samples.len() * 520);
-    s.push_str(TRAJECTORY_CSV_HEADER);
-    s.push('\n');
-    for r in &run.samples {
-        let _ = write!(s, "{:.6},{}", r.t_s, r.id);
-        for v in [
-            &r.position_m,
-            &r.velocity_mps,
-            &r.rotation_vector_rad,
-            &r.angular_velocity_radps,
-            &r.force_cmd_n,
-            &r.force_n,
-            &r.torque_cmd_nm,
-            &r.torque_nm,
-        ] {
-            v3(&mut s, v);
-        }
-        let _ = write!(
-            s,
-            ",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
-            r.pos_err_m,
-            r.vel_err_mps,
-            r.att_err_rad,
-            r.angvel_err_radps,
-            r.holding_radius_m,
-            r.mpc_status
-        );
-        v3(&mut s, &r.ref_position_m);
-        v3(&mut s, &r.ref_velocity_mps);
-        let _ = writeln!(
-            s,
-            ",{:.3e},{},{:.2},{},{},{},{:.3}",
-            r.max_slack,
-            r.qp_iterations,
-            r.solve_us,
-            r.nav_status,
-            r.fault,
-            r.drifting_neighbours,
-            r.max_neighbour_age_s
-        );
-    }
-    s
+    let rows: Vec<TrajectoryRow> = run.samples.iter().map(TrajectoryRow::from).collect();
+    csv_text(&rows)
 }
 
 /// `target.csv` as text.
 pub fn target_csv(run: &RunResult) -> String {
-    let mut s = String::with_capacity(run.target.len() * 260);
-    s.push_str(TARGET_CSV_HEADER);
-    s.push('\n');
-    for r in &run.target {
-        let _ = write!(s, "{:.6}", r.t_s);
-        v3(&mut s, &r.rotation_vector_rad);
-        let q = r.quaternion.quaternion();
-        let _ = write!(s, ",{:.12},{:.12},{:.12},{:.12}", q.w, q.i, q.j, q.k);
-        v3(&mut s, &r.angular_velocity_radps);
-        let q = r.r_oi.quaternion();
-        let _ = writeln!(s, ",{:.12},{:.12},{:.12},{:.12}", q.w, q.i, q.j, q.k);
-    }
-    s
+    let rows: Vec<TargetRow> = run.target.iter().map(TargetRow::from).collect();
+    csv_text(&rows)
 }
 
 /// Write every output of `run` into `dir` (created if needed).

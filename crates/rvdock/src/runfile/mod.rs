@@ -1,0 +1,226 @@
+//! The files a run and a campaign write, as typed rows: `trajectory.csv`, `target.csv` and
+//! `runs.csv`.
+//!
+//! Each file is one header row and one row per record, written and read with the `csv` crate
+//! through serde. The columns are the field names of a row struct, and nowhere else spelled:
+//!
+//! | file | row | one row per |
+//! |---|---|---|
+//! | `trajectory.csv` | [`TrajectoryRow`] | servicer and MPC step, ordered by time then id |
+//! | `target.csv` | [`TargetRow`] | MPC step |
+//! | `runs.csv` | [`RunRecord`](crate::mc::RunRecord): the fields of [`RunColumns`], then `s{i}_` + the fields of [`ServicerRecord`](crate::mc::ServicerRecord) per servicer, `obs{o}_min_clearance_m` per obstacle, `error` | campaign run |
+//!
+//! The row structs document every column, with its unit in its name. Numbers are written in a
+//! fixed format per column (`{:.9e}` for states and errors, `{:.6}` for times, `{:.12}` for
+//! quaternion components; `runs.csv` in Rust's shortest round-trip form, so that a campaign
+//! read back and written again is byte-identical), and read back as `f64` (`NaN` and `inf`
+//! included).
+//!
+//! Reading looks columns up by header name, so their order does not matter and extra columns
+//! are ignored; a missing column, a ragged row or a cell that does not parse is a
+//! [`RunFileError`] naming the file, the line and the column.
+
+mod columns;
+mod runs;
+mod target;
+mod trajectory;
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+pub use columns::column_names;
+pub(crate) use columns::{exact, exact_opt};
+pub use runs::RunColumns;
+pub(crate) use runs::{read_runs_csv, runs_csv};
+pub use target::TargetRow;
+pub use trajectory::TrajectoryRow;
+
+/// Why a run file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFileError {
+    /// The file could not be opened or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The header lacks a column of the row type.
+    #[error("{}: missing column `{column}`", path.display())]
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: String,
+    },
+    /// A row cannot be read: ragged, or a cell that does not parse.
+    #[error("{}: line {line}{}: {reason}", path.display(), column.as_ref().map_or(String::new(), |c| format!(", column `{c}`")))]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line in the file.
+        line: u64,
+        /// The column, when one cell is at fault.
+        column: Option<String>,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The rows of a run directory's `trajectory.csv` and `target.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFiles {
+    /// `trajectory.csv`, in file order.
+    pub trajectory: Vec<TrajectoryRow>,
+    /// `target.csv`, in file order.
+    pub target: Vec<TargetRow>,
+}
+
+impl RunFiles {
+    /// Read `dir/trajectory.csv` and `dir/target.csv`.
+    pub fn read(dir: &Path) -> Result<Self, RunFileError> {
+        Ok(Self {
+            trajectory: read_csv(&dir.join("trajectory.csv"))?,
+            target: read_csv(&dir.join("target.csv"))?,
+        })
+    }
+}
+
+/// The CSV text of `rows` under the header of `T`'s columns (written even when `rows` is
+/// empty).
+pub fn csv_text<'a, T: Serialize + DeserializeOwned + 'a>(
+    rows: impl IntoIterator<Item = &'a T>,
+) -> String {
+    let mut w = writer(Vec::new());
+    let header: &[&str] = column_names::<T>();
+    let written = w
+        .write_record(header)
+        .and_then(|()| rows.into_iter().try_for_each(|r| w.serialize(r)));
+    // Only a row type whose serialization is not flat can fail, and every row here is flat.
+    written.expect("a flat row serializes to CSV");
+    into_string(w)
+}
+
+/// The rows of the CSV file `path`, columns matched by header name.
+pub fn read_csv<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>, RunFileError> {
+    let file = std::fs::File::open(path).map_err(|source| RunFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut r = reader(std::io::BufReader::new(file));
+    let headers = read_headers(&mut r, path)?;
+    require_columns(path, &headers, column_names::<T>().iter().copied())?;
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| csv_error(path, e))?;
+        let row = rec
+            .deserialize(Some(&headers))
+            .map_err(|e| cell_error(path, &headers, &rec, e))?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// A CSV writer as every run file uses it: no automatic header, `\n` line ends.
+fn writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new()
+        .has_headers(false)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(w)
+}
+
+fn into_string(w: csv::Writer<Vec<u8>>) -> String {
+    let bytes = w.into_inner().expect("flushing into memory cannot fail");
+    String::from_utf8(bytes).expect("the writer writes UTF-8 only")
+}
+
+/// A CSV reader as every run file uses it: one header row, every row as long as the header.
+fn reader<R: std::io::Read>(r: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(false)
+        .from_reader(r)
+}
+
+fn read_headers<R: std::io::Read>(
+    r: &mut csv::Reader<R>,
+    path: &Path,
+) -> Result<csv::StringRecord, RunFileError> {
+    r.headers().cloned().map_err(|e| csv_error(path, e))
+}
+
+/// The first of `columns` that `headers` lacks, as an error.
+fn require_columns<'a>(
+    path: &Path,
+    headers: &csv::StringRecord,
+    columns: impl IntoIterator<Item = &'a str>,
+) -> Result<(), RunFileError> {
+    for c in columns {
+        if !headers.iter().any(|h| h == c) {
+            return Err(RunFileError::MissingColumn {
+                path: path.to_path_buf(),
+                column: c.to_owned(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A reading error of the `csv` crate, with its line.
+fn csv_error(path: &Path, e: csv::Error) -> RunFileError {
+    let line = e.position().map_or(0, csv::Position::line);
+    let reason = match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{len} fields, the header has {expected_len}"),
+        _ => e.to_string(),
+    };
+    match e.into_kind() {
+        csv::ErrorKind::Io(source) => RunFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        _ => RunFileError::Format {
+            path: path.to_path_buf(),
+            line,
+            column: None,
+            reason,
+        },
+    }
+}
+
+/// A cell of `rec` that does not deserialize, named by its header.
+fn cell_error(
+    path: &Path,
+    headers: &csv::StringRecord,
+    rec: &csv::StringRecord,
+    e: csv::Error,
+) -> RunFileError {
+    let line = rec.position().map_or(0, csv::Position::line);
+    let csv::ErrorKind::Deserialize { err, .. } = e.kind() else {
+        return csv_error(path, e);
+    };
+    let field = err.field().map(|i| i as usize);
+    let column = field.and_then(|i| headers.get(i)).map(str::to_owned);
+    let cell = field.and_then(|i| rec.get(i));
+    let reason = match (cell, err.kind()) {
+        (Some(v), csv::DeserializeErrorKind::ParseFloat(_)) => format!("{v:?} is not a number"),
+        (Some(v), csv::DeserializeErrorKind::ParseInt(_)) => {
+            format!("{v:?} is not a non-negative integer")
+        }
+        (Some(v), csv::DeserializeErrorKind::ParseBool(_)) => {
+            format!("{v:?} is not true or false")
+        }
+        (Some(v), kind) => format!("{v:?}: {kind}"),
+        (None, kind) => kind.to_string(),
+    };
+    RunFileError::Format {
+        path: path.to_path_buf(),
+        line,
+        column,
+        reason,
+    }
+}
