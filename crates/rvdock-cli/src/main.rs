@@ -6,11 +6,10 @@ use std::process::ExitCode;
 
 mod bench;
 mod mc;
-mod mc_plot;
-mod plot;
 
 use clap::{Parser, Subcommand};
 use rvdock::scenario::{Scenario, PAPER_TOML};
+use rvdock_plot::{PlotContext, PlotOptions, PlotReport};
 
 #[derive(Parser)]
 #[command(
@@ -163,37 +162,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// What the figures need from a scenario.
-fn plot_context(sc: &Scenario) -> plot::PlotContext {
-    let s0 = &sc.servicers[0];
-    let c = &sc.controller;
-    plot::PlotContext {
-        scenario_name: sc.name.clone(),
-        max_velocity_mps: c.max_velocity_mps,
-        max_angular_velocity_radps: c.max_angular_velocity_radps,
-        max_force_n: s0.max_force_n,
-        max_torque_nm: s0.max_torque_nm,
-        servicer_safety_distance_m: c.servicer_safety_distance_m,
-        obstacles: sc
-            .obstacles
-            .iter()
-            .map(|o| (o.center_m.into(), o.radius_m))
-            .collect(),
-        docking_ports_m: sc
-            .servicers
-            .iter()
-            .map(|s| s.docking_port_m.into())
-            .collect(),
-        position_tol_m: sc.success.position_tol_m,
-        velocity_tol_mps: sc.success.velocity_tol_mps,
-        attitude_tol_rad: sc.success.attitude_tol_rad,
-        angular_velocity_tol_radps: sc.success.angular_velocity_tol_radps,
-        // The paper gives no target dimensions: a box inside the minimum holding radius.
-        target_half_extents_m: [0.5 * c.holding_radius_min_m; 3],
-    }
-}
-
-fn report(r: &plot::PlotReport) {
+fn report(r: &PlotReport) {
     say!(
         "figures: {} files in {:.2} s (figures {:.2} s, animation {:.2} s)",
         r.files.len(),
@@ -206,11 +175,11 @@ fn report(r: &plot::PlotReport) {
 /// Draw the figures of the run in `dir`. A failure to draw is reported, never fatal: the data
 /// are already written.
 fn draw(dir: &Path, sc: &Scenario, animation: bool) {
-    let opts = plot::PlotOptions {
+    let opts = PlotOptions {
         animation,
         ..Default::default()
     };
-    match plot::render_run(dir, &plot_context(sc), &opts) {
+    match rvdock_plot::render_run(dir, &PlotContext::from_scenario(sc), &opts) {
         Ok(r) => report(&r),
         Err(e) => eprintln!("warning: figures not drawn ({e}); the run's data are written"),
     }
@@ -218,11 +187,12 @@ fn draw(dir: &Path, sc: &Scenario, animation: bool) {
 
 fn cmd_plot(dir: &Path, animation: bool) -> Result<(), String> {
     let sc = Scenario::from_file(&dir.join("scenario.toml")).map_err(|e| e.to_string())?;
-    let opts = plot::PlotOptions {
+    let opts = PlotOptions {
         animation,
         ..Default::default()
     };
-    let r = plot::render_run(dir, &plot_context(&sc), &opts).map_err(|e| e.to_string())?;
+    let r = rvdock_plot::render_run(dir, &PlotContext::from_scenario(&sc), &opts)
+        .map_err(|e| e.to_string())?;
     report(&r);
     Ok(())
 }

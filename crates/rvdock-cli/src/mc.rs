@@ -7,8 +7,8 @@
 //! ```
 //!
 //! The library ([`rvdock::mc`]) does the work; this module parses, shows progress (an
-//! indicatif bar on stderr, hidden when stderr is not a terminal), writes the figures and
-//! prints the result.
+//! indicatif bar on stderr, hidden when stderr is not a terminal), has the figures drawn
+//! ([`rvdock_plot::render_campaign`]) and prints the result.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -19,8 +19,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rvdock::mc::{self, McSummary, RunRecord, Shard};
 use rvdock::scenario::Scenario;
 use rvdock::sim::RunResult;
-
-use crate::mc_plot;
 
 /// `rvdock mc`.
 #[derive(Debug, Args)]
@@ -185,12 +183,10 @@ fn cmd_merge(dirs: &[PathBuf], out: &Path, allow_partial: bool, figs: bool) -> R
 }
 
 fn figures(dir: &Path, sc: &Scenario, records: &[RunRecord]) -> Result<(), String> {
-    let ctx = mc_plot::McPlotContext {
-        scenario: sc.name.clone(),
-        servicers: sc.servicers.len(),
-        servicer_safety_distance_m: sc.controller.servicer_safety_distance_m,
-    };
-    mc_plot::render(dir, &ctx, records).map(|_| ())
+    let ctx = rvdock_plot::CampaignContext::from_scenario(sc);
+    rvdock_plot::render_campaign(dir, &ctx, records)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 fn report(s: &McSummary, dir: &Path) {

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use rvdock::runfile::{column_names, RunFiles, TrajectoryRow};
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rvdock"))
 }
@@ -108,37 +110,23 @@ fn run_writes_every_spec_output() {
     assert_eq!(s1["id"], 1);
     assert_eq!(summary["mpc"]["solves"], 33);
 
-    let traj = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
-    let mut lines = traj.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for col in "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status".split(',') {
-        assert!(header.contains(&col), "trajectory.csv lacks {col}");
-    }
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // trajectory.csv and target.csv read back as the rows of rvdock::runfile.
+    let files = RunFiles::read(&out_dir).unwrap();
+    let rows = &files.trajectory;
     assert_eq!(rows.len(), 11 * 3, "t = 0, 0.1, …, 1.0 for 3 servicers");
-    assert!(rows.iter().all(|r| r.len() == header.len()));
-    let t_last: f64 = rows.last().unwrap()[0].parse().unwrap();
-    assert!((t_last - 1.0).abs() < 1e-9);
+    assert!((rows.last().unwrap().t_s - 1.0).abs() < 1e-9);
     // The first row is servicer 1 at its initial state.
-    assert_eq!(rows[0][1], "1");
-    let x: f64 = rows[0][2].parse().unwrap();
-    assert!((x + 8.0).abs() < 1e-9);
+    assert_eq!(rows[0].id, 1);
+    assert!((rows[0].x_m + 8.0).abs() < 1e-9);
+    let header = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    assert_eq!(header, column_names::<TrajectoryRow>().join(","));
 
-    let target = std::fs::read_to_string(out_dir.join("target.csv")).unwrap();
-    let header = target.lines().next().unwrap();
-    assert!(header
-        .starts_with("t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps"));
-    assert_eq!(target.lines().count(), 12);
+    assert_eq!(files.target.len(), 11);
     // The rotation vector and quaternion agree (|q| = 1, angle = |φ|).
-    let r: Vec<f64> = target
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let phi = (r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
-    assert!((2.0 * r[4].abs().min(1.0).acos() - phi).abs() < 1e-6);
+    let r = &files.target[0];
+    let phi = r.rotation_vector_rad().norm();
+    assert!((2.0 * r.qw.abs().min(1.0).acos() - phi).abs() < 1e-6);
     assert!((phi - (2.3f64 * 2.3 + 4.0).sqrt()).abs() < 1e-9);
 }
 

@@ -5,13 +5,14 @@
 //! critically damped envelope, and its attitude slerps onto the target's. Set
 //! `RVDOCK_PLOT_KEEP=1` to keep the output directories (their paths are printed).
 
+use std::borrow::Cow;
 use std::collections::HashSet;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rvdock::math::so3;
+use rvdock::runfile::{csv_text, RunFileError, TargetRow, TrajectoryRow};
 
 use super::*;
 
@@ -60,21 +61,15 @@ pub(crate) fn paper_context() -> PlotContext {
     }
 }
 
-/// What to leave out of the synthetic files.
-#[derive(Clone, Copy, Default)]
+/// The size of the synthetic run.
+#[derive(Clone, Copy)]
 struct Synth {
     n_servicers: usize,
     duration_s: f64,
-    no_reference_columns: bool,
-    no_r_oi: bool,
 }
 
-fn v3(v: &Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
-/// Writes `trajectory.csv` and `target.csv` of an analytic run into `dir`.
-fn write_synthetic_run(dir: &Path, cfg: Synth) {
+/// The rows of `trajectory.csv` and `target.csv` of an analytic run.
+fn synthetic_run(cfg: Synth) -> (Vec<TrajectoryRow>, Vec<TargetRow>) {
     let dt = 0.1;
     let steps = (cfg.duration_s / dt).round() as usize;
     let w_d = Vector3::new(0.4, 0.3, 0.2);
@@ -118,39 +113,32 @@ fn write_synthetic_run(dir: &Path, cfg: Synth) {
         (f(t + 10.0 * h) - 2.0 * f(t) + f(t - 10.0 * h)) / (100.0 * h * h)
     };
 
-    let mut traj = String::from(
-        "t_s,id,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,phi_x_rad,phi_y_rad,phi_z_rad,wx_radps,wy_radps,wz_radps,\
-         fx_cmd_n,fy_cmd_n,fz_cmd_n,fx_n,fy_n,fz_n,tx_cmd_nm,ty_cmd_nm,tz_cmd_nm,tx_nm,ty_nm,tz_nm,\
-         pos_err_m,vel_err_mps,att_err_rad,angvel_err_radps,holding_radius_m,mpc_status,extra_col",
-    );
-    if !cfg.no_reference_columns {
-        traj.push_str(",xd_m,yd_m,zd_m,vxd_mps,vyd_mps,vzd_mps");
-    }
-    traj.push('\n');
-    let mut targ =
-        String::from("t_s,phi_x_rad,phi_y_rad,phi_z_rad,qw,qx,qy,qz,wx_radps,wy_radps,wz_radps");
-    if !cfg.no_r_oi {
-        targ.push_str(",r_oi_qw,r_oi_qx,r_oi_qy,r_oi_qz");
-    }
-    targ.push('\n');
-
+    let mut traj = Vec::new();
+    let mut targ = Vec::new();
     let mut hold = vec![3.0f64; cfg.n_servicers];
     for k in 0..=steps {
         let t = k as f64 * dt;
         let rt = target_rot(t);
         let q = UnitQuaternion::from_rotation_matrix(&rt);
         let phi = so3::log(&rt);
-        write!(
-            targ,
-            "{t:.3},{},{},{},{},{},{},{},{},{},{}",
-            phi.x, phi.y, phi.z, q.w, q.i, q.j, q.k, w_d.x, w_d.y, w_d.z
-        )
-        .unwrap();
-        if !cfg.no_r_oi {
-            let qo = UnitQuaternion::from_rotation_matrix(&r_oi(t));
-            write!(targ, ",{},{},{},{}", qo.w, qo.i, qo.j, qo.k).unwrap();
-        }
-        targ.push('\n');
+        let qo = UnitQuaternion::from_rotation_matrix(&r_oi(t));
+        targ.push(TargetRow {
+            t_s: t,
+            phi_x_rad: phi.x,
+            phi_y_rad: phi.y,
+            phi_z_rad: phi.z,
+            qw: q.w,
+            qx: q.i,
+            qy: q.j,
+            qz: q.k,
+            wx_radps: w_d.x,
+            wy_radps: w_d.y,
+            wz_radps: w_d.z,
+            r_oi_qw: qo.w,
+            r_oi_qx: qo.i,
+            r_oi_qy: qo.j,
+            r_oi_qz: qo.k,
+        });
 
         for (i, hold) in hold.iter_mut().enumerate() {
             let r = pos(i, t);
@@ -176,30 +164,67 @@ fn write_synthetic_run(dir: &Path, cfg: Synth) {
             } else {
                 "solved"
             };
-            write!(
-                traj,
-                "{t:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{status},x",
-                i + 1,
-                r.x, r.y, r.z, v.x, v.y, v.z, phi_i.x, phi_i.y, phi_i.z, w_i.x, w_i.y, w_i.z,
-                f_cmd.x, f_cmd.y, f_cmd.z, f.x, f.y, f.z,
-                tau_cmd.x, tau_cmd.y, tau_cmd.z, tq.x, tq.y, tq.z,
-                (r - r_d).norm(), (v - v_d).norm(), att_err, angvel_err, hold
-            )
-            .unwrap();
-            if !cfg.no_reference_columns {
-                let (a, b) = (v3(&r_d), v3(&v_d));
-                write!(
-                    traj,
-                    ",{},{},{},{},{},{}",
-                    a[0], a[1], a[2], b[0], b[1], b[2]
-                )
-                .unwrap();
-            }
-            traj.push('\n');
+            traj.push(TrajectoryRow {
+                t_s: t,
+                id: i + 1,
+                x_m: r.x,
+                y_m: r.y,
+                z_m: r.z,
+                vx_mps: v.x,
+                vy_mps: v.y,
+                vz_mps: v.z,
+                phi_x_rad: phi_i.x,
+                phi_y_rad: phi_i.y,
+                phi_z_rad: phi_i.z,
+                wx_radps: w_i.x,
+                wy_radps: w_i.y,
+                wz_radps: w_i.z,
+                fx_cmd_n: f_cmd.x,
+                fy_cmd_n: f_cmd.y,
+                fz_cmd_n: f_cmd.z,
+                fx_n: f.x,
+                fy_n: f.y,
+                fz_n: f.z,
+                tx_cmd_nm: tau_cmd.x,
+                ty_cmd_nm: tau_cmd.y,
+                tz_cmd_nm: tau_cmd.z,
+                tx_nm: tq.x,
+                ty_nm: tq.y,
+                tz_nm: tq.z,
+                pos_err_m: (r - r_d).norm(),
+                vel_err_mps: (v - v_d).norm(),
+                att_err_rad: att_err,
+                angvel_err_radps: angvel_err,
+                holding_radius_m: *hold,
+                mpc_status: Cow::Borrowed(status),
+                xd_m: r_d.x,
+                yd_m: r_d.y,
+                zd_m: r_d.z,
+                vxd_mps: v_d.x,
+                vyd_mps: v_d.y,
+                vzd_mps: v_d.z,
+                max_slack: f64::NAN,
+                qp_iterations: 3,
+                solve_us: 10.0,
+                nav_status: Cow::Borrowed("ok"),
+                fault: Cow::Borrowed("none"),
+                drifting_neighbours: 0,
+                max_neighbour_age_s: 0.0,
+            });
         }
     }
-    std::fs::write(dir.join("trajectory.csv"), traj).unwrap();
-    std::fs::write(dir.join("target.csv"), targ).unwrap();
+    (traj, targ)
+}
+
+/// Writes `trajectory.csv` and `target.csv` of `rows` into `dir`.
+fn write_rows(dir: &Path, (traj, targ): &(Vec<TrajectoryRow>, Vec<TargetRow>)) {
+    std::fs::write(dir.join("trajectory.csv"), csv_text(traj)).unwrap();
+    std::fs::write(dir.join("target.csv"), csv_text(targ)).unwrap();
+}
+
+/// Writes the files of the analytic run into `dir`.
+fn write_synthetic_run(dir: &Path, cfg: Synth) {
+    write_rows(dir, &synthetic_run(cfg));
 }
 
 fn expected_figures(n: usize) -> Vec<String> {
@@ -288,7 +313,6 @@ fn renders_every_figure_and_the_animation() {
         Synth {
             n_servicers: 3,
             duration_s: 10.0,
-            ..Default::default()
         },
     );
     let opts = PlotOptions {
@@ -321,15 +345,13 @@ fn renders_every_figure_and_the_animation() {
 }
 
 #[test]
-fn renders_without_optional_columns_and_with_one_servicer() {
+fn renders_one_servicer_without_obstacles_or_name() {
     let dir = temp_dir("minimal");
     write_synthetic_run(
         &dir,
         Synth {
             n_servicers: 1,
             duration_s: 3.0,
-            no_reference_columns: true,
-            no_r_oi: true,
         },
     );
     let mut ctx = paper_context();
@@ -347,9 +369,6 @@ fn renders_without_optional_columns_and_with_one_servicer() {
     }
     // 31 samples, at most 5 frames: stride 7 → t = 0, 0.7, …, 2.8 and the last sample.
     assert_eq!(check_gif(&dir.join("animation.gif")), 6);
-    // The figures say that R_OI was assumed to be the identity.
-    let view = std::fs::read_to_string(dir.join("figures/view3d.svg")).unwrap();
-    assert!(view.contains("R_OI = I"));
     assert_eq!(rep.files.len(), 2 * 5 + 1);
     cleanup(&dir);
 }
@@ -357,31 +376,18 @@ fn renders_without_optional_columns_and_with_one_servicer() {
 #[test]
 fn nan_values_do_not_break_drawing_and_the_animation_can_be_disabled() {
     let dir = temp_dir("nan");
-    write_synthetic_run(
-        &dir,
-        Synth {
-            n_servicers: 2,
-            duration_s: 2.0,
-            ..Default::default()
-        },
-    );
-    // Poison a few cells with NaN / inf, as a diverged run might write them.
-    let p = dir.join("trajectory.csv");
-    let text = std::fs::read_to_string(&p).unwrap();
-    let mut out = String::new();
-    for (k, line) in text.lines().enumerate() {
-        if k == 5 || k == 9 {
-            let mut cells: Vec<&str> = line.split(',').collect();
-            cells[2] = "NaN";
-            cells[26] = "inf";
-            cells[16] = "-inf";
-            out.push_str(&cells.join(","));
-        } else {
-            out.push_str(line);
-        }
-        out.push('\n');
+    let mut rows = synthetic_run(Synth {
+        n_servicers: 2,
+        duration_s: 2.0,
+    });
+    // Poison a few values with NaN / inf, as a diverged run might write them.
+    for k in [4, 8] {
+        let r = &mut rows.0[k];
+        r.x_m = f64::NAN;
+        r.pos_err_m = f64::INFINITY;
+        r.fz_cmd_n = f64::NEG_INFINITY;
     }
-    std::fs::write(&p, out).unwrap();
+    write_rows(&dir, &rows);
     let opts = PlotOptions {
         animation: true,
         animation_fps: 15,
@@ -414,7 +420,6 @@ fn a_single_sample_and_a_degenerate_context_still_render() {
         Synth {
             n_servicers: 3,
             duration_s: 0.0,
-            ..Default::default()
         },
     );
     let ctx = PlotContext {
@@ -451,7 +456,6 @@ fn a_missing_column_is_named() {
         Synth {
             n_servicers: 2,
             duration_s: 1.0,
-            ..Default::default()
         },
     );
     let p = dir.join("trajectory.csv");
@@ -459,7 +463,7 @@ fn a_missing_column_is_named() {
     std::fs::write(&p, text.replacen("att_err_rad", "attitude_error", 1)).unwrap();
     let err = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap_err();
     match &err {
-        PlotError::MissingColumn { path, column } => {
+        PlotError::Read(RunFileError::MissingColumn { path, column }) => {
             assert_eq!(path, &p);
             assert_eq!(column, "att_err_rad");
         }
@@ -481,12 +485,13 @@ fn a_missing_file_is_named() {
         Synth {
             n_servicers: 1,
             duration_s: 1.0,
-            ..Default::default()
         },
     );
     std::fs::remove_file(dir.join("target.csv")).unwrap();
     let err = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap_err();
-    assert!(matches!(&err, PlotError::Io { path, .. } if path.ends_with("target.csv")));
+    assert!(
+        matches!(&err, PlotError::Read(RunFileError::Io { path, .. }) if path.ends_with("target.csv"))
+    );
     let msg = err.to_string();
     assert!(msg.contains("target.csv"), "{msg}");
     // A bad number names the file, the line and the column.
@@ -495,7 +500,6 @@ fn a_missing_file_is_named() {
         Synth {
             n_servicers: 1,
             duration_s: 1.0,
-            ..Default::default()
         },
     );
     let p = dir.join("target.csv");
@@ -526,7 +530,6 @@ fn paper_sized_run_timings() {
         Synth {
             n_servicers: 3,
             duration_s: 40.0,
-            ..Default::default()
         },
     );
     let rep = render_run(&dir, &paper_context(), &PlotOptions::default()).unwrap();

@@ -1,29 +1,23 @@
 //! Figures of a Monte Carlo campaign, drawn from its `runs.csv` rows.
 //!
-//! | file | content |
-//! |---|---|
-//! | `figures/mc_docking_time.png` | histogram of the docking time of the runs where all docked |
-//! | `figures/mc_min_separation.png` | histogram of the minimum servicer separation, with `r_CAS` |
-//! | `figures/mc_distance_vs_time.png` | per servicer: initial distance to its port against its docking time |
-//! | `figures/mc_servicer_success.png` | success rate per servicer and overall, with 95 % Wilson intervals |
-//!
-//! Text is drawn with the DejaVu Sans embedded in the binary (plotters' `ab_glyph` path), so no
-//! system font is needed; the PNG is encoded with the `png` crate. A panic inside the drawing
-//! library comes back as an error naming the file.
+//! Text is drawn with the embedded DejaVu Sans, as in the run figures; the PNG is encoded with
+//! the `png` crate. A panic inside the drawing library comes back as an error naming the file.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use rvdock::mc::{wilson_interval, RunRecord, RunStatus, Z95};
+use rvdock::scenario::Scenario;
+
+use crate::{guarded, raster, register_fonts, style, DrawResult, PlotError};
 
 const W: u32 = 1200;
 const H: u32 = 800;
 const FONT: &str = "sans-serif";
 
-/// What the figures need besides the rows.
+/// What the campaign figures need besides the rows.
 #[derive(Debug, Clone)]
-pub struct McPlotContext {
+pub struct CampaignContext {
     /// Scenario name, for the titles.
     pub scenario: String,
     /// Servicers.
@@ -32,41 +26,35 @@ pub struct McPlotContext {
     pub servicer_safety_distance_m: f64,
 }
 
-/// The embedded font, shared with the run figures.
-fn register_fonts() -> Result<(), String> {
-    crate::plot::register_fonts().map_err(|e| e.to_string())
-}
-
-fn write_png(path: &Path, rgb: &[u8]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), W, H);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc
-        .write_header()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    w.write_image_data(rgb)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    w.finish().map_err(|e| format!("{}: {e}", path.display()))
+impl CampaignContext {
+    /// The context of a campaign over `sc`.
+    pub fn from_scenario(sc: &Scenario) -> Self {
+        Self {
+            scenario: sc.name.clone(),
+            servicers: sc.servicers.len(),
+            servicer_safety_distance_m: sc.controller.servicer_safety_distance_m,
+        }
+    }
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
-/// Draw one figure into `path` with `f`, turning library errors and panics into messages.
-fn figure(path: &Path, f: impl FnOnce(&Area) -> DrawResult) -> Result<(), String> {
+/// Draw one figure into the PNG `path` with `f`, turning library errors and panics into
+/// errors naming the file.
+fn figure(path: &Path, f: impl FnOnce(&Area) -> DrawResult) -> Result<(), PlotError> {
     let mut buf = vec![255u8; (W * H * 3) as usize];
-    let drawn = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+    guarded(|| {
         let area = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-        area.fill(&WHITE).map_err(|e| e.to_string())?;
-        f(&area).map_err(|e| e.to_string())?;
-        area.present().map_err(|e| e.to_string())
-    }));
-    match drawn {
-        Ok(Ok(())) => write_png(path, &buf),
-        Ok(Err(e)) => Err(format!("{}: {e}", path.display())),
-        Err(_) => Err(format!("{}: the drawing library panicked", path.display())),
-    }
+        area.fill(&WHITE)?;
+        f(&area)?;
+        area.present()?;
+        Ok(())
+    })
+    .map_err(|e| PlotError::Draw {
+        path: path.to_path_buf(),
+        reason: e.0,
+    })?;
+    raster::write_png(path, &buf, W, H)
 }
 
 /// `(lo, hi)` of finite values, widened when empty or degenerate.
@@ -118,7 +106,7 @@ fn histogram(
         let x0 = lo + b as f64 * width;
         Rectangle::new(
             [(x0, 0.0), (x0 + width, c as f64)],
-            crate::plot::style::servicer_color(1).filled(),
+            style::servicer_color(1).filled(),
         )
     }))?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
@@ -150,15 +138,25 @@ fn histogram(
     Ok(())
 }
 
-/// Write the campaign figures into `dir/figures`; returns the files written.
-pub fn render(
+/// Write the figures of a campaign's `records` into `dir/figures`; returns the files written:
+///
+/// | file | content |
+/// |---|---|
+/// | `figures/mc_docking_time.png` | histogram of the docking time of the runs where all docked |
+/// | `figures/mc_min_separation.png` | histogram of the minimum servicer separation, with `r_CAS` |
+/// | `figures/mc_distance_vs_time.png` | per servicer: initial distance to its port against its docking time |
+/// | `figures/mc_servicer_success.png` | success rate per servicer and overall, with 95 % Wilson intervals |
+pub fn render_campaign(
     dir: &Path,
-    ctx: &McPlotContext,
+    ctx: &CampaignContext,
     records: &[RunRecord],
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     register_fonts()?;
     let fig = dir.join("figures");
-    std::fs::create_dir_all(&fig).map_err(|e| format!("{}: {e}", fig.display()))?;
+    std::fs::create_dir_all(&fig).map_err(|e| PlotError::Io {
+        path: fig.clone(),
+        reason: e.to_string(),
+    })?;
     let ok: Vec<&RunRecord> = records
         .iter()
         .filter(|r| r.status == RunStatus::Ok)
@@ -233,7 +231,7 @@ pub fn render(
             .axis_desc_style((FONT, 22))
             .draw()?;
         for (i, series) in pts.iter().enumerate() {
-            let c = crate::plot::style::servicer_color(i + 1);
+            let c = style::servicer_color(i + 1);
             chart
                 .draw_series(
                     series
@@ -324,7 +322,7 @@ pub fn render(
             let c = if k + 1 == nb {
                 RGBColor(90, 90, 90)
             } else {
-                crate::plot::style::servicer_color(k + 1)
+                style::servicer_color(k + 1)
             };
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(x + 0.2, y0), (x + 0.8, rate)],

@@ -42,7 +42,6 @@ struct Anim<'a> {
     close: Bounds,
     obstacles: Vec<(V3, f64)>,
     target_half: V3,
-    r_oi_note: bool,
     speedup: f64,
 }
 
@@ -254,14 +253,6 @@ impl Figure for FrameFig<'_> {
             ))?;
             y += line_h;
         }
-        if a.r_oi_note {
-            info.draw(&Text::new(
-                "R_OI = I assumed (no r_oi_q*)",
-                (8, y + 7),
-                font.color(&style::KEEP_OUT)
-                    .pos(Pos::new(HPos::Left, VPos::Center)),
-            ))?;
-        }
         info.draw(&Text::new(
             format!("playback ×{}", fmt_num((a.speedup * 100.0).round() / 100.0)),
             (8, h - HEADER_H - sw as i32 - 12),
@@ -353,7 +344,6 @@ pub(crate) fn render(
         close: Bounds::cube([0.0; 3], (close_half * 2.0).round() / 2.0),
         obstacles: ctx.obstacles.clone(),
         target_half: ctx.target_half_extents_m,
-        r_oi_note: !run.has_r_oi(),
         speedup,
     };
 

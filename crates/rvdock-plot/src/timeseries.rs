@@ -150,63 +150,24 @@ impl Tracking {
         let tg = &run.target;
         let idx: Vec<usize> = s.t.iter().map(|&t| tg.index_at(t)).collect();
         let split = |v: &[[f64; 3]]| [comp(v, 0), comp(v, 1), comp(v, 2)];
-        let mut notes = Vec::new();
-        let (rd, vd) = match (&s.rd, &s.vd) {
-            (Some(rd), Some(vd)) => (Some(split(rd)), Some(split(vd))),
-            _ => match ctx.docking_ports_m.get(s.id - 1) {
-                // No reference columns: r_d = R_OT p_i, ṙ_d by central differences.
-                Some(p) => {
-                    let p = nalgebra::Vector3::new(p[0], p[1], p[2]);
-                    let rd: Vec<[f64; 3]> = idx
-                        .iter()
-                        .map(|&k| {
-                            let r = tg.r_ot(k) * p;
-                            [r.x, r.y, r.z]
-                        })
-                        .collect();
-                    let n = rd.len();
-                    let vd: Vec<[f64; 3]> = (0..n)
-                        .map(|k| {
-                            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-                            let dt = s.t[b] - s.t[a];
-                            if dt > 0.0 {
-                                [0, 1, 2].map(|i| (rd[b][i] - rd[a][i]) / dt)
-                            } else {
-                                [0.0; 3]
-                            }
-                        })
-                        .collect();
-                    notes.push(if run.has_r_oi() {
-                        "r_d = R_OT p (no xd_m… columns), ṙ_d by finite differences"
-                    } else {
-                        "r_d = R_d p with R_OI = I assumed (no xd_m…, r_oi_q… columns)"
-                    });
-                    (Some(split(&rd)), Some(split(&vd)))
-                }
-                None => {
-                    notes.push("no docking reference in trajectory.csv");
-                    (None, None)
-                }
-            },
-        };
         let phi_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.phi[k]).collect();
         let w_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.w[k]).collect();
-        let mut subtitle = format!(
+        let subtitle = format!(
             "solid: servicer {}; dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d)",
             s.id
         );
-        for n in notes {
-            subtitle.push_str("; [");
-            subtitle.push_str(n);
-            subtitle.push(']');
-        }
         Self {
             title: run_title(ctx, &format!("Servicer {} tracking", s.id)),
             subtitle,
             id: s.id,
             t: s.t.clone(),
             actual: [split(&s.r), split(&s.v), split(&s.phi), split(&s.w)],
-            desired: [rd, vd, Some(split(&phi_d)), Some(split(&w_d))],
+            desired: [
+                Some(split(&s.rd)),
+                Some(split(&s.vd)),
+                Some(split(&phi_d)),
+                Some(split(&w_d)),
+            ],
             limit: [
                 None,
                 Some(ctx.max_velocity_mps),

@@ -38,31 +38,16 @@ impl View3d {
         let tg = &run.target;
         let k_end = tg.t.len().saturating_sub(1);
         let r_ot = tg.r_ot(k_end);
+        // The final docking port in LVLH: the last r_d.
         let ports = run
             .servicers
             .iter()
-            .filter_map(|s| {
-                // The final docking port in LVLH: the last r_d, else R_OT p_i.
-                let p = match s.rd.as_ref().and_then(|rd| rd.last()) {
-                    Some(p) => *p,
-                    None => {
-                        let p = ctx.docking_ports_m.get(s.id - 1)?;
-                        let q = r_ot * nalgebra::Vector3::new(p[0], p[1], p[2]);
-                        [q.x, q.y, q.z]
-                    }
-                };
-                Some((s.id, p))
-            })
+            .filter_map(|s| Some((s.id, *s.rd.last()?)))
             .collect();
-        let note = if run.has_r_oi() {
-            format!(
-                "target box and ports at t = {} s; ○ start, ● end of each trajectory",
-                fmt_num(tg.t.last().copied().unwrap_or(0.0))
-            )
-        } else {
-            "note: target.csv has no r_oi_q* columns, so R_OI = I is assumed for the target's attitude in LVLH; ○ start, ● end"
-                .to_string()
-        };
+        let note = format!(
+            "target box and ports at t = {} s; ○ start, ● end of each trajectory",
+            fmt_num(tg.t.last().copied().unwrap_or(0.0))
+        );
         Self {
             title: run_title(ctx, "Trajectories in LVLH (relative to the target centre)"),
             note,
