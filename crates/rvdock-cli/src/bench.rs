@@ -36,6 +36,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use nalgebra::{DVector, Vector3};
+use rvdock::math::quantile;
 use rvdock::qp::record::{write_jsonl, RecordedQp, Recorder};
 use rvdock::qp::{ClarabelSolver, QpSolver, QpStatus, SolverKind};
 use rvdock::scenario::schema::ServicerEntry;
@@ -61,19 +62,14 @@ pub const SCALING_START_RADIUS_M: f64 = 22.0;
 /// docks at 21–25 s), whose cheap steps dominate the whole-run median.
 pub const WINDOWS_S: [(f64, f64); 3] = [(0.0, 10.0), (10.0, 20.0), (20.0, f64::INFINITY)];
 
-/// The `q`-quantile (0…1) by nearest rank, as the run summary computes it; 0 when empty.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    let idx = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
-    s[idx]
+/// The `q`-quantile by nearest rank ([`rvdock::math::quantile`], as the run summary computes
+/// it); 0 when empty.
+fn q_or_0(v: &[f64], q: f64) -> f64 {
+    quantile(v, q).unwrap_or(0.0)
 }
 
 fn median(v: &[f64]) -> f64 {
-    quantile(v, 0.5)
+    q_or_0(v, 0.5)
 }
 
 /// The figures of one closed-loop run.
@@ -168,8 +164,8 @@ fn summarize_runs(runs: &[LoopRun]) -> LoopFigures {
     let per = |f: &dyn Fn(&LoopRun) -> f64| median(&runs.iter().map(f).collect::<Vec<_>>());
     LoopFigures {
         step_us_median: per(&|r| median(&r.step_us)),
-        step_us_p99: per(&|r| quantile(&r.step_us, 0.99)),
-        step_us_max: per(&|r| quantile(&r.step_us, 1.0)),
+        step_us_p99: per(&|r| q_or_0(&r.step_us, 0.99)),
+        step_us_max: per(&|r| q_or_0(&r.step_us, 1.0)),
         step_ms_total: per(&|r| r.step_us.iter().sum::<f64>() * 1e-3),
         step_us_median_by_window: WINDOWS_S
             .iter()
@@ -187,11 +183,11 @@ fn summarize_runs(runs: &[LoopRun]) -> LoopFigures {
             })
             .collect(),
         assembly_us_median: per(&|r| median(&r.assembly_us)),
-        assembly_us_p99: per(&|r| quantile(&r.assembly_us, 0.99)),
+        assembly_us_p99: per(&|r| q_or_0(&r.assembly_us, 0.99)),
         solve_us_median: per(&|r| median(&r.solve_us)),
-        solve_us_p99: per(&|r| quantile(&r.solve_us, 0.99)),
+        solve_us_p99: per(&|r| q_or_0(&r.solve_us, 0.99)),
         plan_us_median: per(&|r| median(&r.plan_us)),
-        plan_us_p99: per(&|r| quantile(&r.plan_us, 0.99)),
+        plan_us_p99: per(&|r| q_or_0(&r.plan_us, 0.99)),
         iterations_median: per(&|r| median(&r.iterations)),
         run_wall_ms: per(&|r| r.wall_ms),
         run_wall_ms_min: runs.iter().map(|r| r.wall_ms).fold(f64::INFINITY, f64::min),
@@ -402,8 +398,8 @@ pub fn paper_bench(
                 "docked_all": l.docked_all,
                 "mpc_failures": l.failures,
                 "resolve_us_median": round(median(&r.us), 3),
-                "resolve_us_p99": round(quantile(&r.us, 0.99), 3),
-                "resolve_us_max": round(quantile(&r.us, 1.0), 3),
+                "resolve_us_p99": round(q_or_0(&r.us, 0.99), 3),
+                "resolve_us_max": round(q_or_0(&r.us, 1.0), 3),
                 "resolve_iterations_median": median(&r.iterations),
                 "resolve_unsolved": unsolved,
             }),
@@ -412,7 +408,7 @@ pub fn paper_bench(
             backends[kind.as_str()]["resolve_cold_cache_us_median"] =
                 json!(round(median(&cold.us), 3));
             backends[kind.as_str()]["resolve_cold_cache_us_p99"] =
-                json!(round(quantile(&cold.us, 0.99), 3));
+                json!(round(q_or_0(&cold.us, 0.99), 3));
         }
         rows.push(format!(
             "{:<11} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>8.1} {:>6} {:>10.1} {:>10.2e} {:>10.2e} {:>7.1} {:>6.1}",
@@ -829,15 +825,6 @@ fn rows_of(sc: &Scenario) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn quantile_by_nearest_rank() {
-        let v = [5.0, 1.0, 3.0, 2.0, 4.0];
-        assert_eq!(quantile(&v, 0.5), 3.0);
-        assert_eq!(quantile(&v, 1.0), 5.0);
-        assert_eq!(quantile(&v, 0.0), 1.0);
-        assert_eq!(quantile(&[], 0.5), 0.0);
-    }
 
     #[test]
     fn fibonacci_points_are_unit_and_spread() {

@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use super::record::{RunRecord, RunStatus};
+use crate::math::quantile;
 
 /// The standard normal quantile `z_{0.975}` of a two-sided 95 % interval.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -42,16 +43,8 @@ pub fn wilson_interval(k: u64, n: u64, z: f64) -> (f64, f64) {
     (lo, hi)
 }
 
-/// The `q`-quantile (0 ≤ q ≤ 1) of an ascending-sorted, non-empty slice by nearest rank: the
-/// smallest value with at least a fraction `q` of the sample at or below it. It is always an
-/// observed value, so a quantile names a run.
-pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
-    let n = sorted.len();
-    let rank = (q * n as f64).ceil() as usize;
-    sorted[rank.clamp(1, n) - 1]
-}
-
-/// Empirical distribution of one quantity over the runs that have it.
+/// Empirical distribution of one quantity over the runs that have it; quantiles by nearest
+/// rank ([`quantile`]), so each is the value of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Quantiles {
     /// Runs with a value.
@@ -79,7 +72,7 @@ impl Quantiles {
     pub fn of(values: impl IntoIterator<Item = f64>) -> Self {
         let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
         v.sort_by(f64::total_cmp);
-        let q = |p: f64| (!v.is_empty()).then(|| quantile_sorted(&v, p));
+        let q = |p: f64| quantile(&v, p);
         Self {
             n: v.len(),
             min: v.first().copied(),

@@ -5,6 +5,7 @@ use serde::Serialize;
 use super::faults::FaultReport;
 use super::{is_failure, Accum, ServicerSample};
 use crate::control::{MpcOutcome, MpcStatus};
+use crate::math::quantile;
 use crate::scenario::Scenario;
 
 /// Samples beyond a limit by more than 1e-6 (relative), per constraint.
@@ -196,17 +197,6 @@ impl MpcAccum {
     }
 }
 
-/// The `q`-quantile (0…1) of `v` by nearest rank; 0 for an empty slice.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    let idx = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
-    s[idx]
-}
-
 /// Earliest sample time after which `err` stays within `tol` to the end (`None` if the last
 /// sample is outside).
 fn convergence_time(times: &[f64], err: &[f64], tol: f64) -> Option<f64> {
@@ -303,11 +293,11 @@ pub(super) fn summarize(
             reference_solves: mpc.reference,
             fallback_shifted: mpc.shifted,
             fallback_zero: mpc.zero,
-            solve_us_median: quantile(&mpc.solve_us, 0.5),
-            solve_us_p99: quantile(&mpc.solve_us, 0.99),
+            solve_us_median: quantile(&mpc.solve_us, 0.5).unwrap_or(0.0),
+            solve_us_p99: quantile(&mpc.solve_us, 0.99).unwrap_or(0.0),
             solve_us_max: mpc.solve_us.iter().copied().fold(0.0, f64::max),
-            assembly_us_median: quantile(&mpc.assembly_us, 0.5),
-            iterations_median: quantile(&mpc.iterations, 0.5),
+            assembly_us_median: quantile(&mpc.assembly_us, 0.5).unwrap_or(0.0),
+            iterations_median: quantile(&mpc.iterations, 0.5).unwrap_or(0.0),
             soft_slack_events: mpc.slack_events,
             max_slack: mpc.max_slack,
             solver,
