@@ -15,7 +15,7 @@
 //!    then by Clarabel at tolerance [`REFERENCE_TOL`], the reference. `max_solution_diff` is
 //!    the largest `‖x − x_ref‖∞` over the recorded QPs. Clarabel's iterate is only ~1e-5 from
 //!    the minimizer on these (degenerate) QPs, so each reference is also polished to the
-//!    exact minimizer ([`oracle::polish`]); `max_solution_diff_exact` is the largest
+//!    exact minimizer ([`rvdock_oracle::polish`]); `max_solution_diff_exact` is the largest
 //!    `‖x − x*‖∞` against that.
 //!
 //! `--export DIR` writes the recorded QPs (`qps.jsonl`, the format of
@@ -42,8 +42,6 @@ use rvdock::qp::{ClarabelSolver, QpSolver, QpStatus, SolverKind};
 use rvdock::scenario::schema::ServicerEntry;
 use rvdock::scenario::Scenario;
 use serde_json::{json, Value};
-
-mod oracle;
 
 /// Tolerance of the reference re-solve (Clarabel's gap and feasibility tolerances).
 pub const REFERENCE_TOL: f64 = 1e-12;
@@ -356,7 +354,7 @@ pub fn paper_bench(
     let exact: Vec<Option<DVector<f64>>> = qps
         .iter()
         .zip(&reference.x)
-        .map(|(r, x)| x.as_ref().and_then(|x| oracle::polish(&r.qp, x)))
+        .map(|(r, x)| x.as_ref().and_then(|x| rvdock_oracle::polish(&r.qp, x)))
         .collect();
     let load_after = load_average();
     let ref_failures = reference.x.iter().filter(|x| x.is_none()).count();

@@ -20,9 +20,10 @@
 //!    are recovered by least squares from `Hx + f + Aᵀλ = 0`. Then: stationarity, hard-row
 //!    feasibility (1e-7), multiplier signs, `|λᵢ| ≤ ρ₁ + ρ₂ sᵢ`, and complementarity
 //!    `Σ|λᵢ|·gapᵢ ≈ 0`. A point 1e-3 off the solution must fail the same check.
-//! 2. **An exact oracle.** A primal–dual active-set solve (dense LU on the equality-constrained
-//!    KKT system, independent of the interior point) gives the minimizer `x*` to rounding; KKT
-//!    there holds to ~1e-15.
+//! 2. **An exact oracle.** [`rvdock_oracle::polish`], a primal–dual active-set solve (dense LU
+//!    on the equality-constrained KKT system, independent of the interior point and of rvdock's
+//!    solvers) started from the tight re-solve, gives the minimizer `x*` to rounding; KKT there
+//!    holds to ~1e-15.
 //! 3. **Independent re-solve.** `ClarabelSolver::with_tolerance(1e-12)` from a cold start. Both
 //!    it and the applied solution must be hard-feasible, above `J*` by no more than their
 //!    tolerance, and obey the strong-convexity bound `½ λ_min(H) ‖x − x*‖² ≤ J(x) − J*`.
@@ -223,135 +224,6 @@ fn kkt_holds(k: &Kkt, t: &Tol) -> bool {
         && k.soft_bound_excess_rel < t.sign
 }
 
-/// Strict-side bound of row `i` on `side` (+1: ub, −1: lb).
-fn bound(qp: &QpProblem, i: usize, side: f64) -> f64 {
-    if side > 0.0 {
-        qp.ub[i]
-    } else {
-        qp.lb[i]
-    }
-}
-
-/// An independent exact solve: a primal–dual active-set iteration started from the rows that
-/// `x0` rests on (`S`, equality with a free multiplier) or violates (`V`, soft, multiplier
-/// `side·ρ₁ + ρ₂ (aᵢᵀx − bᵢ)`). Each iteration solves the equality-constrained KKT system
-///
-/// ```text
-///   [ H + ρ₂ A_Vᵀ A_V   A_Sᵀ ] [ x   ]   [ −f − A_Vᵀ (side ρ₁ − ρ₂ b_V) ]
-///   [ A_S                0   ] [ λ_S ] = [ b_S                         ]
-/// ```
-///
-/// by a dense LU, then moves rows between the sets until every sign, bound and slack is
-/// consistent. The fixed point satisfies the KKT conditions to rounding: the exact minimizer.
-/// The active-set iteration starts from the rows within this `x`-space distance of a bound, and
-/// treats sign errors below `1e-9 ρ₁` and violations below `1e-10` as rounding.
-const START_TOL: f64 = 1e-6;
-
-fn active_set_solve(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
-    let (n, m) = (qp.n(), qp.m());
-    let (rho1, rho2) = (qp.soft_l1_weight, qp.soft_l2_weight);
-    // state[i]: 0 inactive, ±1 in S on that side, ±2 in V on that side.
-    let mut state = vec![0i8; m];
-    let ax0 = &qp.a * x0;
-    for i in 0..m {
-        let norm = qp.a.row(i).norm();
-        if norm == 0.0 {
-            continue;
-        }
-        let up = ax0[i] - qp.ub[i];
-        let lo = qp.lb[i] - ax0[i];
-        let side: i8 = if up >= -START_TOL * norm {
-            1
-        } else if lo >= -START_TOL * norm {
-            -1
-        } else {
-            0
-        };
-        state[i] = if qp.soft[i] && qp.row_violation(i, x0) > SLACK_TOL {
-            2 * side
-        } else {
-            side
-        };
-    }
-    for _ in 0..50 {
-        let s_rows: Vec<usize> = (0..m).filter(|&i| state[i].abs() == 1).collect();
-        let ns = s_rows.len();
-        let mut k = DMatrix::zeros(n + ns, n + ns);
-        let mut rhs = DVector::zeros(n + ns);
-        k.view_mut((0, 0), (n, n)).copy_from(&qp.h);
-        rhs.rows_mut(0, n).copy_from(&(-&qp.f));
-        for (i, &st) in state.iter().enumerate() {
-            if st.abs() == 2 {
-                let side = f64::from(st.signum());
-                let a = qp.a.row(i).transpose();
-                let mut kk = k.view_mut((0, 0), (n, n));
-                kk += rho2 * &a * a.transpose();
-                let mut r = rhs.rows_mut(0, n);
-                r -= &a * (side * rho1 - rho2 * bound(qp, i, side));
-            }
-        }
-        for (c, &i) in s_rows.iter().enumerate() {
-            let side = f64::from(state[i]);
-            for j in 0..n {
-                k[(n + c, j)] = qp.a[(i, j)];
-                k[(j, n + c)] = qp.a[(i, j)];
-            }
-            rhs[n + c] = bound(qp, i, side);
-        }
-        let lu = k.clone().full_piv_lu();
-        let mut sol = lu.solve(&rhs)?;
-        // One step of iterative refinement.
-        let r = &rhs - &k * &sol;
-        sol += lu.solve(&r)?;
-        let x = sol.rows(0, n).into_owned();
-        let ax = &qp.a * &x;
-        // The single worst inconsistency, fixed one at a time.
-        let mut worst: Option<(f64, usize, i8)> = None;
-        let mut consider = |score: f64, i: usize, to: i8| {
-            if score > 0.0 && worst.is_none_or(|w| score > w.0) {
-                worst = Some((score, i, to));
-            }
-        };
-        for (c, &i) in s_rows.iter().enumerate() {
-            let side = f64::from(state[i]);
-            let lam = sol[n + c];
-            // A multiplier of the wrong sign: the row leaves S.
-            consider(-side * lam / rho1 - 1e-9, i, 0);
-            // A soft row needing more than ρ₁: it becomes violated.
-            if qp.soft[i] {
-                consider((side * lam - rho1) / rho1 - 1e-9, i, 2 * state[i]);
-            }
-        }
-        for i in 0..m {
-            let norm = qp.a.row(i).norm();
-            if norm == 0.0 {
-                continue;
-            }
-            match state[i] {
-                0 => {
-                    // A row beyond a bound enters S on that side.
-                    let up = (ax[i] - qp.ub[i]) / norm;
-                    let lo = (qp.lb[i] - ax[i]) / norm;
-                    consider(up - 1e-10, i, 1);
-                    consider(lo - 1e-10, i, -1);
-                }
-                s if s.abs() == 2 => {
-                    // A violated row whose slack went negative rests on its bound.
-                    let side = f64::from(s.signum());
-                    let slack = side * (ax[i] - bound(qp, i, side));
-                    consider(-slack / norm - 1e-10, i, s.signum());
-                }
-                _ => {}
-            }
-        }
-        match worst {
-            None => return Some(x),
-            Some((_, i, to)) => state[i] = to,
-        }
-    }
-    None
-}
-
 /// `J(x) − J(y)`, evaluated in difference form to avoid cancellation.
 fn objective_gap(qp: &QpProblem, x: &DVector<f64>, y: &DVector<f64>) -> f64 {
     let d = x - y;
@@ -431,7 +303,7 @@ fn check_agent(label: &str, agent: &ServicerAgent, out: &MpcOutcome) -> Measured
     let o = ClarabelSolver::with_tolerance(1e-12).solve(qp, &mut x2);
     assert_eq!(o.status, QpStatus::Solved, "{label}");
     // The exact minimizer, by active set from the tight solution.
-    let xs = active_set_solve(qp, &x2).unwrap_or_else(|| panic!("{label}: active set stalls"));
+    let xs = rvdock_oracle::polish(qp, &x2).unwrap_or_else(|| panic!("{label}: active set stalls"));
     let exact = kkt(qp, &xs, EXACT.active);
     assert!(
         kkt_holds(&exact, &EXACT),

@@ -1,4 +1,19 @@
-//! The exact minimizer of a recorded QP, by polishing an interior-point solution.
+//! # rvdock-oracle
+//!
+//! The exact minimizer of a QP of [`rvdock::qp`], computed independently of rvdock's solvers:
+//! the oracle that `crates/rvdock/tests/mpc_kkt.rs` checks the MPC's solutions against and
+//! that `rvdock bench` compares every backend's re-solve with.
+//!
+//! It is a crate of its own, not a module of the core library, so that the oracle can never
+//! call into the code it checks (it sees only the [`QpProblem`] data) and the core library
+//! carries no test-only API. The core library uses it as a dev-dependency (its integration
+//! tests link the same `rvdock` as this crate), the CLI as a dependency.
+//!
+//! The QP is
+//!
+//! ```text
+//!   min ½ xᵀHx + fᵀx + Σ_soft (ρ₁ sᵢ + ½ ρ₂ sᵢ²)   s.t.  lbᵢ − sᵢ ≤ aᵢᵀx ≤ ubᵢ + sᵢ  (sᵢ ≡ 0 hard)
+//! ```
 //!
 //! Clarabel at a 1e-12 gap leaves its iterate ~`√μ ≈ 1e-5` off the faces that the condensed
 //! MPC's QPs rest on degenerately (a row on its bound with a zero multiplier), so a raw
@@ -6,7 +21,7 @@
 //! active set read off that solution fixes an equality-constrained KKT system, solved by a
 //! dense full-pivot LU (independent of rvdock's dual active-set code), and rows are moved
 //! between the sets until every sign, bound and slack is consistent. The fixed point satisfies
-//! the KKT conditions of the problem of [`rvdock::qp`] to rounding: it is the minimizer.
+//! the KKT conditions to rounding: it is the minimizer.
 //!
 //! With `S` the rows held on a bound (free multiplier `λ_S`) and `V` the soft rows beyond a
 //! bound (slack `sᵢ = side (aᵢᵀx − bᵢ) > 0`, multiplier `side ρ₁ + ρ₂ (aᵢᵀx − bᵢ)`):
@@ -18,6 +33,7 @@
 //!
 //! and the fixed point has: `side·λᵢ ≥ 0` on `S` (and `≤ ρ₁` for a soft row), no row outside
 //! `S ∪ V` beyond a bound, a positive slack on `V`.
+#![warn(missing_docs)]
 
 use nalgebra::{DMatrix, DVector};
 use rvdock::qp::QpProblem;
@@ -39,8 +55,9 @@ fn bound(qp: &QpProblem, i: usize, side: f64) -> f64 {
     }
 }
 
-/// The exact minimizer of `qp`, polished from the approximate solution `x0`; `None` when the
-/// iteration does not settle in 50 moves or a KKT matrix is singular.
+/// The exact minimizer of `qp`, polished from the approximate solution `x0` (the start sets
+/// are the rows `x0` rests on or violates); `None` when the iteration does not settle in 50
+/// moves or a KKT matrix is singular.
 pub fn polish(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
     let (n, m) = (qp.n(), qp.m());
     let (rho1, rho2) = (qp.soft_l1_weight, qp.soft_l2_weight);
