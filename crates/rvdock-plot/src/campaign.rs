@@ -68,14 +68,39 @@ fn span(v: &[f64]) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// A histogram of `values` with `marker` (a vertical line and its label) if given.
+/// The message drawn instead of an empty histogram: a title and one centred line.
+fn empty_figure(area: &Area, title: &str, message: &str) -> DrawResult {
+    let centre = |y: i32| (W as i32 / 2, y);
+    let anchor = plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Center,
+    );
+    area.draw(&Text::new(
+        title.to_string(),
+        centre(40),
+        style::text(30).pos(anchor),
+    ))?;
+    area.draw(&Text::new(
+        message.to_string(),
+        centre(H as i32 / 2),
+        style::text(34).color(&style::KEEP_OUT).pos(anchor),
+    ))?;
+    Ok(())
+}
+
+/// A histogram of `values` with `marker` (a vertical line and its label) if given; `empty`
+/// is what the figure says when there is no value.
 fn histogram(
     area: &Area,
     title: &str,
     x_label: &str,
     values: &[f64],
     marker: Option<(f64, &str)>,
+    empty: &str,
 ) -> DrawResult {
+    if values.is_empty() {
+        return empty_figure(area, title, empty);
+    }
     let (mut lo, mut hi) = span(values);
     if let Some((m, _)) = marker {
         lo = lo.min(m - 0.02 * (hi - lo));
@@ -88,52 +113,50 @@ fn histogram(
         let b = (((v - lo) / width) as usize).min(bins - 1);
         counts[b] += 1;
     }
-    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
+    // Counts on an integer axis; a quarter of headroom above the tallest bar holds the legend.
+    let tallest = counts.iter().copied().max().unwrap_or(0).max(1);
+    let top = (f64::from(tallest) * 1.25).ceil() as u32;
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 30))
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size(80)
-        .build_cartesian_2d(lo..hi, 0.0..top)?;
+        .build_cartesian_2d(lo..hi, 0u32..top)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc("runs")
+        .y_labels((top as usize + 1).min(11))
         .label_style((FONT, 20))
         .axis_desc_style((FONT, 22))
         .draw()?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
         Rectangle::new(
-            [(x0, 0.0), (x0 + width, c as f64)],
+            [(x0, 0), (x0 + width, c)],
             style::servicer_color(1).filled(),
         )
     }))?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
-        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], WHITE.stroke_width(1))
+        Rectangle::new([(x0, 0), (x0 + width, c)], WHITE.stroke_width(1))
     }))?;
     if let Some((m, label)) = marker {
         chart
             .draw_series(std::iter::once(PathElement::new(
-                vec![(m, 0.0), (m, top)],
+                vec![(m, 0), (m, top)],
                 RED.stroke_width(3),
             )))?
             .label(label)
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .margin(12)
             .label_font((FONT, 20))
-            .background_style(WHITE.mix(0.8))
+            .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .draw()?;
-    }
-    if values.is_empty() {
-        area.draw(&Text::new(
-            "no run to show",
-            (W as i32 / 2 - 80, H as i32 / 2),
-            (FONT, 28),
-        ))?;
     }
     Ok(())
 }
@@ -172,7 +195,10 @@ pub fn render_campaign(
         ctx.scenario,
         t.len()
     );
-    figure(&p, |a| histogram(a, &title, "docking time (s)", &t, None))?;
+    let none = format!("no run docked: in none of the {n} runs did every servicer dock");
+    figure(&p, |a| {
+        histogram(a, &title, "docking time (s)", &t, None, &none)
+    })?;
     written.push(p);
 
     // Minimum separation.
@@ -190,6 +216,7 @@ pub fn render_campaign(
             "minimum separation (m)",
             &d,
             Some((ctx.servicer_safety_distance_m, &label)),
+            "no run with two servicers or more",
         )
     })?;
     written.push(p);

@@ -127,6 +127,70 @@ pub(crate) fn mat_to_rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
     ]
 }
 
+/// The representative of the rotation vector `phi` nearest to `near`. A rotation by angle
+/// `θ = |φ|` about `n = φ/θ` is also `n (θ + 2πk)` for every integer `k` (a negative factor is
+/// the same axis reversed); the one nearest to `near` has `θ + 2πk` nearest to `n·near`. At
+/// the identity (`θ ≈ 0`) the axis is free, and `near`'s own is taken. Non-finite vectors are
+/// returned unchanged.
+pub(crate) fn nearest_branch(phi: [f64; 3], near: [f64; 3]) -> [f64; 3] {
+    use std::f64::consts::TAU;
+    let th = norm3(phi);
+    if !th.is_finite() || !near.iter().all(|v| v.is_finite()) {
+        return phi;
+    }
+    let (n, th) = if th > 1e-12 {
+        (phi.map(|v| v / th), th)
+    } else {
+        let m = norm3(near);
+        if m == 0.0 {
+            return phi;
+        }
+        (near.map(|v| v / m), 0.0)
+    };
+    let along = n[0] * near[0] + n[1] * near[1] + n[2] * near[2];
+    let angle = th + TAU * ((along - th) / TAU).round();
+    n.map(|v| v * angle)
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// `phi` made continuous in time: each sample on the branch ([`nearest_branch`]) nearest to the
+/// previous finite one, the first as given (with `|φ| ≤ π` as the run writes it). Every
+/// sample is still the same rotation.
+pub(crate) fn unwrap_forward(phi: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let mut prev: Option<[f64; 3]> = None;
+    phi.iter()
+        .map(|&p| {
+            let q = prev.map_or(p, |r| nearest_branch(p, r));
+            if q.iter().all(|v| v.is_finite()) {
+                prev = Some(q);
+            }
+            q
+        })
+        .collect()
+}
+
+/// `phi` made continuous backwards in time from its last sample, which is put on the branch
+/// nearest to `end_near`.
+pub(crate) fn unwrap_backward(phi: &[[f64; 3]], end_near: [f64; 3]) -> Vec<[f64; 3]> {
+    let mut prev = Some(end_near);
+    let mut out: Vec<[f64; 3]> = phi
+        .iter()
+        .rev()
+        .map(|&p| {
+            let q = prev.map_or(p, |r| nearest_branch(p, r));
+            if q.iter().all(|v| v.is_finite()) {
+                prev = Some(q);
+            }
+            q
+        })
+        .collect();
+    out.reverse();
+    out
+}
+
 fn v3(v: Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -223,6 +287,68 @@ fn servicer_series(rows: &[TrajectoryRow]) -> Vec<ServicerSeries> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn same_rotation(a: [f64; 3], b: [f64; 3]) -> bool {
+        let (ra, rb) = (rot_from_phi(&a), rot_from_phi(&b));
+        (ra.matrix() - rb.matrix()).amax() < 1e-12
+    }
+
+    #[test]
+    fn a_steady_spin_unwraps_to_a_straight_line() {
+        // φ(t) = ω t about a fixed axis: |φ| passes π, 2π, 3π; the run writes log(R), |φ| ≤ π.
+        let w = [0.4, -0.3, 0.2];
+        let truth: Vec<[f64; 3]> = (0..400).map(|k| w.map(|c| c * 0.1 * k as f64)).collect();
+        let written: Vec<[f64; 3]> = truth
+            .iter()
+            .map(|p| {
+                let v = rvdock::math::so3::log(&rot_from_phi(p));
+                [v.x, v.y, v.z]
+            })
+            .collect();
+        assert!(written
+            .iter()
+            .all(|p| norm3(*p) <= std::f64::consts::PI + 1e-12));
+        let un = unwrap_forward(&written);
+        for (u, t) in un.iter().zip(&truth) {
+            assert!((0..3).all(|i| (u[i] - t[i]).abs() < 1e-9), "{u:?} vs {t:?}");
+        }
+        // Backwards from the truth's last branch: the same line.
+        let back = unwrap_backward(&written, *truth.last().unwrap());
+        for (u, t) in back.iter().zip(&truth) {
+            assert!((0..3).all(|i| (u[i] - t[i]).abs() < 1e-9), "{u:?} vs {t:?}");
+        }
+    }
+
+    #[test]
+    fn the_nearest_branch_is_the_same_rotation_and_the_nearest() {
+        let cases = [
+            ([0.3, -2.9, 0.4], [0.0, 3.5, 0.0]),
+            ([1.0, 1.0, 1.0], [-4.0, -4.0, -4.1]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, 6.0]),
+            ([2.0, 0.0, 0.0], [9.0, 1.0, 0.0]),
+        ];
+        for (phi, near) in cases {
+            let b = nearest_branch(phi, near);
+            assert!(same_rotation(b, phi), "{phi:?} → {b:?}");
+            // No other representative n (θ + 2πk) is nearer.
+            let th = norm3(phi);
+            let n = if th > 0.0 {
+                phi.map(|v| v / th)
+            } else {
+                near.map(|v| v / norm3(near))
+            };
+            let d = |p: [f64; 3]| norm3([p[0] - near[0], p[1] - near[1], p[2] - near[2]]);
+            for k in -4..=4 {
+                let c = n.map(|v| v * (th + std::f64::consts::TAU * k as f64));
+                assert!(
+                    d(b) <= d(c) + 1e-12,
+                    "{phi:?} near {near:?}: {b:?} vs {c:?}"
+                );
+            }
+        }
+        let nan = [f64::NAN, 0.0, 0.0];
+        assert!(nearest_branch(nan, [1.0; 3])[0].is_nan());
+    }
 
     #[test]
     fn nearest_index() {

@@ -12,11 +12,11 @@
 //!
 //! | file | content (paper figure) |
 //! |---|---|
-//! | `figures/tracking_s{id}.{png,svg}` | position, velocity, attitude, angular velocity vs. desired, with ±v_max, ±ω_max (Fig. 4) |
+//! | `figures/tracking_s{id}.{png,svg}` | position, velocity, attitude (rotation vectors unwrapped to be continuous), angular velocity vs. desired, with ±v_max, ±ω_max (Fig. 4) |
 //! | `figures/inputs_s{id}.{png,svg}` | ‖r‖ with the holding radius, body force with ±f_max, body torque with ±τ_max (Fig. 5) |
-//! | `figures/errors.{png,svg}` | error norms of all servicers, log scale, with the success tolerances (Fig. 6) |
-//! | `figures/separations.{png,svg}` | servicer–servicer distances with r_CAS, servicer–obstacle distances with ρ_o (Fig. 7) |
-//! | `figures/view3d.{png,svg}` | the trajectories in LVLH, 3D and the three orthographic projections |
+//! | `figures/errors.{png,svg}` | error norms of all servicers, log scale, with the success tolerances; values below the axis floor are drawn on it, and the figure says so (Fig. 6) |
+//! | `figures/separations.{png,svg}` | servicer–servicer distances with r_CAS, servicer–obstacle distances with ρ_o (Fig. 7), and every keep-out's clearance (distance − radius, of the closest servicer) in mm on a log scale |
+//! | `figures/view3d.{png,svg}` | the trajectories in LVLH: a 3D view in a cube with equal scale on the three axes, and the three orthographic projections |
 //! | `animation.gif` | the docking in LVLH, target and servicers with their attitudes |
 //!
 //! A campaign's files are listed in [`render_campaign`].

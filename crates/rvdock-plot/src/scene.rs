@@ -71,6 +71,17 @@ impl Bounds {
         }
     }
 
+    /// The smallest cube around the finite points, enlarged by `pad` (relative).
+    pub(crate) fn cube_around(points: impl IntoIterator<Item = V3>, pad: f64) -> Self {
+        let b = Self::around(points, pad);
+        Self::cube(b.centre, b.half.iter().fold(0.0f64, |a, h| a.max(*h)))
+    }
+
+    /// All three sides equal.
+    fn is_cube(&self) -> bool {
+        self.half[0] == self.half[1] && self.half[1] == self.half[2]
+    }
+
     fn lo(&self, i: usize) -> f64 {
         self.centre[i] - self.half[i]
     }
@@ -226,14 +237,20 @@ pub(crate) fn draw_axes<DB: DrawingBackend>(
     let tw = cam.toward();
     let panel_fill = RGBColor(246, 246, 248);
     let grid = style::GRID_BOLD.stroke_width(1);
-    // Fewer ticks on an axis that is short on the screen (about 4 label heights per tick).
-    let ticks: [Vec<f64>; 3] = [0, 1, 2].map(|i| {
+    // Fewer ticks on an axis that is short on the screen (about 4 label heights per tick);
+    // on a cube, one tick step for all three (the median of their counts).
+    let counts: [usize; 3] = [0, 1, 2].map(|i| {
         let (mut p0, mut p1) = (cube.centre, cube.centre);
         p0[i] = cube.lo(i);
         p1[i] = cube.hi(i);
         let (a, b) = (cam.project_f(&p0), cam.project_f(&p1));
         let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-        let n = ((len / (4.0 * label_px as f64)) as usize).clamp(2, n_ticks.max(2));
+        ((len / (4.0 * label_px as f64)) as usize).clamp(2, n_ticks.max(2))
+    });
+    let mut sorted = counts;
+    sorted.sort_unstable();
+    let ticks: [Vec<f64>; 3] = [0, 1, 2].map(|i| {
+        let n = if cube.is_cube() { sorted[1] } else { counts[i] };
         nice_ticks(cube.lo(i), cube.hi(i), n)
     });
     // Face (axis a, side s): outward normal ±e_a; a back face has normal·toward < 0.

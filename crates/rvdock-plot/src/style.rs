@@ -120,28 +120,16 @@ pub(crate) fn log_range(
     lo..hi
 }
 
-/// `(t, y)` split into finite runs, also broken where `y` jumps by more than `max_jump`
-/// between samples (a rotation vector wrapping through |φ| = π).
-pub(crate) fn segments(t: &[f64], y: &[f64], max_jump: f64) -> Vec<Vec<(f64, f64)>> {
+/// `(t, y)` split into its runs of finite samples.
+pub(crate) fn segments(t: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     let mut cur: Vec<(f64, f64)> = Vec::new();
     for (&tk, &yk) in t.iter().zip(y) {
-        if !(tk.is_finite() && yk.is_finite()) {
-            if cur.len() > 1 {
-                out.push(std::mem::take(&mut cur));
-            }
-            cur.clear();
-            continue;
+        if tk.is_finite() && yk.is_finite() {
+            cur.push((tk, yk));
+        } else if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
         }
-        if let Some(&(_, yp)) = cur.last() {
-            if (yk - yp).abs() > max_jump {
-                if cur.len() > 1 {
-                    out.push(std::mem::take(&mut cur));
-                }
-                cur.clear();
-            }
-        }
-        cur.push((tk, yk));
     }
     if !cur.is_empty() {
         out.push(cur);
@@ -174,6 +162,10 @@ pub(crate) enum Mark {
     Dashed,
     LongDash,
     Cross,
+    /// A sphere as the figures draw it: a faint disc with its outline.
+    Disc,
+    /// A solid box: a filled square with a dark edge.
+    Square,
 }
 
 pub(crate) struct LegendEntry {
@@ -276,6 +268,20 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
                         (x0 + SAMPLE_W / 2, y),
                         6,
                         e.color.stroke_width(2),
+                    ))?;
+                }
+                Mark::Disc => {
+                    let c = (x0 + SAMPLE_W / 2, y);
+                    area.draw(&Circle::new(c, 9, e.color.mix(0.15).filled()))?;
+                    area.draw(&Circle::new(c, 9, e.color.mix(0.8).stroke_width(1)))?;
+                }
+                Mark::Square => {
+                    let (cx, r) = (x0 + SAMPLE_W / 2, 7);
+                    let corners = [(cx - r, y - r), (cx + r, y + r)];
+                    area.draw(&Rectangle::new(corners, e.color.filled()))?;
+                    area.draw(&Rectangle::new(
+                        corners,
+                        RGBColor(60, 60, 60).stroke_width(1),
                     ))?;
                 }
             }
@@ -419,14 +425,13 @@ mod tests {
     }
 
     #[test]
-    fn segments_break_at_jumps_and_nans() {
-        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
-        let y = [3.0, 3.1, -3.1, -3.0, f64::NAN, 1.0];
-        let s = segments(&t, &y, 3.0);
-        assert_eq!(s.len(), 3);
-        assert_eq!(s[0].len(), 2);
-        assert_eq!(s[1].len(), 2);
-        assert_eq!(s[2], vec![(5.0, 1.0)]);
+    fn segments_break_at_nans() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let y = [3.0, 3.1, -3.1, -3.0, f64::NAN, 1.0, f64::INFINITY];
+        let s = segments(&t, &y);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].len(), 4);
+        assert_eq!(s[1], vec![(5.0, 1.0)]);
     }
 
     #[test]

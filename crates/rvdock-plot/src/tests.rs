@@ -545,3 +545,97 @@ fn paper_sized_run_timings() {
     assert!(gif < 5_000_000);
     cleanup(&dir);
 }
+
+#[test]
+fn the_figures_say_what_they_clip_and_where_a_keep_out_was_entered() {
+    let dir = temp_dir("notes");
+    let mut rows = synthetic_run(Synth {
+        n_servicers: 2,
+        duration_s: 4.0,
+    });
+    // Attitude errors far below the axis floor late in the run; servicer 1 at the centre of
+    // obstacle 1 (ρ = 1.6 m) at one sample: clearance −1.6 m.
+    let ctx = paper_context();
+    let (c, _) = ctx.obstacles[0];
+    for r in rows.0.iter_mut() {
+        if r.t_s > 3.0 {
+            r.att_err_rad = 1e-12;
+        }
+    }
+    let k = rows
+        .0
+        .iter()
+        .position(|r| r.id == 1 && r.t_s > 2.0)
+        .unwrap();
+    let t_inside = rows.0[k].t_s;
+    (rows.0[k].x_m, rows.0[k].y_m, rows.0[k].z_m) = (c[0], c[1], c[2]);
+    write_rows(&dir, &rows);
+    let opts = PlotOptions {
+        animation: false,
+        ..PlotOptions::default()
+    };
+    render_run(&dir, &ctx, &opts).unwrap();
+    let errors = std::fs::read_to_string(dir.join("figures/errors.svg")).unwrap();
+    assert!(errors.contains("are drawn on the axis floor"));
+    let sep = std::fs::read_to_string(dir.join("figures/separations.svg")).unwrap();
+    assert!(sep.contains("keep-out entered"));
+    let min = format!("min -1600 mm (S1, t = {} s)", timeseries::fmt_num(t_inside));
+    assert!(sep.contains(&min), "{min} not in separations.svg");
+    cleanup(&dir);
+}
+
+/// Decoded RGB pixels of a PNG.
+fn pixels(path: &Path) -> Vec<[u8; 3]> {
+    let bytes = std::fs::read(path).unwrap();
+    let mut reader = png::Decoder::new(std::io::Cursor::new(&bytes))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf[..info.buffer_size()]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+#[test]
+fn a_campaign_where_no_run_docked_says_so() {
+    use rvdock::mc::{RunRecord, RunStatus};
+    let ctx = CampaignContext {
+        scenario: "synthetic".into(),
+        servicers: 2,
+        servicer_safety_distance_m: 1.0,
+    };
+    let bar = style::servicer_color(1);
+    let is_bar = |p: &[u8; 3]| *p == [bar.0, bar.1, bar.2];
+    let reddish = |p: &[u8; 3]| p[0] > 150 && p[1] < 110 && p[2] < 110;
+
+    let failed: Vec<RunRecord> = (0..5)
+        .map(|k| RunRecord::failed(k, k as u64, RunStatus::SimFailed, 2, 0, "x".into()))
+        .collect();
+    let dir = temp_dir("mc-none");
+    let files = render_campaign(&dir, &ctx, &failed).unwrap();
+    assert_eq!(files.len(), 4);
+    let px = pixels(&dir.join("figures/mc_docking_time.png"));
+    assert!(!px.iter().any(is_bar), "bars drawn for no value");
+    assert!(px.iter().filter(|p| reddish(p)).count() > 500, "no message");
+    cleanup(&dir);
+
+    let docked: Vec<RunRecord> = failed
+        .into_iter()
+        .enumerate()
+        .map(|(k, mut r)| {
+            r.status = RunStatus::Ok;
+            r.docked_all = true;
+            r.t_dock_s = Some(20.0 + k as f64);
+            r.min_servicer_separation_m = Some(1.1 + 0.1 * k as f64);
+            r
+        })
+        .collect();
+    let dir = temp_dir("mc-docked");
+    render_campaign(&dir, &ctx, &docked).unwrap();
+    let px = pixels(&dir.join("figures/mc_docking_time.png"));
+    assert!(px.iter().filter(|p| is_bar(p)).count() > 10_000);
+    assert!(px.iter().filter(|p| reddish(p)).count() < 50);
+    cleanup(&dir);
+}

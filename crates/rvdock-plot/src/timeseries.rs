@@ -8,7 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::data::{RunData, ServicerSeries};
+use super::data::{unwrap_backward, unwrap_forward, RunData, ServicerSeries};
 use super::style::{self, entry, LegendEntry, Mark};
 use super::{DrawErr, DrawResult, Figure, PlotContext};
 
@@ -118,7 +118,11 @@ pub(crate) fn fmt_num(v: f64) -> String {
         let s = s.trim_end_matches('0').trim_end_matches('.');
         s.to_string()
     } else {
-        format!("{v:.3e}")
+        let s = format!("{v:.3e}");
+        match s.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.')),
+            None => s,
+        }
     }
 }
 
@@ -150,18 +154,35 @@ impl Tracking {
         let tg = &run.target;
         let idx: Vec<usize> = s.t.iter().map(|&t| tg.index_at(t)).collect();
         let split = |v: &[[f64; 3]]| [comp(v, 0), comp(v, 1), comp(v, 2)];
-        let phi_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.phi[k]).collect();
+        // Rotation vectors wrap at |φ| = π. Drawn continuous instead: φ_d from its initial
+        // value forwards, φ backwards from the branch of φ_d at the end, so that a converged
+        // servicer lies on its reference (both still the same rotations).
+        let phi_d = unwrap_forward(&idx.iter().map(|&k| tg.phi[k]).collect::<Vec<_>>());
+        let phi = match phi_d.last() {
+            Some(&end) => unwrap_backward(&s.phi, end),
+            None => s.phi.clone(),
+        };
         let w_d: Vec<[f64; 3]> = idx.iter().map(|&k| tg.w[k]).collect();
-        let subtitle = format!(
-            "solid: servicer {}; dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d)",
+        let mut subtitle = format!(
+            "solid: servicer {}; dashed: desired (docking reference r_d, ṙ_d; target attitude φ_d and rate ω_d); \
+             φ, φ_d unwrapped to be continuous (φ̂ (|φ| + 2πk) is the same rotation)",
             s.id
         );
+        if let (Some(a), Some(b)) = (phi.first(), s.phi.first()) {
+            if (0..3).any(|i| (a[i] - b[i]).abs() > 1e-9) {
+                subtitle.push_str(&format!(
+                    "; φ(0) = ({}) drawn as ({})",
+                    b.map(fmt_num).join(", "),
+                    a.map(fmt_num).join(", ")
+                ));
+            }
+        }
         Self {
             title: run_title(ctx, &format!("Servicer {} tracking", s.id)),
             subtitle,
             id: s.id,
             t: s.t.clone(),
-            actual: [split(&s.r), split(&s.v), split(&s.phi), split(&s.w)],
+            actual: [split(&s.r), split(&s.v), split(&phi), split(&s.w)],
             desired: [
                 Some(split(&s.rd)),
                 Some(split(&s.vd)),
@@ -181,7 +202,7 @@ impl Tracking {
 const QUANTITY: [(&str, &str, &str); 4] = [
     ("Relative position (LVLH)", "", "m"),
     ("Relative velocity (LVLH)", "v_", "m/s"),
-    ("Attitude φ (body→ECI)", "φ_", "rad"),
+    ("Attitude φ (body→ECI), unwrapped", "φ_", "rad"),
     ("Angular velocity ω (body)", "ω_", "rad/s"),
 ];
 
@@ -251,17 +272,15 @@ impl Figure for Tracking {
             };
             let x_desc = if row == 2 { "time t (s)" } else { "" };
             let mut chart = linear_chart(&area, x.clone(), y, x_desc, &y_desc)?;
-            // Attitude: break the line where the rotation vector wraps (|Δφ| > π).
-            let jump = if q == 2 { 3.0 } else { f64::INFINITY };
             if let Some(l) = lim {
                 hline(&mut chart, &x, l, style::LIMIT)?;
                 hline(&mut chart, &x, -l, style::LIMIT)?;
             }
-            for seg in style::segments(&self.t, a, jump) {
+            for seg in style::segments(&self.t, a) {
                 line(&mut chart, seg, color.stroke_width(2))?;
             }
             if let Some(d) = d {
-                for seg in style::segments(&self.t, d, jump) {
+                for seg in style::segments(&self.t, d) {
                     dashed(&mut chart, seg, style::DESIRED.stroke_width(2))?;
                 }
             }
@@ -369,7 +388,7 @@ impl Inputs {
         hline(&mut chart, x, -limit, style::LIMIT)?;
         if let Some(c) = cmd {
             for (i, v) in c.iter().enumerate() {
-                for seg in style::segments(&self.t, v, f64::INFINITY) {
+                for seg in style::segments(&self.t, v) {
                     line(
                         &mut chart,
                         seg,
@@ -379,7 +398,7 @@ impl Inputs {
             }
         }
         for (i, v) in applied.iter().enumerate() {
-            for seg in style::segments(&self.t, v, f64::INFINITY) {
+            for seg in style::segments(&self.t, v) {
                 line(&mut chart, seg, style::COMPONENT[i].stroke_width(2))?;
             }
         }
@@ -428,7 +447,7 @@ impl Figure for Inputs {
             style::staircase(&self.t, &self.hold),
             style::KEEP_OUT.stroke_width(2),
         )?;
-        for seg in style::segments(&self.t, &self.dist, f64::INFINITY) {
+        for seg in style::segments(&self.t, &self.dist) {
             line(&mut chart, seg, color.stroke_width(2))?;
         }
         chart.draw_series(
@@ -552,7 +571,7 @@ impl Figure for Errors {
                     1e-9
                 },
             );
-            let floor = y.start;
+            let (floor, top) = (y.start, y.end);
             let mut chart = ChartBuilder::on(&area)
                 .margin_left(6)
                 .margin_right(22)
@@ -589,7 +608,7 @@ impl Figure for Errors {
                     .iter()
                     .map(|&v| if v.is_finite() { v.max(floor) } else { v })
                     .collect();
-                for seg in style::segments(t, &clamped, f64::INFINITY) {
+                for seg in style::segments(t, &clamped) {
                     if seg.len() >= 2 {
                         chart.draw_series(LineSeries::new(
                             seg,
@@ -598,9 +617,41 @@ impl Figure for Errors {
                     }
                 }
             }
+            let clipped = self
+                .series
+                .iter()
+                .any(|(_, _, e)| e[q].iter().any(|&v| v.is_finite() && v < floor));
+            if clipped {
+                floor_note(
+                    &mut chart,
+                    (x.end, top),
+                    &format!("{} {unit}", fmt_num(floor)),
+                )?;
+            }
         }
         Ok(())
     }
+}
+
+/// Says, in the top right corner of a log chart whose x axis ends at `x_end` and y axis at
+/// `y_top`, that values below `floor_text` (the axis bottom) are drawn on the bottom.
+fn floor_note<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    (x_end, y_top): (f64, f64),
+    floor_text: &str,
+) -> DrawResult {
+    let note = format!("values below {floor_text} are drawn on the axis floor");
+    chart.draw_series(std::iter::once(
+        EmptyElement::at((x_end, y_top))
+            + Text::new(
+                note,
+                (-8, 8),
+                style::text(style::TICK_PX)
+                    .color(&style::NOTE)
+                    .pos(Pos::new(HPos::Right, VPos::Top)),
+            ),
+    ))?;
+    Ok(())
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -609,7 +660,54 @@ impl Figure for Errors {
 /// (servicer id, t, value)
 type IdSeries = (usize, Vec<f64>, Vec<f64>);
 
-/// Servicer–servicer distances with r_CAS, and servicer–obstacle-centre distances with ρ_o.
+/// One keep-out's clearance over time: `distance − keep-out radius` (m), of the servicer (or
+/// pair) closest to it at each sample.
+pub(crate) struct Clearance {
+    label: String,
+    color: RGBColor,
+    mark: Mark,
+    t: Vec<f64>,
+    clearance_m: Vec<f64>,
+    /// Which servicer (or pair) the sample belongs to, for the minimum's label.
+    who: Vec<String>,
+}
+
+impl Clearance {
+    /// The smallest finite clearance: (value, t, who).
+    pub(crate) fn min(&self) -> Option<(f64, f64, &str)> {
+        (0..self.t.len())
+            .filter(|&k| self.clearance_m[k].is_finite())
+            .min_by(|&a, &b| self.clearance_m[a].total_cmp(&self.clearance_m[b]))
+            .map(|k| (self.clearance_m[k], self.t[k], self.who[k].as_str()))
+    }
+}
+
+/// The smallest of several servicers' values at each sample time: (t, value, id).
+pub(crate) fn envelope(per: &[IdSeries]) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+    // The servicers share the MPC grid; samples are matched on it to the microsecond.
+    let mut at: std::collections::BTreeMap<i64, (f64, f64, usize)> = Default::default();
+    for (id, t, v) in per {
+        for (&tk, &vk) in t.iter().zip(v) {
+            if !(tk.is_finite() && vk.is_finite()) {
+                continue;
+            }
+            let e = at.entry((tk * 1e6).round() as i64).or_insert((tk, vk, *id));
+            if vk < e.1 {
+                *e = (tk, vk, *id);
+            }
+        }
+    }
+    let mut out = (Vec::new(), Vec::new(), Vec::new());
+    for (t, v, id) in at.into_values() {
+        out.0.push(t);
+        out.1.push(v);
+        out.2.push(id);
+    }
+    out
+}
+
+/// Servicer–servicer distances with r_CAS, servicer–obstacle-centre distances with ρ_o, and
+/// every keep-out's clearance on a log scale in millimetres.
 pub(crate) struct Separations {
     title: String,
     t_range: Range<f64>,
@@ -617,7 +715,17 @@ pub(crate) struct Separations {
     pairs: Vec<(usize, usize, Vec<f64>, Vec<f64>)>,
     /// per obstacle: (radius, per servicer (id, t, distance to centre))
     obstacles: Vec<([f64; 3], f64, Vec<IdSeries>)>,
+    clearances: Vec<Clearance>,
 }
+
+/// Colours of the obstacle clearances (the pairs keep theirs; the target is grey).
+const OBSTACLE_CLEARANCE: [RGBColor; 5] = [
+    RGBColor(214, 39, 40),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
 
 impl Separations {
     pub(crate) fn new(run: &RunData, ctx: &PlotContext) -> Self {
@@ -644,7 +752,7 @@ impl Separations {
                 pairs.push((si.id, sj.id, t, d));
             }
         }
-        let obstacles = ctx
+        let obstacles: Vec<([f64; 3], f64, Vec<IdSeries>)> = ctx
             .obstacles
             .iter()
             .map(|&(c, rho)| {
@@ -661,12 +769,62 @@ impl Separations {
                 (c, rho, per)
             })
             .collect();
+        let r_cas = ctx.servicer_safety_distance_m;
+        let mut clearances: Vec<Clearance> = pairs
+            .iter()
+            .enumerate()
+            .map(|(k, (i, j, t, d))| Clearance {
+                label: format!("‖r_{i} − r_{j}‖ − r_CAS"),
+                color: style::pair_color(k),
+                mark: Mark::Line,
+                t: t.clone(),
+                clearance_m: d.iter().map(|d| d - r_cas).collect(),
+                who: vec![format!("S{i}–S{j}"); t.len()],
+            })
+            .collect();
+        let closest = |label: String, color: RGBColor, mark: Mark, per: &[IdSeries]| {
+            let (t, c, id) = envelope(per);
+            Clearance {
+                label,
+                color,
+                mark,
+                t,
+                clearance_m: c,
+                who: id.iter().map(|i| format!("S{i}")).collect(),
+            }
+        };
+        for (o, (_, rho, per)) in obstacles.iter().enumerate() {
+            let per: Vec<IdSeries> = per
+                .iter()
+                .map(|(id, t, d)| (*id, t.clone(), d.iter().map(|d| d - rho).collect()))
+                .collect();
+            clearances.push(closest(
+                format!("obstacle {}: ‖r − c‖ − ρ", o + 1),
+                OBSTACLE_CLEARANCE[o % OBSTACLE_CLEARANCE.len()],
+                Mark::Dashed,
+                &per,
+            ));
+        }
+        let target: Vec<IdSeries> = ss
+            .iter()
+            .map(|s| {
+                let c = s.r.iter().zip(&s.holding_radius);
+                (s.id, s.t.clone(), c.map(|(r, h)| norm(r) - h).collect())
+            })
+            .collect();
+        clearances.push(closest(
+            "target: ‖r‖ − r_hold".into(),
+            style::NOTE,
+            Mark::LongDash,
+            &target,
+        ));
         Self {
-            title: run_title(ctx, "Separation distances"),
+            title: run_title(ctx, "Separation distances and clearances"),
             t_range: a..b,
-            r_cas: ctx.servicer_safety_distance_m,
+            r_cas,
             pairs,
             obstacles,
+            clearances,
         }
     }
 
@@ -682,20 +840,144 @@ impl Separations {
             (n.div_ceil(2), 2)
         }
     }
+
+    /// Every keep-out's clearance, in mm on a log axis so that millimetres show next to metres.
+    fn draw_clearances<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
+        let x = self.t_range.clone();
+        let mut legend: Vec<LegendEntry> = self
+            .clearances
+            .iter()
+            .map(|c| {
+                let min = match c.min() {
+                    Some((v, t, who)) => {
+                        format!(": min {} mm ({who}, t = {} s)", fmt_mm(1e3 * v), fmt_num(t))
+                    }
+                    None => String::new(),
+                };
+                entry(format!("{}{min}", c.label), c.color, c.mark)
+            })
+            .collect();
+        let violated = self
+            .clearances
+            .iter()
+            .any(|c| c.clearance_m.iter().any(|&v| v <= 0.0));
+        if violated {
+            legend.push(entry(
+                "clearance ≤ 0 (keep-out entered)",
+                style::KEEP_OUT,
+                Mark::Cross,
+            ));
+        }
+        let area = style::panel(
+            area,
+            "Clearance to each keep-out, closest servicer (at the MPC samples; summary.json's minima are over the integrator steps)",
+            &legend,
+        )?;
+        let mm = |v: &f64| 1e3 * v;
+        let y = style::log_range(
+            self.clearances
+                .iter()
+                .flat_map(|c| c.clearance_m.iter().map(mm)),
+            &[],
+            0.1,
+        );
+        // Down to a whole decade, so that the millimetre ticks are labelled.
+        let floor = 10f64.powf(y.start.log10().floor());
+        let (y, top) = (floor..y.end, y.end);
+        let mut chart = ChartBuilder::on(&area)
+            .margin_left(6)
+            .margin_right(22)
+            .margin_top(6)
+            .margin_bottom(4)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(x.clone(), y.log_scale())?;
+        let fx = style::tick_fmt(&x, 9);
+        chart
+            .configure_mesh()
+            .x_desc("time t (s)")
+            .y_desc("clearance (mm)")
+            .x_labels(9)
+            .y_labels(12)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&style::log_tick)
+            .label_style(style::text(style::TICK_PX))
+            .axis_desc_style(style::text(style::AXIS_DESC_PX))
+            .max_light_lines(4)
+            .light_line_style(style::GRID_LIGHT)
+            .bold_line_style(style::GRID_BOLD)
+            .draw()?;
+        let mut clipped = false;
+        for c in &self.clearances {
+            let v: Vec<f64> = c.clearance_m.iter().map(mm).collect();
+            clipped |= v.iter().any(|&v| v.is_finite() && v < floor);
+            let shown: Vec<f64> = v
+                .iter()
+                .map(|&v| if v.is_finite() { v.max(floor) } else { v })
+                .collect();
+            let style = c.color.stroke_width(2);
+            for seg in style::segments(&c.t, &shown) {
+                if seg.len() < 2 {
+                    chart
+                        .draw_series(seg.into_iter().map(|p| Circle::new(p, 2, style.filled())))?;
+                    continue;
+                }
+                let dash = match c.mark {
+                    Mark::Line => {
+                        chart.draw_series(LineSeries::new(seg, style))?;
+                        continue;
+                    }
+                    Mark::LongDash => style::LONG_DASH,
+                    _ => style::SHORT_DASH,
+                };
+                chart.draw_series(DashedLineSeries::new(seg, dash.0, dash.1, style))?;
+            }
+            chart.draw_series(
+                c.t.iter()
+                    .zip(&c.clearance_m)
+                    .filter(|(_, &v)| v <= 0.0)
+                    .map(|(&t, _)| Cross::new((t, floor), 5, style::KEEP_OUT.stroke_width(2))),
+            )?;
+        }
+        if clipped {
+            floor_note(&mut chart, (x.end, top), &format!("{} mm", fmt_num(floor)))?;
+        }
+        Ok(())
+    }
 }
+
+/// A length in mm with the decimals that matter at its size.
+fn fmt_mm(v: f64) -> String {
+    let a = v.abs();
+    if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// Height of the clearance panel (px).
+const CLEARANCE_H: u32 = 560;
 
 impl Figure for Separations {
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = self.grid();
-        (if cols == 1 { 1000 } else { 1500 }, 90 + 470 * rows as u32)
+        (
+            if cols == 1 { 1000 } else { 1500 },
+            90 + 440 * rows as u32 + CLEARANCE_H,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let body = style::figure_header(root, &self.title, "")?;
         let (rows, cols) = self.grid();
-        let panels = body.split_evenly((rows, cols));
+        let h = body.dim_in_pixel().1 as i32;
+        let (top, bottom) = body.split_vertically(h - CLEARANCE_H as i32);
+        self.draw_clearances(&bottom)?;
+        let panels = top.split_evenly((rows, cols));
         let x = self.t_range.clone();
-
         // (a) pairs
         let mut legend: Vec<LegendEntry> = self
             .pairs
@@ -719,7 +1001,7 @@ impl Figure for Separations {
         let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
         hline(&mut chart, &x, self.r_cas, style::KEEP_OUT)?;
         for (k, (_, _, t, d)) in self.pairs.iter().enumerate() {
-            for seg in style::segments(t, d, f64::INFINITY) {
+            for seg in style::segments(t, d) {
                 line(&mut chart, seg, style::pair_color(k).stroke_width(2))?;
             }
         }
@@ -766,7 +1048,7 @@ impl Figure for Separations {
             let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
             hline(&mut chart, &x, *rho, style::KEEP_OUT)?;
             for (id, t, d) in per {
-                for seg in style::segments(t, d, f64::INFINITY) {
+                for seg in style::segments(t, d) {
                     line(&mut chart, seg, style::servicer_color(*id).stroke_width(2))?;
                 }
             }

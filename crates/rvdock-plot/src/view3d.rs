@@ -90,9 +90,14 @@ impl View3d {
     }
 
     fn draw_3d<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
-        let area = &style::panel(area, "3D view (azimuth −60°, elevation 25°)", &[])?;
+        let area = &style::panel(
+            area,
+            "3D view (azimuth −60°, elevation 25°), equal scale on x, y, z",
+            &[],
+        )?;
         let (w, h) = area.dim_in_pixel();
-        let cube = Bounds::around(self.all_points(), 0.04);
+        // A cube, so that a metre is as long along every axis and the grids match.
+        let cube = Bounds::cube_around(self.all_points(), 0.04);
         let cam = Camera::fit(
             &cube,
             AZIMUTH,
@@ -260,13 +265,9 @@ impl Figure for View3d {
             .collect();
         legend.push(entry("final docking port", BLACK, Mark::Cross));
         if !self.obstacles.is_empty() {
-            legend.push(entry("obstacle", OBSTACLE_COLOR, Mark::Line));
+            legend.push(entry("obstacle", OBSTACLE_COLOR, Mark::Disc));
         }
-        legend.push(entry(
-            "target (final attitude)",
-            RGBColor(60, 60, 60),
-            Mark::Thin,
-        ));
+        legend.push(entry("target (final attitude)", TARGET_COLOR, Mark::Square));
         let lh = style::legend_height(&body, &legend) as i32;
         let (leg, rest) = body.split_vertically(lh);
         style::draw_legend(&leg, &legend)?;
