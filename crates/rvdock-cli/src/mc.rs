@@ -8,7 +8,8 @@
 //!
 //! The library ([`rvdock::mc`]) does the work; this module parses, shows progress (an
 //! indicatif bar on a terminal; on a pipe or in a log, one line every
-//! [`PROGRESS_EVERY_S`] s, or `RVDOCK_PROGRESS_S`), writes the figures and prints the result.
+//! [`PROGRESS_EVERY_S`] s, or `RVDOCK_PROGRESS_S`), has the figures drawn
+//! ([`rvdock_plot::render_campaign`]) and prints the result.
 
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
@@ -23,7 +24,6 @@ use rvdock::scenario::Scenario;
 use rvdock::sim::RunResult;
 
 use crate::console::{self, count, duration, fixed, mm, Align, Table};
-use crate::mc_plot;
 
 /// Seconds between two progress lines when stderr is not a terminal; the environment
 /// variable `RVDOCK_PROGRESS_S` overrides it (`0`: a line per finished run).
@@ -338,12 +338,10 @@ fn cmd_merge(
 }
 
 fn figures(dir: &Path, sc: &Scenario, records: &[RunRecord]) -> Result<(), String> {
-    let ctx = mc_plot::McPlotContext {
-        scenario: sc.name.clone(),
-        servicers: sc.servicers.len(),
-        servicer_safety_distance_m: sc.controller.servicer_safety_distance_m,
-    };
-    mc_plot::render(dir, &ctx, records).map(|_| ())
+    let ctx = rvdock_plot::CampaignContext::from_scenario(sc);
+    rvdock_plot::render_campaign(dir, &ctx, records)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 /// `p` as one shell word (quoted when it holds anything but `A-Za-z0-9/._-+`).

@@ -44,6 +44,8 @@
 //! - [`scenario`]: the TOML schema (SPEC §4) and its validation.
 //! - [`sim`]: the closed loop, the measurement interface, the summary and the output files
 //!   (SPEC §5).
+//! - [`mc`]: Monte Carlo campaigns: dispersions, the seeded parallel runner, statistics.
+//! - [`runfile`]: the rows of `trajectory.csv`, `target.csv` and `runs.csv`, written and read.
 //! - [`time`]: the scenario epoch in UTC, with leap seconds.
 #![warn(missing_docs)]
 
@@ -54,6 +56,7 @@ pub mod math;
 pub mod mc;
 pub mod plant;
 pub mod qp;
+pub mod runfile;
 pub mod scenario;
 pub mod sim;
 pub mod time;

@@ -1,29 +1,23 @@
 //! Figures of a Monte Carlo campaign, drawn from its `runs.csv` rows.
 //!
-//! | file | content |
-//! |---|---|
-//! | `figures/mc_docking_time.png` | histogram of the docking time of the runs where all docked |
-//! | `figures/mc_min_separation.png` | histogram of the minimum servicer separation, with `r_CAS` |
-//! | `figures/mc_distance_vs_time.png` | per servicer: initial distance to its port against its docking time |
-//! | `figures/mc_servicer_success.png` | success rate per servicer and overall, with 95 % Wilson intervals |
-//!
-//! Text is drawn with the DejaVu Sans embedded in the binary (plotters' `ab_glyph` path), so no
-//! system font is needed; the PNG is encoded with the `png` crate. A panic inside the drawing
-//! library comes back as an error naming the file.
+//! Text is drawn with the embedded DejaVu Sans, as in the run figures; the PNG is encoded with
+//! the `png` crate. A panic inside the drawing library comes back as an error naming the file.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use rvdock::mc::{wilson_interval, RunRecord, RunStatus, Z95};
+use rvdock::scenario::Scenario;
+
+use crate::{guarded, raster, register_fonts, style, DrawResult, PlotError};
 
 const W: u32 = 1200;
 const H: u32 = 800;
 const FONT: &str = "sans-serif";
 
-/// What the figures need besides the rows.
+/// What the campaign figures need besides the rows.
 #[derive(Debug, Clone)]
-pub struct McPlotContext {
+pub struct CampaignContext {
     /// Scenario name, for the titles.
     pub scenario: String,
     /// Servicers.
@@ -32,41 +26,35 @@ pub struct McPlotContext {
     pub servicer_safety_distance_m: f64,
 }
 
-/// The embedded font, shared with the run figures.
-fn register_fonts() -> Result<(), String> {
-    crate::plot::register_fonts().map_err(|e| e.to_string())
-}
-
-fn write_png(path: &Path, rgb: &[u8]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), W, H);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc
-        .write_header()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    w.write_image_data(rgb)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    w.finish().map_err(|e| format!("{}: {e}", path.display()))
+impl CampaignContext {
+    /// The context of a campaign over `sc`.
+    pub fn from_scenario(sc: &Scenario) -> Self {
+        Self {
+            scenario: sc.name.clone(),
+            servicers: sc.servicers.len(),
+            servicer_safety_distance_m: sc.controller.servicer_safety_distance_m,
+        }
+    }
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
-/// Draw one figure into `path` with `f`, turning library errors and panics into messages.
-fn figure(path: &Path, f: impl FnOnce(&Area) -> DrawResult) -> Result<(), String> {
+/// Draw one figure into the PNG `path` with `f`, turning library errors and panics into
+/// errors naming the file.
+fn figure(path: &Path, f: impl FnOnce(&Area) -> DrawResult) -> Result<(), PlotError> {
     let mut buf = vec![255u8; (W * H * 3) as usize];
-    let drawn = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+    guarded(|| {
         let area = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-        area.fill(&WHITE).map_err(|e| e.to_string())?;
-        f(&area).map_err(|e| e.to_string())?;
-        area.present().map_err(|e| e.to_string())
-    }));
-    match drawn {
-        Ok(Ok(())) => write_png(path, &buf),
-        Ok(Err(e)) => Err(format!("{}: {e}", path.display())),
-        Err(_) => Err(format!("{}: the drawing library panicked", path.display())),
-    }
+        area.fill(&WHITE)?;
+        f(&area)?;
+        area.present()?;
+        Ok(())
+    })
+    .map_err(|e| PlotError::Draw {
+        path: path.to_path_buf(),
+        reason: e.0,
+    })?;
+    raster::write_png(path, &buf, W, H)
 }
 
 /// `(lo, hi)` of finite values, widened when empty or degenerate.
@@ -80,14 +68,39 @@ fn span(v: &[f64]) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// A histogram of `values` with `marker` (a vertical line and its label) if given.
+/// The message drawn instead of an empty histogram: a title and one centred line.
+fn empty_figure(area: &Area, title: &str, message: &str) -> DrawResult {
+    let centre = |y: i32| (W as i32 / 2, y);
+    let anchor = plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Center,
+    );
+    area.draw(&Text::new(
+        title.to_string(),
+        centre(40),
+        style::text(30).pos(anchor),
+    ))?;
+    area.draw(&Text::new(
+        message.to_string(),
+        centre(H as i32 / 2),
+        style::text(34).color(&style::KEEP_OUT).pos(anchor),
+    ))?;
+    Ok(())
+}
+
+/// A histogram of `values` with `marker` (a vertical line and its label) if given; `empty`
+/// is what the figure says when there is no value.
 fn histogram(
     area: &Area,
     title: &str,
     x_label: &str,
     values: &[f64],
     marker: Option<(f64, &str)>,
+    empty: &str,
 ) -> DrawResult {
+    if values.is_empty() {
+        return empty_figure(area, title, empty);
+    }
     let (mut lo, mut hi) = span(values);
     if let Some((m, _)) = marker {
         lo = lo.min(m - 0.02 * (hi - lo));
@@ -100,65 +113,73 @@ fn histogram(
         let b = (((v - lo) / width) as usize).min(bins - 1);
         counts[b] += 1;
     }
-    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
+    // Counts on an integer axis; a quarter of headroom above the tallest bar holds the legend.
+    let tallest = counts.iter().copied().max().unwrap_or(0).max(1);
+    let top = (f64::from(tallest) * 1.25).ceil() as u32;
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 30))
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size(80)
-        .build_cartesian_2d(lo..hi, 0.0..top)?;
+        .build_cartesian_2d(lo..hi, 0u32..top)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc("runs")
+        .y_labels((top as usize + 1).min(11))
         .label_style((FONT, 20))
         .axis_desc_style((FONT, 22))
         .draw()?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
         Rectangle::new(
-            [(x0, 0.0), (x0 + width, c as f64)],
-            crate::plot::style::servicer_color(1).filled(),
+            [(x0, 0), (x0 + width, c)],
+            style::servicer_color(1).filled(),
         )
     }))?;
     chart.draw_series(counts.iter().enumerate().map(|(b, &c)| {
         let x0 = lo + b as f64 * width;
-        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], WHITE.stroke_width(1))
+        Rectangle::new([(x0, 0), (x0 + width, c)], WHITE.stroke_width(1))
     }))?;
     if let Some((m, label)) = marker {
         chart
             .draw_series(std::iter::once(PathElement::new(
-                vec![(m, 0.0), (m, top)],
+                vec![(m, 0), (m, top)],
                 RED.stroke_width(3),
             )))?
             .label(label)
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .margin(12)
             .label_font((FONT, 20))
-            .background_style(WHITE.mix(0.8))
+            .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .draw()?;
-    }
-    if values.is_empty() {
-        area.draw(&Text::new(
-            "no run to show",
-            (W as i32 / 2 - 80, H as i32 / 2),
-            (FONT, 28),
-        ))?;
     }
     Ok(())
 }
 
-/// Write the campaign figures into `dir/figures`; returns the files written.
-pub fn render(
+/// Write the figures of a campaign's `records` into `dir/figures`; returns the files written:
+///
+/// | file | content |
+/// |---|---|
+/// | `figures/mc_docking_time.png` | histogram of the docking time of the runs where all docked |
+/// | `figures/mc_min_separation.png` | histogram of the minimum servicer separation, with `r_CAS` |
+/// | `figures/mc_distance_vs_time.png` | per servicer: initial distance to its port against its docking time |
+/// | `figures/mc_servicer_success.png` | success rate per servicer and overall, with 95 % Wilson intervals |
+pub fn render_campaign(
     dir: &Path,
-    ctx: &McPlotContext,
+    ctx: &CampaignContext,
     records: &[RunRecord],
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     register_fonts()?;
     let fig = dir.join("figures");
-    std::fs::create_dir_all(&fig).map_err(|e| format!("{}: {e}", fig.display()))?;
+    std::fs::create_dir_all(&fig).map_err(|e| PlotError::Io {
+        path: fig.clone(),
+        reason: e.to_string(),
+    })?;
     let ok: Vec<&RunRecord> = records
         .iter()
         .filter(|r| r.status == RunStatus::Ok)
@@ -174,7 +195,10 @@ pub fn render(
         ctx.scenario,
         t.len()
     );
-    figure(&p, |a| histogram(a, &title, "docking time (s)", &t, None))?;
+    let none = format!("no run docked: in none of the {n} runs did every servicer dock");
+    figure(&p, |a| {
+        histogram(a, &title, "docking time (s)", &t, None, &none)
+    })?;
     written.push(p);
 
     // Minimum separation.
@@ -192,6 +216,7 @@ pub fn render(
             "minimum separation (m)",
             &d,
             Some((ctx.servicer_safety_distance_m, &label)),
+            "no run with two servicers or more",
         )
     })?;
     written.push(p);
@@ -233,7 +258,7 @@ pub fn render(
             .axis_desc_style((FONT, 22))
             .draw()?;
         for (i, series) in pts.iter().enumerate() {
-            let c = crate::plot::style::servicer_color(i + 1);
+            let c = style::servicer_color(i + 1);
             chart
                 .draw_series(
                     series
@@ -324,7 +349,7 @@ pub fn render(
             let c = if k + 1 == nb {
                 RGBColor(90, 90, 90)
             } else {
-                crate::plot::style::servicer_color(k + 1)
+                style::servicer_color(k + 1)
             };
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(x + 0.2, y0), (x + 0.8, rate)],
