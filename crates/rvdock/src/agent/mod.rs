@@ -220,6 +220,9 @@ pub struct MpcReport {
 pub struct Agent {
     id: usize,
     port_m: Vector3<f64>,
+    /// The point of the target body the servicer tracks: its port, or with an approach
+    /// corridor the corridor waypoint above it.
+    aim_m: Vector3<f64>,
     inner: InnerLoop,
     pub(crate) mpc: Mpc,
     nav: NavGuard,
@@ -259,6 +262,7 @@ impl Agent {
         Self {
             id: cfg.id,
             port_m: cfg.docking_port_m,
+            aim_m: cfg.docking_port_m,
             inner,
             mpc,
             nav: NavGuard::new(inner, cfg.fdir.max_dead_reckon_s),
@@ -308,7 +312,7 @@ impl Agent {
     /// and velocity and its docking port (`None` while its navigation is lost).
     pub fn state_message(&self) -> Option<NeighbourState> {
         self.estimate
-            .map(|(own, _)| NeighbourState::new(own.position_m, own.velocity_mps, self.port_m))
+            .map(|(own, _)| NeighbourState::new(own.position_m, own.velocity_mps, self.aim_m))
     }
 
     /// One MPC tick at `t_s` (s) with the neighbour messages that arrived (`inbox`, one slot
@@ -322,7 +326,8 @@ impl Agent {
         };
         let t0 = Instant::now();
         self.holding.update(own.position_m.norm());
-        let rf = target.docking_reference(&self.port_m);
+        self.aim_m = self.aim();
+        let rf = target.docking_reference(&self.aim_m);
         let x0 = tracking_error(&own, &target, &rf);
         self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
         self.events.clear();
@@ -339,13 +344,35 @@ impl Agent {
             &x0,
             &own,
             &target,
-            &self.port_m,
+            &self.aim_m,
             &self.known,
             self.holding.radius_m,
         );
         self.correction = out.correction;
         let plan_us = t0.elapsed().as_secs_f64() * 1e6;
         self.report(MpcState::Planned(out.status), Some(out), plan_us)
+    }
+
+    /// The point to track: the port; with a corridor, the waypoint on the corridor's axis at
+    /// the holding radius, `p + clamp(r_hold − ‖p‖, 0, L) n̂`, so that the servicer comes down
+    /// its corridor as the holding radius shrinks (approach guidance). Beyond the corridor's
+    /// mouth the waypoint stays there: further out, a point of the tumbling target moves faster
+    /// than the velocity limit allows a servicer to follow.
+    fn aim(&self) -> Vector3<f64> {
+        match &self.mpc.setup().corridor {
+            Some(c) => {
+                let s =
+                    (self.holding.radius_m - self.port_m.norm()).clamp(0.0, c.settings.length_m);
+                self.port_m + s * c.axis
+            }
+            None => self.port_m,
+        }
+    }
+
+    /// The point of the target body the servicer tracks now (its port, or a corridor
+    /// waypoint above it).
+    pub fn aim_m(&self) -> Vector3<f64> {
+        self.aim_m
     }
 
     /// An MPC tick at which the agent does not plan (control off, or its controller
@@ -378,7 +405,7 @@ impl Agent {
 
     /// The inner-loop command for a given own state and target view (tests and tools).
     pub fn command_for(&self, own: &OwnState, target: &TargetView) -> Command {
-        let rf = target.docking_reference(&self.port_m);
+        let rf = target.docking_reference(&self.aim_m);
         let mut x = tracking_error(own, target, &rf);
         keep_branch(&mut x, &self.phi_at_plan);
         let d_alpha = self.correction.fixed_rows::<3>(0).into_owned();

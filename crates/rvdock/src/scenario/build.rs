@@ -7,7 +7,9 @@ use super::Scenario;
 use crate::agent::{AgentConfig, FdirSettings, HoldingRadius};
 use crate::control::inner::cw_matrices;
 use crate::control::model::ModelError;
-use crate::control::{CostWeights, DriftDetection, ErrorModel, InnerLoop, MpcLayout, MpcSetup};
+use crate::control::{
+    Corridor, CostWeights, DriftDetection, ErrorModel, InnerLoop, MpcLayout, MpcSetup,
+};
 use crate::math::MU_EARTH_M3PS2;
 
 impl Scenario {
@@ -42,6 +44,7 @@ impl Scenario {
             self.servicers.len().saturating_sub(1),
             self.obstacles.len(),
         )
+        .with_corridor(self.corridor.map_or(0, |c| c.faces))
     }
 
     /// Servicer `index`'s (0-based) flight-software configuration: what it knows before the
@@ -76,6 +79,9 @@ impl Scenario {
             solver: c.solver,
             active_set: c.active_set,
             reference_fallback: c.reference_fallback,
+            corridor: self
+                .corridor
+                .map(|cs| Corridor::new(s.docking_port_m, None, cs)),
         };
         Ok(AgentConfig {
             id: s.id,

@@ -10,6 +10,7 @@ pub mod dispersion;
 mod error;
 mod exact;
 mod faults;
+mod guidance;
 pub mod schema;
 mod validate;
 
@@ -21,14 +22,15 @@ pub use validate::{
 pub use error::ScenarioError;
 pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
-    ActuatorFault, ActuatorKind, Axis, CommsFault, ControlKind, DispersionSection, FaultsSection,
-    FdirSection, MotionKind, NavFaultMode, NavigationFault, ScenarioFile, StopControlFault,
-    TruthKind,
+    ActuatorFault, ActuatorKind, Axis, CaptureSection, CommsFault, ControlKind, CorridorSection,
+    DispersionSection, FaultsSection, FdirSection, MotionKind, NavFaultMode, NavigationFault,
+    ScenarioFile, StopControlFault, TruthKind,
 };
 
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 
+use crate::control::CorridorSettings;
 pub use crate::control::Obstacle;
 use crate::math::KeplerElements;
 use crate::qp::{ActiveSetSettings, SolverKind};
@@ -186,6 +188,10 @@ pub struct Scenario {
     pub faults: FaultsSection,
     /// `[fdir]`, validated.
     pub fdir: FdirSection,
+    /// `[corridor]`, when present.
+    pub corridor: Option<CorridorSettings>,
+    /// `[capture]`.
+    pub capture: CaptureSection,
 }
 
 impl Scenario {

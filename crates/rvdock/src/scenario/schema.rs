@@ -11,6 +11,7 @@ pub use super::faults::{
     ActuatorFault, ActuatorKind, Axis, CommsFault, FaultsSection, FdirSection, NavFaultMode,
     NavigationFault, StopControlFault,
 };
+pub use super::guidance::{CaptureSection, CorridorSection};
 
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -395,6 +396,12 @@ pub struct ScenarioFile {
     /// `[fdir]`: the servicers' fault handling.
     #[serde(default)]
     pub fdir: FdirSection,
+    /// `[corridor]`: approach corridors about the ports; none unless present.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corridor: Option<CorridorSection>,
+    /// `[capture]`: the capture envelope. Left out of the TOML written back at its defaults.
+    #[serde(default, skip_serializing_if = "CaptureSection::is_default")]
+    pub capture: CaptureSection,
 }
 
 fn is_default_active_set(s: &crate::qp::ActiveSetSettings) -> bool {

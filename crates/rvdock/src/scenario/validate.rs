@@ -214,6 +214,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
     check_port_sweep(&c, &file, &servicers, &obstacles)?;
     check_memory(&c, &sim, &controller, servicers.len(), obstacles.len())?;
     let success = success_section(&c, &file.success)?;
+    super::guidance::check(file.corridor.as_ref(), &file.capture, source)?;
     super::dispersion::check(&file.dispersion, source)?;
     super::faults::validate(
         &file.faults,
@@ -223,6 +224,8 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         source,
     )?;
     Ok(Scenario {
+        corridor: file.corridor.as_ref().map(|c| c.settings()),
+        capture: file.capture.clone(),
         faults: file.faults.clone(),
         fdir: file.fdir.clone(),
         name: file.name.clone(),
@@ -698,7 +701,29 @@ fn servicer_entries(
         };
         // Geometry of this servicer against the keep-out zones.
         let port = cfg.docking_port_m.norm();
-        if port < controller.holding_radius_min_m * (1.0 - 1e-9) {
+        if let Some(cs) = &file.corridor {
+            // The port may lie inside the minimum holding radius when its corridor reaches
+            // out of that sphere, the only way in.
+            let corridor = crate::control::Corridor::new(cfg.docking_port_m, None, cs.settings());
+            let mouth = (corridor.port_m + cs.length_m * corridor.axis).norm();
+            if mouth < controller.holding_radius_min_m + 0.05 {
+                return Err(c.err(
+                    "corridor.length_m",
+                    cs.length_m,
+                    format!(
+                        "the corridor of servicers[{i}] ends {mouth:.3} m from the target centre, not out of the minimum holding sphere (controller.holding_radius_min_m = {}) by 0.05 m: the port could not be reached",
+                        controller.holding_radius_min_m
+                    ),
+                ));
+            }
+            if cs.apex_offset_m >= port {
+                return Err(c.err(
+                    "corridor.apex_offset_m",
+                    cs.apex_offset_m,
+                    format!("must be less than the port's distance from the target centre ({port:.3} m of servicers[{i}])"),
+                ));
+            }
+        } else if port < controller.holding_radius_min_m * (1.0 - 1e-9) {
             return Err(c.err(
                 f("docking_port_m"),
                 s.docking_port_m,

@@ -9,7 +9,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::{FaultLabel, Simulation, Violations};
 use crate::agent::{MpcState, NavStatus};
 use crate::control::inner::tracking_error;
-use crate::control::{MpcOutcome, MpcStatus};
+use crate::control::{Corridor, MpcOutcome, MpcStatus};
 use crate::math::so3;
 use crate::plant::{exact_own_state, exact_target_view};
 use crate::scenario::Scenario;
@@ -227,6 +227,8 @@ struct Limits {
     max_angular_velocity_radps: f64,
     servicer_safety_distance_m: f64,
     obstacles: Vec<crate::control::Obstacle>,
+    /// Each servicer's approach corridor, where the target sphere gives way.
+    corridors: Vec<Option<Corridor>>,
 }
 
 /// The closest approach of one pair: distance, when, and where each was.
@@ -280,6 +282,14 @@ impl Metrics {
                 max_angular_velocity_radps: sc.controller.max_angular_velocity_radps,
                 servicer_safety_distance_m: sc.controller.servicer_safety_distance_m,
                 obstacles: sc.obstacles.clone(),
+                corridors: sc
+                    .servicers
+                    .iter()
+                    .map(|s| {
+                        sc.corridor
+                            .map(|c| Corridor::new(s.docking_port_m, None, c))
+                    })
+                    .collect(),
             },
             max_force: vec![0.0; ns],
             max_torque: vec![0.0; ns],
@@ -303,6 +313,11 @@ impl Metrics {
         let t_s = sim.time_s();
         let ns = sim.servicers();
         let l = &self.limits;
+        let r_ot = l
+            .corridors
+            .iter()
+            .any(Option::is_some)
+            .then(|| exact_target_view(truth).r_ot());
         self.positions.clear();
         for i in 0..ns {
             let own = exact_own_state(truth, i);
@@ -319,7 +334,14 @@ impl Metrics {
                 self.per_servicer[i].angular_velocity += 1;
             }
             let r_hold = sim.holding_radius_m(i);
-            let clearance = own.position_m.norm() - r_hold;
+            // The target constraint in force: the sphere, except inside the corridor.
+            let mut clearance = own.position_m.norm() - r_hold;
+            if let (Some(c), Some(r_ot)) = (&l.corridors[i], r_ot) {
+                let rho = r_ot.inverse() * own.position_m;
+                if c.within_extent(&rho) {
+                    clearance = clearance.max(c.lateral_margin_m(&rho));
+                }
+            }
             self.min_target = self.min_target.min(clearance);
             if clearance < -1e-6 * r_hold {
                 self.violations.target += 1;

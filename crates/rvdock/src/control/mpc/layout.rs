@@ -14,6 +14,7 @@
 /// | target keep-out, k = 1 … N | N | soft |
 /// | servicer keep-out, per neighbour slot | N each | soft |
 /// | obstacle keep-out, per obstacle | N each | soft |
+/// | approach corridor, per face of its pyramid (with a corridor) | N each | soft |
 ///
 /// The MPC, the scenario validation (to bound memory) and the benchmark all count rows
 /// with this one type.
@@ -37,6 +38,10 @@ pub struct MpcLayout {
     pub servicer: usize,
     /// First obstacle row (obstacle `o` at `obstacle + o N`).
     pub obstacle: usize,
+    /// First corridor row (face `f` at `corridor + f N`).
+    pub corridor: usize,
+    /// Faces of the corridor's pyramid (0: no corridor).
+    pub corridor_faces: usize,
     /// Number of rows `m`.
     pub rows: usize,
     /// Number of variables `n = 6 N`.
@@ -57,7 +62,8 @@ impl MpcLayout {
         let target = angular_velocity + 3 * n;
         let servicer = target + n;
         let obstacle = servicer + neighbours * n;
-        let rows = obstacle + obstacles * n;
+        let corridor = obstacle + obstacles * n;
+        let rows = corridor;
         Self {
             force,
             torque,
@@ -68,9 +74,18 @@ impl MpcLayout {
             target,
             servicer,
             obstacle,
+            corridor,
+            corridor_faces: 0,
             rows,
             variables: 6 * n,
         }
+    }
+
+    /// The same layout with the rows of an approach corridor of `faces` faces.
+    pub const fn with_corridor(mut self, faces: usize) -> Self {
+        self.corridor_faces = faces;
+        self.rows = self.corridor + faces * (self.variables / 6);
+        self
     }
 
     /// Matrix entries of the condensed QP: the constraint matrix (`m × n`), the condensed

@@ -49,6 +49,7 @@ pub use layout::MpcLayout;
 
 pub use neighbours::{DriftDetection, FreeDrift, NeighbourTracker, TrackerEvent, TrackerEvents};
 
+use super::corridor::Corridor;
 use super::inner::{InnerLoop, OwnState};
 use super::model::{ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
@@ -98,6 +99,9 @@ pub struct MpcSetup {
     /// When the backend fails, re-solve with the reference (Clarabel) before falling back to the
     /// shifted plan.
     pub reference_fallback: bool,
+    /// The approach corridor of this servicer's port, if any: inside it the target keep-out
+    /// sphere gives way to the corridor's faces.
+    pub corridor: Option<Corridor>,
 }
 
 /// A keep-out sphere fixed in LVLH (an obstacle).
@@ -306,7 +310,8 @@ impl Mpc {
             }
         }
 
-        let layout = MpcLayout::new(n, setup.neighbours, setup.obstacles.len());
+        let layout = MpcLayout::new(n, setup.neighbours, setup.obstacles.len())
+            .with_corridor(setup.corridor.as_ref().map_or(0, |c| c.face_normals.len()));
         let rows = layout.rows;
         let force_end = layout.force_end;
         let mut qp = QpProblem::zeros(nu, rows);
@@ -614,15 +619,24 @@ impl Mpc {
             }
             // Own predicted position (linearization point).
             let r_bar = self.lin[k].fixed_rows::<3>(0).into_owned() + rf.position_m;
-            // Target keep-out.
-            let nhat = unit_or(&r_bar, &rf.position_m);
-            self.keep_out_row(
-                lay.target + kk,
-                k,
-                &nhat,
-                nhat.dot(&rf.position_m),
-                holding_radius_m + d_keep,
-            );
+            // Target keep-out: the sphere, or the corridor's faces where the linearization
+            // point is in the corridor (or closer to entering it than to leaving the sphere).
+            if self.in_corridor(k, &r_bar, holding_radius_m + d_keep) {
+                self.off_row(lay.target + kk);
+                self.corridor_rows(k, d_keep);
+            } else {
+                let nhat = unit_or(&r_bar, &rf.position_m);
+                self.keep_out_row(
+                    lay.target + kk,
+                    k,
+                    &nhat,
+                    nhat.dot(&rf.position_m),
+                    holding_radius_m + d_keep,
+                );
+                for f in 0..lay.corridor_faces {
+                    self.off_row(lay.corridor + f * n + kk);
+                }
+            }
             // Neighbours.
             for jn in 0..neighbours.len().min(self.setup.neighbours) {
                 let row = lay.servicer + jn * n + kk;
@@ -649,6 +663,48 @@ impl Mpc {
                 self.off_row(lay.servicer + jn * n + kk);
             }
         }
+    }
+
+    /// Whether step `k` uses the corridor instead of the target sphere of radius `r_hold_m`:
+    /// the linearization point `r̄_k` lies within the corridor's axial extent and violates its
+    /// faces by no more than it violates the sphere.
+    fn in_corridor(&self, k: usize, r_bar: &Vector3<f64>, r_hold_m: f64) -> bool {
+        let Some(c) = &self.setup.corridor else {
+            return false;
+        };
+        let rho = self.views[k].r_ot().inverse() * r_bar;
+        if !c.within_extent(&rho) {
+            return false;
+        }
+        let cone = c.face_violation_m(&rho).max(0.0);
+        let sphere = (r_hold_m - r_bar.norm()).max(0.0);
+        cone <= sphere
+    }
+
+    /// The corridor rows of step `k`: `n_f,kᵀ(Δr_k + r_d,k − a_k) ≤ −d` for every face, with
+    /// `n_f,k = R_OT,k n_f`, `a_k = R_OT,k a` from the predicted target attitude.
+    fn corridor_rows(&mut self, k: usize, margin_m: f64) {
+        let Some(c) = self.setup.corridor.take() else {
+            return;
+        };
+        let n = self.setup.horizon;
+        let r_ot = self.views[k].r_ot();
+        let rd = self.refs[k].position_m;
+        let apex = r_ot * c.apex_m;
+        for (f, nf) in c.face_normals.iter().enumerate() {
+            let nk = r_ot * nf;
+            let coeffs = [(0, nk.x), (1, nk.y), (2, nk.z)];
+            let row = self.layout.corridor + f * n + (k - 1);
+            self.state_row(
+                row,
+                k,
+                &coeffs,
+                nk.dot(&(rd - apex)),
+                f64::NEG_INFINITY,
+                -margin_m,
+            );
+        }
+        self.setup.corridor = Some(c);
     }
 
     /// Body-force rows `±f_max` for the state at step `ks` and the correction `U_ku`.
