@@ -79,6 +79,7 @@ impl Scenario {
             solver: c.solver,
             active_set: c.active_set,
             reference_fallback: c.reference_fallback,
+            braking_deceleration_mps2: c.braking_deceleration_mps2,
             corridor: self
                 .corridor
                 .map(|cs| Corridor::new(s.docking_port_m, None, cs)),

@@ -286,6 +286,11 @@ pub struct ControllerSection {
     pub soft_penalty_l1: f64,
     /// Quadratic penalty weight `ρ₂` on soft-constraint slack. Default 1e3.
     pub soft_penalty_l2: f64,
+    /// Braking rows at the end of the horizon: the point where the servicer would stop,
+    /// decelerating at this rate against its closing speed, stays out of every obstacle and
+    /// neighbour keep-out (m/s²). Default: none (the paper's formulation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub braking_deceleration_mps2: Option<f64>,
 }
 
 impl Default for ControllerSection {
@@ -316,6 +321,7 @@ impl Default for ControllerSection {
             reference_fallback: true,
             soft_penalty_l1: 1.0e5,
             soft_penalty_l2: 1.0e3,
+            braking_deceleration_mps2: None,
         }
     }
 }

@@ -480,6 +480,15 @@ fn controller_section(
             MAX_WEIGHT,
             "",
         )?,
+        braking_deceleration_mps2: match k.braking_deceleration_mps2 {
+            Some(a) => Some(c.positive_max(
+                "controller.braking_deceleration_mps2",
+                a,
+                MAX_AUTHORITY,
+                "m/s²",
+            )?),
+            None => None,
+        },
     })
 }
 

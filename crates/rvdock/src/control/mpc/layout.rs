@@ -15,6 +15,7 @@
 /// | servicer keep-out, per neighbour slot | N each | soft |
 /// | obstacle keep-out, per obstacle | N each | soft |
 /// | approach corridor, per face of its pyramid (with a corridor) | N each | soft |
+/// | braking at k = N, per neighbour slot and per obstacle (when on) | 1 each | soft |
 ///
 /// The MPC, the scenario validation (to bound memory) and the benchmark all count rows
 /// with this one type.
@@ -42,6 +43,12 @@ pub struct MpcLayout {
     pub corridor: usize,
     /// Faces of the corridor's pyramid (0: no corridor).
     pub corridor_faces: usize,
+    /// First braking row (neighbour slot `j` at `braking + j`, obstacle `o` after them).
+    pub braking: usize,
+    /// Braking rows (0: off).
+    pub braking_rows: usize,
+    neighbours: usize,
+    obstacles: usize,
     /// Number of rows `m`.
     pub rows: usize,
     /// Number of variables `n = 6 N`.
@@ -76,6 +83,10 @@ impl MpcLayout {
             obstacle,
             corridor,
             corridor_faces: 0,
+            braking: rows,
+            braking_rows: 0,
+            neighbours,
+            obstacles,
             rows,
             variables: 6 * n,
         }
@@ -84,7 +95,19 @@ impl MpcLayout {
     /// The same layout with the rows of an approach corridor of `faces` faces.
     pub const fn with_corridor(mut self, faces: usize) -> Self {
         self.corridor_faces = faces;
-        self.rows = self.corridor + faces * (self.variables / 6);
+        self.braking = self.corridor + faces * (self.variables / 6);
+        self.rows = self.braking + self.braking_rows;
+        self
+    }
+
+    /// The same layout with (or without) the braking rows.
+    pub const fn with_braking(mut self, on: bool) -> Self {
+        self.braking_rows = if on {
+            self.neighbours + self.obstacles
+        } else {
+            0
+        };
+        self.rows = self.braking + self.braking_rows;
         self
     }
 

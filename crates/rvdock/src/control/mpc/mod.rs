@@ -102,6 +102,10 @@ pub struct MpcSetup {
     /// The approach corridor of this servicer's port, if any: inside it the target keep-out
     /// sphere gives way to the corridor's faces.
     pub corridor: Option<Corridor>,
+    /// With `Some(a)`, a braking row at the end of the horizon for every obstacle and neighbour:
+    /// the point where the servicer would stop, decelerating at `a` (m/s²) against its
+    /// closing speed, stays out of the keep-out (see [`MpcLayout`]).
+    pub braking_deceleration_mps2: Option<f64>,
 }
 
 /// A keep-out sphere fixed in LVLH (an obstacle).
@@ -311,7 +315,8 @@ impl Mpc {
         }
 
         let layout = MpcLayout::new(n, setup.neighbours, setup.obstacles.len())
-            .with_corridor(setup.corridor.as_ref().map_or(0, |c| c.face_normals.len()));
+            .with_corridor(setup.corridor.as_ref().map_or(0, |c| c.face_normals.len()))
+            .with_braking(setup.braking_deceleration_mps2.is_some());
         let rows = layout.rows;
         let force_end = layout.force_end;
         let mut qp = QpProblem::zeros(nu, rows);
@@ -663,6 +668,79 @@ impl Mpc {
                 self.off_row(lay.servicer + jn * n + kk);
             }
         }
+        if let Some(a) = self.setup.braking_deceleration_mps2 {
+            self.braking_rows(a, r_cas, d_keep);
+        }
+    }
+
+    /// The braking rows at the end of the horizon: with `n̂` the unit vector from the keep-out's
+    /// centre `c` to the linearization point `r̄_N`, and `v̄_c = −n̂ᵀ(v̄_N − v_c)` the closing
+    /// speed there (0 if opening), the point where the servicer would stop,
+    ///
+    /// ```text
+    ///   n̂ᵀ(r_N − c) + τ n̂ᵀ(ṙ_N − v_c) ≥ (ρ² + ‖r̄_N − c‖²)/(2‖r̄_N − c‖),   τ = v̄_c / (2a),
+    /// ```
+    ///
+    /// stays outside the sphere: at `ṙ_N = v̄_N` the left side is the distance minus the
+    /// stopping distance `v̄_c²/(2a)`. It sees a keep-out that the horizon reaches too late to
+    /// brake for. `v_c` is a neighbour's predicted velocity (0 for an obstacle).
+    fn braking_rows(&mut self, a: f64, r_cas: f64, d_keep: f64) {
+        let n = self.setup.horizon;
+        let lay = self.layout;
+        let rf = self.refs[n];
+        let r_bar = self.lin[n].fixed_rows::<3>(0).into_owned() + rf.position_m;
+        let v_bar = self.lin[n].fixed_rows::<3>(3).into_owned() + rf.velocity_mps;
+        for jn in 0..self.setup.neighbours {
+            let row = lay.braking + jn;
+            match self.neighbour_state(jn, n) {
+                Some((rj, vj)) => self.braking_row(row, a, &r_bar, &v_bar, &rj, &vj, r_cas),
+                None => self.off_row(row),
+            }
+        }
+        for o in 0..self.setup.obstacles.len() {
+            let ob = self.setup.obstacles[o];
+            let row = lay.braking + self.setup.neighbours + o;
+            self.braking_row(
+                row,
+                a,
+                &r_bar,
+                &v_bar,
+                &ob.center_m,
+                &Vector3::zeros(),
+                ob.radius_m + d_keep,
+            );
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn braking_row(
+        &mut self,
+        row: usize,
+        a: f64,
+        r_bar: &Vector3<f64>,
+        v_bar: &Vector3<f64>,
+        c: &Vector3<f64>,
+        v_c: &Vector3<f64>,
+        rho: f64,
+    ) {
+        let n = self.setup.horizon;
+        let rf = self.refs[n];
+        let d = r_bar - c;
+        let dn = d.norm().max(1e-9);
+        let nhat = d / dn;
+        let closing = (-nhat.dot(&(v_bar - v_c))).max(0.0);
+        let tau = closing / (2.0 * a);
+        let lb = (rho * rho + dn * dn) / (2.0 * dn);
+        let coeffs = [
+            (0, nhat.x),
+            (1, nhat.y),
+            (2, nhat.z),
+            (3, tau * nhat.x),
+            (4, tau * nhat.y),
+            (5, tau * nhat.z),
+        ];
+        let e = nhat.dot(&(rf.position_m - c)) + tau * nhat.dot(&(rf.velocity_mps - v_c));
+        self.state_row(row, n, &coeffs, e, lb, f64::INFINITY);
     }
 
     /// Whether step `k` uses the corridor instead of the target sphere of radius `r_hold_m`:
@@ -794,6 +872,28 @@ impl Mpc {
             xj = mat_pow(&self.setup.model.ad, steps) * xj;
         }
         NeighbourPrediction::Stabilized(xj, nb.docking_port_m)
+    }
+
+    /// Neighbour slot `jn`'s predicted position and velocity at step k (`None`: no message).
+    fn neighbour_state(&self, jn: usize, k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        match self.nb_pred[jn] {
+            NeighbourPrediction::Off => None,
+            NeighbourPrediction::Stabilized(xj, port) => {
+                let xk = self.pow[k] * xj;
+                let rfk = self.views[k].docking_reference(&port);
+                Some((
+                    xk.fixed_rows::<3>(0).into_owned() + rfk.position_m,
+                    xk.fixed_rows::<3>(3).into_owned() + rfk.velocity_mps,
+                ))
+            }
+            NeighbourPrediction::Drift(x) => {
+                let xk = self.drift.power(k) * x;
+                Some((
+                    xk.fixed_rows::<3>(0).into_owned(),
+                    xk.fixed_rows::<3>(3).into_owned(),
+                ))
+            }
+        }
     }
 
     /// Neighbour slot `jn`'s predicted position at step k (`None`: no message yet).
