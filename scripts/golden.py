@@ -16,6 +16,13 @@ BIN = os.environ.get("RVDOCK", os.path.join(ROOT, "target", "release", "rvdock")
 TIMING_SUMMARY = {"wall_s"}
 TIMING_MPC = {"solve_us_median", "solve_us_p99", "solve_us_max", "assembly_us_median"}
 TIMING_COLUMNS = {"solve_us", "plan_us", "assembly_us"}
+# `GOLDEN_IGNORE=key,column,...` leaves new keys and columns out, to show that a change only
+# added them (every old fingerprint then still matches).
+IGNORE = set(filter(None, os.environ.get("GOLDEN_IGNORE", "").split(",")))
+
+
+def ignored(name):
+    return name in IGNORE or any(name.endswith("_" + i) and name[0] == "s" for i in IGNORE)
 
 
 def sha(b):
@@ -25,7 +32,7 @@ def sha(b):
 def trajectory(path):
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    keep = [i for i, h in enumerate(rows[0]) if h not in TIMING_COLUMNS]
+    keep = [i for i, h in enumerate(rows[0]) if h not in TIMING_COLUMNS and not ignored(h)]
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     for r in rows:
@@ -40,7 +47,15 @@ def summary(path):
         s.pop(k, None)
     for k in TIMING_MPC:
         s.get("mpc", {}).pop(k, None)
-    return json.dumps(s, sort_keys=True).encode()
+
+    def strip(v):
+        if isinstance(v, dict):
+            return {k: strip(x) for k, x in v.items() if k not in IGNORE}
+        if isinstance(v, list):
+            return [strip(x) for x in v]
+        return v
+
+    return json.dumps(strip(s), sort_keys=True).encode()
 
 
 def run_case(name, scenario, tmp):
@@ -67,7 +82,7 @@ def fingerprints():
             [BIN, "mc", os.path.join(ROOT, "scenarios", "paper-mc.toml"), "--runs", "20",
              "--seed", "1", "--out", out, "--no-figures"],
             check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        res["paper-mc-20/runs.csv"] = sha(open(os.path.join(out, "runs.csv"), "rb").read())
+        res["paper-mc-20/runs.csv"] = sha(trajectory(os.path.join(out, "runs.csv")))
     return res
 
 

@@ -389,18 +389,26 @@ pub fn report(s: &McSummary, scenario: &str, dir: &Path, figures: bool) -> Strin
         .column("", "", Align::Left)
         .headless();
     facts.row(vec![
-        "docked".into(),
+        "captured and docked".into(),
         format!(
-            "{} (every servicer; 95 % Wilson interval {:.1}–{:.1} %)",
+            "{} (every servicer; 95 % Wilson interval {:.2}–{:.2} %)",
             rate(&s.success),
             100.0 * s.success.wilson95[0],
             100.0 * s.success.wilson95[1]
         ),
     ]);
     facts.row(vec![
-        "docked cleanly".into(),
+        "docked, captured".into(),
         format!(
-            "{} (docked with no limit or keep-out violation and no MPC failure)",
+            "{}, {} (each criterion alone: the paper's convergence, the capture envelope)",
+            rate(&s.docked),
+            rate(&s.captured)
+        ),
+    ]);
+    facts.row(vec![
+        "cleanly".into(),
+        format!(
+            "{} (captured and docked with no limit or keep-out violation and no MPC failure)",
             rate(&s.clean_success)
         ),
     ]);
@@ -410,7 +418,7 @@ pub fn report(s: &McSummary, scenario: &str, dir: &Path, figures: bool) -> Strin
         .enumerate()
         .map(|(i, r)| format!("{}: {:.1} %", i + 1, 100.0 * r.rate))
         .collect();
-    facts.row(vec!["docked, per servicer".into(), per.join(", ")]);
+    facts.row(vec!["per servicer".into(), per.join(", ")]);
     let v = &s.runs_with_violation_by_kind;
     let kinds = |list: &[(&str, usize)]| -> String {
         let parts: Vec<String> = list

@@ -223,7 +223,7 @@ fn mc_json_quiet_force_and_the_worst_run_hint() {
         text.contains("docking time: no run in which every servicer docked"),
         "{text}"
     );
-    assert!(text.contains("docked cleanly"), "{text}");
+    assert!(text.contains("captured and docked"), "{text}");
     // The re-run hint names the scenario file, runnable as printed.
     let hint = format!("--dispersed {}", sc.display());
     assert!(text.contains(&hint), "{hint}: {text}");

@@ -56,6 +56,11 @@ pub struct ServicerRecord {
     /// Docking time: the latest of the four convergence times, if docked (s).
     #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_dock_s: Option<f64>,
+    /// Captured: the `[capture]` envelope held for its dwell time.
+    pub captured: bool,
+    /// When it was captured (s).
+    #[serde(serialize_with = "crate::runfile::exact_opt")]
+    pub t_capture_s: Option<f64>,
     /// Convergence time of ‖Δr‖ (s).
     #[serde(serialize_with = "crate::runfile::exact_opt")]
     pub t_pos_conv_s: Option<f64>,
@@ -92,6 +97,8 @@ pub struct RunRecord {
     pub redraws: u32,
     /// Every servicer docked.
     pub docked_all: bool,
+    /// Every servicer was captured.
+    pub captured_all: bool,
     /// The last docking time, if all docked (s).
     pub t_dock_s: Option<f64>,
     /// Largest initial distance to a port (m).
@@ -162,6 +169,8 @@ impl RunRecord {
                 ServicerRecord {
                     docked: v.docked,
                     t_dock_s: t_dock,
+                    captured: v.captured,
+                    t_capture_s: v.t_capture_s,
                     t_pos_conv_s: v.t_pos_conv_s,
                     t_vel_conv_s: v.t_vel_conv_s,
                     t_att_conv_s: v.t_att_conv_s,
@@ -194,6 +203,7 @@ impl RunRecord {
             status: RunStatus::Ok,
             redraws,
             docked_all: s.docked_all,
+            captured_all: s.captured_all,
             t_dock_s,
             initial_distance_m: initial.iter().copied().fold(0.0, f64::max),
             min_servicer_separation_m: s.min_servicer_separation_m,
@@ -233,6 +243,7 @@ impl RunRecord {
             status,
             redraws: 0,
             docked_all: false,
+            captured_all: false,
             t_dock_s: None,
             initial_distance_m: nan,
             min_servicer_separation_m: None,
@@ -254,6 +265,8 @@ impl RunRecord {
                 .map(|_| ServicerRecord {
                     docked: false,
                     t_dock_s: None,
+                    captured: false,
+                    t_capture_s: None,
                     t_pos_conv_s: None,
                     t_vel_conv_s: None,
                     t_att_conv_s: None,
@@ -288,7 +301,7 @@ impl RunRecord {
             4
         } else if self.collided() {
             3
-        } else if !self.docked_all {
+        } else if !self.docked_all || !self.captured_all {
             2
         } else if self.violated() || self.mpc_failures > 0 {
             1
@@ -318,6 +331,16 @@ impl RunRecord {
                     .map(|(i, _)| (i + 1).to_string())
                     .collect();
                 r.push(format!("not docked: servicer {}", ids.join(", ")));
+            }
+            if !self.captured_all {
+                let ids: Vec<String> = self
+                    .servicers
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, s)| !s.captured)
+                    .map(|(i, _)| (i + 1).to_string())
+                    .collect();
+                r.push(format!("not captured: servicer {}", ids.join(", ")));
             }
             let v = &self.violations;
             for (name, n) in [

@@ -158,11 +158,15 @@ pub struct McSummary {
     pub runs: usize,
     /// Runs that could not be drawn or simulated.
     pub runs_failed_to_run: usize,
-    /// Every servicer docked, over all runs in this result.
+    /// Every servicer captured and docked, over all runs in this result.
     pub success: Rate,
-    /// Docked with no violation of any kind and no MPC failure.
+    /// Every servicer docked (the paper's convergence criterion alone).
+    pub docked: Rate,
+    /// Every servicer captured (the `[capture]` envelope alone).
+    pub captured: Rate,
+    /// Captured and docked with no violation of any kind and no MPC failure.
     pub clean_success: Rate,
-    /// Per servicer (index = id − 1): docked.
+    /// Per servicer (index = id − 1): captured and docked.
     pub servicer_success: Vec<Rate>,
     /// Runs with a keep-out violation (servicer–servicer, obstacle or target).
     pub runs_with_collision: usize,
@@ -252,15 +256,17 @@ pub fn summarize(
         runs_requested,
         runs: records.len(),
         runs_failed_to_run: records.len() - ok.len(),
-        success: Rate::new(count(&|r| r.docked_all) as u64, n),
+        success: Rate::new(count(&|r| r.docked_all && r.captured_all) as u64, n),
+        docked: Rate::new(count(&|r| r.docked_all) as u64, n),
+        captured: Rate::new(count(&|r| r.captured_all) as u64, n),
         clean_success: Rate::new(
-            count(&|r| r.docked_all && r.failure_reasons().is_none()) as u64,
+            count(&|r| r.docked_all && r.captured_all && r.failure_reasons().is_none()) as u64,
             n,
         ),
         servicer_success: (0..servicers)
             .map(|i| {
                 Rate::new(
-                    count(&|r| r.servicers.get(i).is_some_and(|s| s.docked)) as u64,
+                    count(&|r| r.servicers.get(i).is_some_and(|s| s.docked && s.captured)) as u64,
                     n,
                 )
             })

@@ -34,6 +34,8 @@ pub struct RunColumns {
     pub redraws: u32,
     /// Every servicer docked (SPEC §5).
     pub docked_all: bool,
+    /// Every servicer was captured (the `[capture]` envelope held for its dwell time).
+    pub captured_all: bool,
     /// The last servicer's docking time, if all docked (s).
     #[serde(serialize_with = "exact_opt")]
     pub t_dock_s: Option<f64>,
@@ -117,6 +119,7 @@ impl RunColumns {
             status: r.status,
             redraws: r.redraws,
             docked_all: r.docked_all,
+            captured_all: r.captured_all,
             t_dock_s: r.t_dock_s,
             initial_distance_m: r.initial_distance_m,
             min_servicer_separation_m: r.min_servicer_separation_m,
@@ -155,6 +158,7 @@ impl RunColumns {
             status: self.status,
             redraws: self.redraws,
             docked_all: self.docked_all,
+            captured_all: self.captured_all,
             t_dock_s: self.t_dock_s,
             initial_distance_m: self.initial_distance_m,
             min_servicer_separation_m: self.min_servicer_separation_m,

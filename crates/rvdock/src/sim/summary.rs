@@ -6,7 +6,7 @@ use super::events::FaultReport;
 use super::monitor::{is_failure, Metrics, Recorder, ServicerSample};
 use crate::control::{MpcOutcome, MpcStatus};
 use crate::math::quantile;
-use crate::scenario::Scenario;
+use crate::scenario::{CaptureSection, Scenario};
 
 /// Samples beyond a limit by more than 1e-6 (relative), per constraint.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -47,6 +47,11 @@ pub struct ServicerSummary {
     pub id: usize,
     /// All four final errors within tolerance, and held for at least the last 2 s.
     pub docked: bool,
+    /// The capture envelope (`[capture]`) held for its dwell time at some point.
+    pub captured: bool,
+    /// When the envelope had first held for the dwell time: the instant a capture mechanism
+    /// would close (s), `null` if never.
+    pub t_capture_s: Option<f64>,
     /// Convergence time of ‖Δr‖ (s), `null` if never.
     pub t_pos_conv_s: Option<f64>,
     /// Convergence time of ‖Δṙ‖ (s).
@@ -136,6 +141,8 @@ pub struct Summary {
     pub truth: String,
     /// Every servicer docked.
     pub docked_all: bool,
+    /// Every servicer was captured.
+    pub captured_all: bool,
     /// Wall-clock time of the run (s).
     pub wall_s: f64,
     /// Per servicer.
@@ -211,6 +218,40 @@ fn convergence_time(times: &[f64], err: &[f64], tol: f64) -> Option<f64> {
     t
 }
 
+/// Whether one sample lies in the capture envelope, in the port's frame: with `n̂ = r_d/‖r_d‖`
+/// the port's axis in LVLH, `e = r − r_d` and `ė = ṙ − ṙ_d`, `|n̂ᵀe| ≤ axial`,
+/// `‖e − (n̂ᵀe) n̂‖ ≤ lateral`, the closing speed `−n̂ᵀė ≤ closing`, `‖Δφ‖`, `‖Δω‖` within theirs.
+pub fn in_capture_envelope(s: &ServicerSample, c: &CaptureSection) -> bool {
+    let rd = s.ref_position_m;
+    let n = rd / rd.norm().max(f64::MIN_POSITIVE);
+    let e = s.position_m - rd;
+    let de = s.velocity_mps - s.ref_velocity_mps;
+    let axial = n.dot(&e);
+    let lateral = (e - axial * n).norm();
+    axial.abs() <= c.axial_m
+        && lateral <= c.lateral_m
+        && -n.dot(&de) <= c.closing_speed_mps
+        && s.att_err_rad <= c.attitude_deg.to_radians()
+        && s.angvel_err_radps <= c.rate_radps
+}
+
+/// The time of the first sample at which the envelope has held for `dwell_s` (from the first
+/// sample of the run of samples inside it), rounded to the MPC grid.
+fn capture_time(rows: &[&ServicerSample], c: &CaptureSection) -> Option<f64> {
+    let mut since: Option<f64> = None;
+    for s in rows {
+        if in_capture_envelope(s, c) {
+            let t0 = *since.get_or_insert(s.t_s);
+            if s.t_s - t0 >= c.dwell_s - 1e-9 {
+                return Some((s.t_s * 1e9).round() / 1e9);
+            }
+        } else {
+            since = None;
+        }
+    }
+    None
+}
+
 pub(super) fn summarize(
     sc: &Scenario,
     rec: &Recorder,
@@ -241,9 +282,12 @@ pub(super) fn summarize(
         );
         let held = |t: Option<f64>| t.is_some_and(|t| t <= end - 2.0 + 1e-9);
         let last = rows.last();
+        let t_capture = capture_time(&rows, &sc.capture);
         servicers.push(ServicerSummary {
             id: i + 1,
             docked: held(tp) && held(tv) && held(ta) && held(tw),
+            captured: t_capture.is_some(),
+            t_capture_s: t_capture,
             t_pos_conv_s: tp,
             t_vel_conv_s: tv,
             t_att_conv_s: ta,
@@ -283,6 +327,7 @@ pub(super) fn summarize(
             crate::scenario::TruthKind::Cw => "cw".into(),
         },
         docked_all: servicers.iter().all(|s| s.docked),
+        captured_all: servicers.iter().all(|s| s.captured),
         wall_s,
         servicers,
         min_servicer_separation_m: acc.min_sep.is_finite().then_some(acc.min_sep),
