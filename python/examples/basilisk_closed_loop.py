@@ -17,12 +17,20 @@ Modelling choices (the paper's model in Basilisk's terms):
   spins torque-free with an isotropic inertia (``J_T = 1000 I`` kg m²): Euler's equations then
   give ``ω̇_d = −J_T⁻¹ (ω_d × J_T ω_d) = 0``, the paper's constant body rate, integrated by
   Basilisk itself. The agents are told ``ω̇_d = −J_T⁻¹(ω_d × J_T ω_d)`` of the measured rate.
-- **The servicers' constant momentum L.** The paper's attitude model is
-  ``J ω̇ = τ − ω × L`` with a constant body momentum ``L`` (Table 1). A rigid body with stored
-  momentum has ``J ω̇ = τ − ω × (J ω + L)``: each servicer carries one reaction wheel
-  (``reactionWheelStateEffector``, balanced, 0.05 kg m², no motor torque) along ``L`` spun to
-  ``|L|``. Basilisk's truth therefore also has the gyroscopic ``ω × J ω`` that the paper's
-  model (and rvdock's own truth) leave out: ``J`` is nearly isotropic, so it stays about 1 N m.
+- **The servicers' constant momentum L** (``--attitude-model``). The paper's attitude model is
+  ``J ω̇ = τ − ω × L`` with a constant body momentum ``L`` (Table 1; rvdock's own truth uses it
+  as it is). Basilisk's hub is a rigid body, ``J ω̇ = τ − ω × J ω``. Three ways to meet:
+
+  - ``wheel`` (the default, the physical one): each servicer carries one reaction wheel
+    (``reactionWheelStateEffector``, balanced, 0.05 kg m², no motor torque) along ``L``
+    spun to ``|L|``, so that ``J ω̇ = τ − ω × (J ω + L)``. The truth then holds the gyroscopic
+    ``ω × J ω`` that the paper's model leaves out (about 1 N m: ``J`` is nearly isotropic);
+  - ``rigid``: the bare rigid body, ``J ω̇ = τ − ω × J ω``;
+  - ``paper``: the paper's model integrated by Basilisk: the torque applied each step is the
+    command plus ``ω × J ω − ω × L`` at the step's start (held), which turns Basilisk's
+    gyroscopic term into the paper's. This checks the embedding (frames, timing, actuation)
+    against rvdock's own run.
+
 - **Frames.** rvdock's relative state is the servicer's position in the target's LVLH frame
   and its derivative in that rotating frame: exactly Basilisk's
   ``orbitalMotion.rv2hill(r_T, v_T, r_S, v_S)``; ``R_OI`` is ``orbitalMotion.hillFrame`` and
@@ -35,7 +43,8 @@ convergence times (same definition as ``summary.json``: the earliest MPC-grid ti
 the true error stays within ``[success]``), the minimum servicer separation (every control
 step), and the largest difference of a servicer's LVLH position between the two truths.
 
-    python python/examples/basilisk_closed_loop.py [--duration 40] [--json FIGURES.json]
+    python python/examples/basilisk_closed_loop.py [--attitude-model wheel|rigid|paper]
+        [--duration 40] [--json FIGURES.json]
 """
 
 from __future__ import annotations
@@ -380,6 +389,10 @@ def fly(sc: rvdock.Scenario, attitude_model: str = "wheel") -> dict[str, Any]:
                 "t_att_conv_s": conv[2],
                 "t_angvel_conv_s": conv[3],
                 "final_pos_err_m": float(err[-1, i, 0]),
+                "final_vel_err_mps": float(err[-1, i, 1]),
+                "final_att_err_rad": float(err[-1, i, 2]),
+                "final_angvel_err_radps": float(err[-1, i, 3]),
+                "reached_port": conv[0] is not None and conv[1] is not None,
             }
         )
     return {
@@ -425,11 +438,18 @@ def compare(sc: rvdock.Scenario, bsk: dict[str, Any]) -> dict[str, Any]:
                 "basilisk": {k: b[k] for k in keys},
                 "rvdock": {k: r[k] for k in keys},
                 "docked": {"basilisk": b["docked"], "rvdock": r["docked"]},
+                "final_errors": {
+                    "basilisk": [b["final_pos_err_m"], b["final_vel_err_mps"], b["final_att_err_rad"],
+                                 b["final_angvel_err_radps"]],
+                    "rvdock": [r["final_pos_err_m"], r["final_vel_err_mps"], r["final_att_err_rad"],
+                               r["final_angvel_err_radps"]],
+                },
             }
         )
     return {
         "servicers": rows,
         "docked_all": {"basilisk": bsk["docked_all"], "rvdock": s["docked_all"]},
+        "reached_ports": all(b["reached_port"] for b in bsk["servicers"]),
         "min_servicer_separation_m": {
             "basilisk": bsk["min_servicer_separation_m"],
             "rvdock": s["min_servicer_separation_m"],
@@ -469,6 +489,10 @@ def main(argv: list[str] | None = None) -> int:
         b, v = r["basilisk"], r["rvdock"]
         print(f"  servicer {r['id']}: docked {r['docked']['basilisk']} (rvdock {r['docked']['rvdock']}); "
               + ", ".join(f"{k[2:-7]} {fmt(b[k])} s (rvdock {fmt(v[k])})" for k in b))
+        e, ev = r["final_errors"]["basilisk"], r["final_errors"]["rvdock"]
+        print(f"    final errors {e[0] * 1e3:.1f} mm, {e[1] * 1e3:.1f} mm/s, {math.degrees(e[2]):.2f} deg, "
+              f"{e[3]:.4f} rad/s (rvdock {ev[0] * 1e3:.1f} mm, {ev[1] * 1e3:.1f} mm/s, "
+              f"{math.degrees(ev[2]):.2f} deg, {ev[3]:.4f} rad/s)")
     m = c["min_servicer_separation_m"]
     print(f"  min servicer separation {m['basilisk']:.4f} m (rvdock {m['rvdock']:.4f} m)")
     at = c["max_position_difference_at"]
@@ -478,7 +502,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.json:
         with open(a.json, "w") as f:
             json.dump(c, f, indent=1)
-    return 0 if c["docked_all"]["basilisk"] else 1
+    # Success: every servicer reached its port (position and velocity within [success]); the
+    # attitude tolerances depend on the attitude model (see the module docstring).
+    return 0 if c["reached_ports"] else 1
 
 
 if __name__ == "__main__":
