@@ -336,9 +336,9 @@ def fly(sc: rvdock.Scenario, attitude_model: str = "wheel") -> dict[str, Any]:
     for k in range(ticks + 1):
         t = k * dt
         truth = truth_sim.observe()
-        for a in range(n):
-            for b in range(a + 1, n):
-                d = truth["servicers"][a]["position"] - truth["servicers"][b]["position"]
+        for i1 in range(n):
+            for i2 in range(i1 + 1, n):
+                d = truth["servicers"][i1]["position"] - truth["servicers"][i2]["position"]
                 min_sep = min(min_sep, float(np.linalg.norm(d)))
         t0 = time.perf_counter()
         for i, agent in enumerate(agents):

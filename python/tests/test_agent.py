@@ -150,3 +150,10 @@ def test_argument_errors_name_the_argument():
         rvdock.StateMessage([0, 0, 0], [0, 0, 0], [0, 0, 0], age_s=-1.0)
     # After all these refusals the agent still works.
     assert a.plan(0.0)["planned"]
+
+
+def test_a_rust_panic_becomes_a_runtime_error():
+    from rvdock import _rvdock
+
+    with pytest.raises(RuntimeError, match="internal error in rvdock .*boom.*this is a bug"):
+        _rvdock._panic_inside_guard("boom")

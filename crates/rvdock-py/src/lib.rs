@@ -47,6 +47,12 @@ pub(crate) fn guard<T>(what: &str, f: impl FnOnce() -> T) -> PyResult<T> {
     })
 }
 
+/// Panic inside [`guard`] (the tests check that Python sees a `RuntimeError`, never a panic).
+#[pyfunction]
+fn _panic_inside_guard(message: &str) -> PyResult<()> {
+    guard("_panic_inside_guard", || panic!("{message}"))
+}
+
 /// The native module `rvdock._rvdock`, re-exported by the package `rvdock`.
 #[pymodule]
 fn _rvdock(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -62,5 +68,6 @@ fn _rvdock(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<agent::PyCommand>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::mc, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_inside_guard, m)?)?;
     Ok(())
 }

@@ -1,13 +1,29 @@
 """Type stubs of the native module ``rvdock._rvdock`` (re-exported by ``rvdock``)."""
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-ArrayLike = npt.ArrayLike
-FloatArray = npt.NDArray[np.float64]
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+
+__all__ = [
+    "Agent",
+    "Command",
+    "McResult",
+    "Measurements",
+    "RunResult",
+    "Scenario",
+    "StateMessage",
+    "TARGET_COLUMNS",
+    "TRAJECTORY_COLUMNS",
+    "__version__",
+    "_panic_inside_guard",
+    "mc",
+    "run",
+]
 
 __version__: str
 TRAJECTORY_COLUMNS: list[str]
@@ -15,6 +31,7 @@ TRAJECTORY_COLUMNS: list[str]
 TARGET_COLUMNS: list[str]
 """The column names of ``target.csv``, in order (keys of ``RunResult.target``)."""
 
+@final
 class Scenario:
     """A validated rvdock scenario.
 
@@ -48,15 +65,15 @@ class Scenario:
         """An independent copy."""
     def __copy__(self) -> Scenario: ...
     def __deepcopy__(self, memo: Any) -> Scenario: ...
-    def __getitem__(self, path: str) -> Any:
+    def __getitem__(self, path: str, /) -> Any:
         """The field at ``path``; ``KeyError`` / ``IndexError`` when absent."""
     def get(self, path: str, default: Any = None) -> Any:
         """The field at ``path``, or ``default`` when absent (an optional field at its default)."""
-    def __setitem__(self, path: str, value: Any) -> None:
+    def __setitem__(self, path: str, value: Any, /) -> None:
         """Set and validate; ``ValueError`` with the CLI's message when rejected."""
-    def __delitem__(self, path: str) -> None:
+    def __delitem__(self, path: str, /) -> None:
         """Remove the field (an optional field returns to its default)."""
-    def __contains__(self, path: str) -> bool: ...
+    def __contains__(self, path: str, /) -> bool: ...
     @property
     def name(self) -> str:
         """The scenario name."""
@@ -67,6 +84,7 @@ class Scenario:
     def servicer_ids(self) -> list[int]:
         """The servicers' 1-based ids, in file order."""
 
+@final
 class RunResult:
     """The result of ``run``."""
 
@@ -83,7 +101,7 @@ class RunResult:
         arrays; ``id``, ``qp_iterations`` and ``drifting_neighbours`` int64.
         """
     @property
-    def target(self) -> dict[str, FloatArray]:
+    def target(self) -> dict[str, _FloatArray]:
         """One array per column of ``target.csv`` (one row per MPC step)."""
     @property
     def out(self) -> Optional[str]:
@@ -93,6 +111,7 @@ class RunResult:
     def plot(self, dir: Union[str, os.PathLike[str]]) -> None:
         """Not available in this build (raises ``NotImplementedError``): use ``rvdock plot DIR``."""
 
+@final
 class McResult:
     """The result of ``mc``."""
 
@@ -147,6 +166,7 @@ def mc(
     write runs.csv, mc_summary.json, campaign.json and scenario.toml. Releases the GIL.
     """
 
+@final
 class Measurements:
     """What one servicer's sensors deliver at one control tick (every field optional).
 
@@ -159,79 +179,82 @@ class Measurements:
     give all three or none. A NaN is passed on: the agent rejects that measurement.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
-        position_m: Optional[ArrayLike] = None,
-        velocity_mps: Optional[ArrayLike] = None,
-        attitude: Optional[ArrayLike] = None,
-        angular_velocity_radps: Optional[ArrayLike] = None,
-        target_attitude: Optional[ArrayLike] = None,
-        target_angular_velocity_radps: Optional[ArrayLike] = None,
-        target_angular_acceleration_radps2: Optional[ArrayLike] = None,
-        lvlh_r_oi: Optional[ArrayLike] = None,
-        lvlh_omega_radps: Optional[ArrayLike] = None,
-        lvlh_omega_dot_radps2: Optional[ArrayLike] = None,
-    ) -> None: ...
+        position_m: Optional[_ArrayLike] = None,
+        velocity_mps: Optional[_ArrayLike] = None,
+        attitude: Optional[_ArrayLike] = None,
+        angular_velocity_radps: Optional[_ArrayLike] = None,
+        target_attitude: Optional[_ArrayLike] = None,
+        target_angular_velocity_radps: Optional[_ArrayLike] = None,
+        target_angular_acceleration_radps2: Optional[_ArrayLike] = None,
+        lvlh_r_oi: Optional[_ArrayLike] = None,
+        lvlh_omega_radps: Optional[_ArrayLike] = None,
+        lvlh_omega_dot_radps2: Optional[_ArrayLike] = None,
+    ) -> Measurements: ...
     @property
     def complete(self) -> bool:
         """Every field present."""
     @property
-    def position_m(self) -> Optional[FloatArray]: ...
+    def position_m(self) -> Optional[_FloatArray]: ...
     @property
-    def velocity_mps(self) -> Optional[FloatArray]: ...
+    def velocity_mps(self) -> Optional[_FloatArray]: ...
     @property
-    def attitude(self) -> Optional[FloatArray]: ...
+    def attitude(self) -> Optional[_FloatArray]: ...
     @property
-    def angular_velocity_radps(self) -> Optional[FloatArray]: ...
+    def angular_velocity_radps(self) -> Optional[_FloatArray]: ...
     @property
-    def target_attitude(self) -> Optional[FloatArray]: ...
+    def target_attitude(self) -> Optional[_FloatArray]: ...
     @property
-    def target_angular_velocity_radps(self) -> Optional[FloatArray]: ...
+    def target_angular_velocity_radps(self) -> Optional[_FloatArray]: ...
     @property
-    def target_angular_acceleration_radps2(self) -> Optional[FloatArray]: ...
+    def target_angular_acceleration_radps2(self) -> Optional[_FloatArray]: ...
     @property
-    def lvlh_r_oi(self) -> Optional[FloatArray]: ...
+    def lvlh_r_oi(self) -> Optional[_FloatArray]: ...
     @property
-    def lvlh_omega_radps(self) -> Optional[FloatArray]: ...
+    def lvlh_omega_radps(self) -> Optional[_FloatArray]: ...
     @property
-    def lvlh_omega_dot_radps2(self) -> Optional[FloatArray]: ...
+    def lvlh_omega_dot_radps2(self) -> Optional[_FloatArray]: ...
 
+@final
 class StateMessage:
     """A servicer's broadcast: its LVLH position and velocity, its docking port, the age (s)."""
 
-    def __init__(
-        self,
-        position_m: ArrayLike,
-        velocity_mps: ArrayLike,
-        docking_port_m: ArrayLike,
+    def __new__(
+        cls,
+        position_m: _ArrayLike,
+        velocity_mps: _ArrayLike,
+        docking_port_m: _ArrayLike,
         *,
         age_s: float = 0.0,
-    ) -> None: ...
+    ) -> StateMessage: ...
     def aged(self, dt_s: float) -> StateMessage:
         """The same message ``dt_s`` older (a link's latency)."""
     @property
-    def position_m(self) -> FloatArray: ...
+    def position_m(self) -> _FloatArray: ...
     @property
-    def velocity_mps(self) -> FloatArray: ...
+    def velocity_mps(self) -> _FloatArray: ...
     @property
-    def docking_port_m(self) -> FloatArray: ...
+    def docking_port_m(self) -> _FloatArray: ...
     @property
     def age_s(self) -> float: ...
 
+@final
 class Command:
     """The inner-loop command of one control tick, before saturation."""
 
     @property
-    def force_body_n(self) -> FloatArray:
+    def force_body_n(self) -> _FloatArray:
         """Body force (N), shape (3,)."""
     @property
-    def torque_body_nm(self) -> FloatArray:
+    def torque_body_nm(self) -> _FloatArray:
         """Body torque (N m), shape (3,)."""
     @property
-    def error(self) -> FloatArray:
+    def error(self) -> _FloatArray:
         """Tracking error ``[Δr, Δṙ, Δφ, Δω]``, shape (12,)."""
 
+@final
 class Agent:
     """One servicer's flight software (navigation guard, dual-loop MPC, neighbour trackers).
 
@@ -249,7 +272,7 @@ class Agent:
         agent.applied(f, tau, agent.control_dt_s)
     """
 
-    def __init__(self, scenario: Scenario, id: int) -> None: ...
+    def __new__(cls, scenario: Scenario, id: int) -> Agent: ...
     def sense(self, t_s: float, measurements: Optional[Measurements]) -> str:
         """Navigation update; returns ``"measured"``, ``"dead_reckoned"``, ``"rejected"`` or ``"lost"``."""
     def state_message(self) -> Optional[StateMessage]:
@@ -270,14 +293,14 @@ class Agent:
         """
     def command(self) -> Command:
         """The inner-loop command (before saturation) at this control tick."""
-    def applied(self, force_body_n: ArrayLike, torque_body_nm: ArrayLike, dt_s: float) -> None:
+    def applied(self, force_body_n: _ArrayLike, torque_body_nm: _ArrayLike, dt_s: float) -> None:
         """What the actuators applied over the next ``dt_s`` (after saturation)."""
     @property
     def id(self) -> int: ...
     @property
     def neighbour_ids(self) -> list[int]: ...
     @property
-    def docking_port_m(self) -> FloatArray: ...
+    def docking_port_m(self) -> _FloatArray: ...
     @property
     def max_force_n(self) -> float: ...
     @property
@@ -293,8 +316,11 @@ class Agent:
     @property
     def holding_radius_m(self) -> float: ...
     @property
-    def correction(self) -> FloatArray: ...
+    def correction(self) -> _FloatArray: ...
     @property
     def rejected_messages(self) -> int: ...
     @property
-    def estimate(self) -> Optional[dict[str, FloatArray]]: ...
+    def estimate(self) -> Optional[dict[str, _FloatArray]]: ...
+
+def _panic_inside_guard(message: str) -> None:
+    """Panic inside the guard every call runs under: raises ``RuntimeError`` (for the tests)."""
