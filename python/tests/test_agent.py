@@ -90,6 +90,7 @@ def test_inbox_by_id_or_by_slot():
     ra = a.plan(0.0, msgs)
     rb = b.plan(0.0, [msgs[2], msgs[3]])
     assert ra["max_neighbour_age_s"] == pytest.approx(0.05)
+    assert ra["qp_status"] == "solved" and isinstance(ra["qp_iterations"], int)
     np.testing.assert_array_equal(ra["correction"], rb["correction"])
     np.testing.assert_array_equal(a.command().force_body_n, b.command().force_body_n)
     assert msgs[2].aged(0.1).age_s == pytest.approx(0.15)

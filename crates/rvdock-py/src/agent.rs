@@ -32,6 +32,7 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use rvdock::agent::{Agent, Measurements, MpcReport};
 use rvdock::control::NeighbourState;
 use rvdock::math::LvlhFrame;
+use rvdock::qp::QpStatus;
 
 use crate::convert::{array, array3, finite, matrix3, positive, rotation, vec3};
 use crate::guard;
@@ -466,6 +467,16 @@ impl PyAgent {
     }
 }
 
+/// The backend's status in the report's spelling.
+fn qp_status(s: QpStatus) -> &'static str {
+    match s {
+        QpStatus::Solved => "solved",
+        QpStatus::MaxIterations => "max_iterations",
+        QpStatus::Infeasible => "infeasible",
+        QpStatus::NumericalError => "numerical_error",
+    }
+}
+
 fn report_dict<'py>(py: Python<'py>, r: &MpcReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("state", r.state.as_str())?;
@@ -476,7 +487,7 @@ fn report_dict<'py>(py: Python<'py>, r: &MpcReport) -> PyResult<Bound<'py, PyDic
     d.set_item("max_neighbour_age_s", r.max_neighbour_age_s)?;
     match &r.outcome {
         Some(o) => {
-            d.set_item("qp_status", format!("{:?}", o.qp.status))?;
+            d.set_item("qp_status", qp_status(o.qp.status))?;
             d.set_item("qp_iterations", o.qp.iterations)?;
             d.set_item("max_slack", o.max_slack)?;
             d.set_item("assembly_us", o.assembly_us)?;

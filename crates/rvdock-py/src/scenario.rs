@@ -195,7 +195,8 @@ impl PyScenario {
     /// A scenario from a TOML file or TOML text.
     ///
     /// `path_or_text` is a path (`str` or `os.PathLike`) or the TOML text itself; a `str`
-    /// holding a newline or an `=` is taken as text. Raises `ValueError` with the CLI's
+    /// holding a newline or an `=` is taken as text (pass a `pathlib.Path` for a file whose
+    /// name holds an `=`). Raises `ValueError` with the CLI's
     /// message (file, field, value, reason) when the scenario is invalid, `OSError` when the
     /// file cannot be read.
     #[staticmethod]
