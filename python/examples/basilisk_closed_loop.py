@@ -60,7 +60,7 @@ import numpy as np
 
 import rvdock
 
-MU_M3PS2 = 3.986004418e14  # rvdock's μ (SPEC), Basilisk's default differs in the 8th digit
+MU_M3PS2 = 3.986004418e14  # rvdock's μ (rvdock::math::MU_EARTH_M3PS2); Basilisk's default is 3.98600436e14
 TARGET_INERTIA_KGM2 = 1000.0  # isotropic: torque-free rotation at a constant body rate
 WHEEL_JS_KGM2 = 0.05  # spin inertia of the momentum wheel that stores L
 ATTITUDE_MODELS = ("wheel", "rigid", "paper")
