@@ -293,14 +293,15 @@ fn a_drifting_neighbour_is_predicted_by_free_drift_from_its_aged_state() {
     let view = exact_target_view(&truth);
     let rf = view.docking_reference(&sc.servicers[0].docking_port_m);
     let x0 = rvdock::control::inner::tracking_error(&own, &view, &rf);
-    mpc.step(
-        &x0,
-        &own,
-        &view,
-        &sc.servicers[0].docking_port_m,
-        &[Some(nb)],
-        3.0,
-    );
+    mpc.step(&rvdock::control::MpcInput {
+        x0: &x0,
+        own: &own,
+        view: &view,
+        port_m: &sc.servicers[0].docking_port_m,
+        neighbours: &[Some(nb)],
+        holding_radius_m: 3.0,
+        nav: Default::default(),
+    });
     for k in 0..=sc.controller.horizon {
         let p = mpc.predicted_neighbour_position(0, k).unwrap();
         let oracle = (d.power(3 + k) * x6(r, v)).fixed_rows::<3>(0).into_owned();

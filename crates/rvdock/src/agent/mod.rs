@@ -77,8 +77,8 @@ pub use nav::{Measurement, Measurements, NavGuard, NavStatus};
 use crate::control::inner::{tracking_error, InnerLoop, OwnState};
 use crate::control::model::{Input6, State12};
 use crate::control::mpc::{
-    DriftDetection, Mpc, MpcOutcome, MpcSetup, MpcStatus, NeighbourState, NeighbourTracker,
-    TrackerEvent,
+    DriftDetection, Mpc, MpcInput, MpcOutcome, MpcSetup, MpcStatus, NavQuality, NeighbourState,
+    NeighbourTracker, TrackerEvent,
 };
 use crate::control::reference::TargetView;
 use crate::qp::{ActiveSetSettingsError, QpSolver};
@@ -340,14 +340,15 @@ impl Agent {
                 self.events.push((k, e));
             }
         }
-        let out = self.mpc.step(
-            &x0,
-            &own,
-            &target,
-            &self.aim_m,
-            &self.known,
-            self.holding.radius_m,
-        );
+        let out = self.mpc.step(&MpcInput {
+            x0: &x0,
+            own: &own,
+            view: &target,
+            port_m: &self.aim_m,
+            neighbours: &self.known,
+            holding_radius_m: self.holding.radius_m,
+            nav: self.nav_quality(),
+        });
         self.correction = out.correction;
         let plan_us = t0.elapsed().as_secs_f64() * 1e6;
         self.report(MpcState::Planned(out.status), Some(out), plan_us)
@@ -367,6 +368,12 @@ impl Agent {
             }
             None => self.port_m,
         }
+    }
+
+    /// How well the servicer knows its state, and its disturbance estimates: the navigation's
+    /// 1-σ and bias estimates (zero for the guard, which trusts its measurements).
+    pub fn nav_quality(&self) -> NavQuality {
+        NavQuality::default()
     }
 
     /// The point of the target body the servicer tracks now (its port, or a corridor
@@ -410,9 +417,12 @@ impl Agent {
         keep_branch(&mut x, &self.phi_at_plan);
         let d_alpha = self.correction.fixed_rows::<3>(0).into_owned();
         let d_beta = self.correction.fixed_rows::<3>(3).into_owned();
+        let q = self.nav_quality();
         Command {
-            force_body_n: self.inner.force_body(own, target, &x, &rf, &d_alpha),
-            torque_body_nm: self.inner.torque_body(own, target, &x, &d_beta),
+            force_body_n: self.inner.force_body(own, target, &x, &rf, &d_alpha)
+                - self.inner.mass_kg * q.accel_bias_body_mps2,
+            torque_body_nm: self.inner.torque_body(own, target, &x, &d_beta)
+                - self.inner.inertia_kgm2 * q.angular_accel_bias_body_radps2,
             error: x,
         }
     }

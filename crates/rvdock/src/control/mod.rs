@@ -11,7 +11,7 @@ pub use corridor::{Corridor, CorridorSettings};
 pub use inner::{InnerLoop, OwnState};
 pub use model::{CostWeights, ErrorModel};
 pub use mpc::{
-    DriftDetection, FreeDrift, Mpc, MpcLayout, MpcOutcome, MpcSetup, MpcStatus, NeighbourState,
-    NeighbourTracker, Obstacle, TrackerEvent, TrackerEvents,
+    DriftDetection, FreeDrift, Mpc, MpcInput, MpcLayout, MpcOutcome, MpcSetup, MpcStatus,
+    NavQuality, NeighbourState, NeighbourTracker, Obstacle, TrackerEvent, TrackerEvents,
 };
 pub use reference::{DockingReference, TargetView};

@@ -80,6 +80,7 @@ impl Scenario {
             active_set: c.active_set,
             reference_fallback: c.reference_fallback,
             braking_deceleration_mps2: c.braking_deceleration_mps2,
+            nav_sigma_margin: c.nav_sigma_margin,
             corridor: self
                 .corridor
                 .map(|cs| Corridor::new(s.docking_port_m, None, cs)),

@@ -146,6 +146,8 @@ pub struct ControllerConfig {
     pub soft_penalty_l2: f64,
     /// The braking deceleration of the end-of-horizon braking rows (m/s²), if on.
     pub braking_deceleration_mps2: Option<f64>,
+    /// `k` of the navigation margins (0: none).
+    pub nav_sigma_margin: f64,
 }
 
 /// Docking tolerances (SPEC §5).

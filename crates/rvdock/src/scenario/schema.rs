@@ -291,6 +291,11 @@ pub struct ControllerSection {
     /// neighbour keep-out (m/s²). Default: none (the paper's formulation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub braking_deceleration_mps2: Option<f64>,
+    /// `k` of the navigation margins: every keep-out grows by `k` times the navigation's 1-σ
+    /// position uncertainty (`k √2 σ` toward a neighbour) and the velocity and rate limits
+    /// shrink by `k σ_v`, `k σ_ω` (1). Default 0 (the paper's formulation).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub nav_sigma_margin: f64,
 }
 
 impl Default for ControllerSection {
@@ -322,6 +327,7 @@ impl Default for ControllerSection {
             soft_penalty_l1: 1.0e5,
             soft_penalty_l2: 1.0e3,
             braking_deceleration_mps2: None,
+            nav_sigma_margin: 0.0,
         }
     }
 }
@@ -408,6 +414,10 @@ pub struct ScenarioFile {
     /// `[capture]`: the capture envelope. Left out of the TOML written back at its defaults.
     #[serde(default, skip_serializing_if = "CaptureSection::is_default")]
     pub capture: CaptureSection,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_default_active_set(s: &crate::qp::ActiveSetSettings) -> bool {

@@ -489,6 +489,12 @@ fn controller_section(
             )?),
             None => None,
         },
+        nav_sigma_margin: c.in_range(
+            "controller.nav_sigma_margin",
+            k.nav_sigma_margin,
+            0.0,
+            10.0,
+        )?,
     })
 }
 

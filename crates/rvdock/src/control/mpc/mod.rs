@@ -102,6 +102,10 @@ pub struct MpcSetup {
     /// The approach corridor of this servicer's port, if any: inside it the target keep-out
     /// sphere gives way to the corridor's faces.
     pub corridor: Option<Corridor>,
+    /// `k` of the navigation margins: every keep-out radius grows by `k σ_r` (`k √2 σ_r` for a
+    /// neighbour, whose estimate is as uncertain as one's own), and the velocity and body-rate
+    /// limits shrink by `k σ_v`, `k σ_ω`, with the σ's of [`NavQuality`] (0: no margins).
+    pub nav_sigma_margin: f64,
     /// With `Some(a)`, a braking row at the end of the horizon for every obstacle and neighbour:
     /// the point where the servicer would stop, decelerating at `a` (m/s²) against its
     /// closing speed, stays out of the keep-out (see [`MpcLayout`]).
@@ -159,6 +163,44 @@ enum NeighbourPrediction {
     Stabilized(State12, Vector3<f64>),
     /// Free drift: its `[r, ṙ]` now (aged), propagated by `Φ_CW^k`.
     Drift(nalgebra::Vector6<f64>),
+}
+
+/// What one MPC step is computed from: the servicer's estimates now.
+#[derive(Debug, Clone, Copy)]
+pub struct MpcInput<'a> {
+    /// The tracking error `X_0`.
+    pub x0: &'a State12,
+    /// The own state (for `R_CO,0`).
+    pub own: &'a OwnState,
+    /// The target and LVLH frame.
+    pub view: &'a TargetView,
+    /// The point of the target body tracked (the port, or a corridor waypoint) (m).
+    pub port_m: &'a Vector3<f64>,
+    /// One slot per neighbour (`None`: no message, its rows are switched off).
+    pub neighbours: &'a [Option<NeighbourState>],
+    /// The current `r_hold` (m).
+    pub holding_radius_m: f64,
+    /// How well the servicer knows its own state, for the margins ([`NavQuality`]).
+    pub nav: NavQuality,
+}
+
+/// The 1-σ uncertainty of a servicer's navigation, and its estimates of the disturbances it
+/// compensates (offset-free tracking): all zero for a servicer that trusts its measurements
+/// exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NavQuality {
+    /// Own position (m).
+    pub position_sigma_m: f64,
+    /// Own velocity (m/s).
+    pub velocity_sigma_mps: f64,
+    /// Own body rate (rad/s).
+    pub rate_sigma_radps: f64,
+    /// The estimated acceleration bias `b̂`, body frame (m/s²): what the thrusters deliver
+    /// beyond the nominal `f / m`. The inner loop commands `m (a − b̂)`.
+    pub accel_bias_body_mps2: Vector3<f64>,
+    /// The estimated angular-acceleration bias `b̂_α`, body frame (rad/s²). The inner loop
+    /// commands `τ − J b̂_α`.
+    pub angular_accel_bias_body_radps2: Vector3<f64>,
 }
 
 /// How one MPC step ended.
@@ -242,6 +284,8 @@ pub struct Mpc {
     drift: FreeDrift,
     /// Per neighbour slot, this step's prediction.
     nb_pred: Vec<NeighbourPrediction>,
+    /// The navigation quality of the step being assembled.
+    nav: NavQuality,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -365,6 +409,7 @@ impl Mpc {
             ax_buf: DVector::zeros(rows),
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
+            nav: NavQuality::default(),
             setup,
         }
     }
@@ -425,22 +470,11 @@ impl Mpc {
         self.plan.fill(0.0);
     }
 
-    /// One MPC step. `x0` is the current error, `own` the measured own state (for `R_CO,0`),
-    /// `view` the measured target, `port` this servicer's port, `neighbours` one slot per
-    /// neighbour (`None`: no message, its rows are switched off), `holding_radius_m` the
-    /// current `r_hold`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step(
-        &mut self,
-        x0: &State12,
-        own: &OwnState,
-        view: &TargetView,
-        port_m: &Vector3<f64>,
-        neighbours: &[Option<NeighbourState>],
-        holding_radius_m: f64,
-    ) -> MpcOutcome {
+    /// One MPC step from `input` ([`MpcInput`]).
+    pub fn step(&mut self, input: &MpcInput) -> MpcOutcome {
+        let x0 = input.x0;
         let t0 = Instant::now();
-        self.assemble(x0, own, view, port_m, neighbours, holding_radius_m);
+        self.assemble(input);
         let t1 = Instant::now();
         // Warm guess: the shifted plan.
         let nu = self.u.len();
@@ -534,15 +568,17 @@ impl Mpc {
     }
 
     /// Fill `self.qp` for the current measurement.
-    fn assemble(
-        &mut self,
-        x0: &State12,
-        own: &OwnState,
-        view: &TargetView,
-        port_m: &Vector3<f64>,
-        neighbours: &[Option<NeighbourState>],
-        holding_radius_m: f64,
-    ) {
+    fn assemble(&mut self, input: &MpcInput) {
+        let MpcInput {
+            x0,
+            own,
+            view,
+            port_m,
+            neighbours,
+            holding_radius_m,
+            nav,
+        } = *input;
+        self.nav = nav;
         let n = self.setup.horizon;
         let dt = self.setup.model.dt_s;
         // Free response, horizon views and references.
@@ -592,10 +628,13 @@ impl Mpc {
             };
         }
 
-        let d_keep = self.setup.keep_out_margin_m;
-        let r_cas = self.setup.servicer_safety_distance_m + d_keep;
-        let v_max = margin * self.setup.max_velocity_mps;
-        let w_max = margin * self.setup.max_angular_velocity_radps;
+        let k_sigma = self.setup.nav_sigma_margin;
+        let d_keep = self.setup.keep_out_margin_m + k_sigma * nav.position_sigma_m;
+        let r_cas = self.setup.servicer_safety_distance_m
+            + self.setup.keep_out_margin_m
+            + k_sigma * std::f64::consts::SQRT_2 * nav.position_sigma_m;
+        let v_max = margin * self.setup.max_velocity_mps - k_sigma * nav.velocity_sigma_mps;
+        let w_max = margin * self.setup.max_angular_velocity_radps - k_sigma * nav.rate_sigma_radps;
         for k in 1..=n {
             let v = self.views[k];
             let rf = self.refs[k];
@@ -812,7 +851,8 @@ impl Mpc {
                 (4, cv.y),
                 (5, cv.z),
             ];
-            self.state_row(row0 + a, ks, &coeffs, c.dot(&ff), -f_max, f_max);
+            let bias = inner.mass_kg * self.nav.accel_bias_body_mps2[a];
+            self.state_row(row0 + a, ks, &coeffs, c.dot(&ff) - bias, -f_max, f_max);
             self.input_coeffs(row0 + a, ku, 0, &c);
         }
     }
@@ -830,7 +870,8 @@ impl Mpc {
         let g_w = -(l_hat + j * so3::hat(&wd) + kw * j) * rd_t;
         let g_phi = -kc * j * rd_t;
         let g_beta = j * rd_t;
-        let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2;
+        let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2
+            - j * self.nav.angular_accel_bias_body_radps2;
         for a in 0..3 {
             let coeffs = [
                 (6, g_phi[(a, 0)]),
