@@ -1,8 +1,9 @@
 //! `rvdock.mc`: a Monte Carlo campaign, its summary and its per-run table.
 //!
 //! The table is `runs.csv` (`docs/outputs.md`, § runs.csv), read column by column from the
-//! rows rvdock writes: `status` and `error` are string arrays, `docked_all` and `s{i}_docked`
-//! bool arrays, `seed` uint64, the counts int64, every other column float64 with NaN where
+//! rows rvdock writes (with the csv crate, so a quoted error text stays one cell): `status`
+//! and `error` are string arrays, every column of `true`/`false` (`docked_all`,
+//! `captured_all`, `s{i}_docked`, …) a bool array, `seed` uint64, the counts int64, every other column float64 with NaN where
 //! the CSV cell is empty (a convergence never reached, no second servicer). The text itself
 //! is `McResult.runs_csv()`, byte for byte what `rvdock mc` writes.
 
@@ -35,29 +36,43 @@ fn kind(name: &str) -> Kind {
         "seed" => Kind::U64,
         "run" | "redraws" | "mpc_solves" | "mpc_failures" | "soft_slack_events"
         | "saturated_steps" => Kind::Int,
-        "docked_all" => Kind::Bool,
         n if n.starts_with("viol_") => Kind::Int,
-        n if n.starts_with('s') && n.ends_with("_docked") => Kind::Bool,
         _ => Kind::Float,
     }
 }
 
 /// `runs.csv` (header and rows) as a dict of NumPy arrays.
 fn runs_dict<'py>(py: Python<'py>, header: &str, rows: &[String]) -> PyResult<Bound<'py, PyDict>> {
-    let names: Vec<&str> = header.split(',').collect();
-    let cells: Vec<Vec<&str>> = rows
+    let text = std::iter::once(header)
+        .chain(rows.iter().map(String::as_str))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut reader = csv::ReaderBuilder::new().from_reader(text.as_bytes());
+    let names: Vec<String> = reader
+        .headers()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("runs.csv: {e}")))?
         .iter()
-        .map(|r| r.splitn(names.len(), ',').collect())
+        .map(str::to_owned)
         .collect();
+    let cells: Vec<csv::StringRecord> = reader
+        .records()
+        .collect::<Result<_, _>>()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("runs.csv: {e}")))?;
     let d = PyDict::new(py);
     for (c, name) in names.iter().enumerate() {
-        let col = cells.iter().map(|r| r.get(c).copied().unwrap_or(""));
+        let col = cells.iter().map(|r| r.get(c).unwrap_or(""));
+        // A column of `true`/`false` (docked, captured) is boolean, whatever its name.
+        let boolean = !cells.is_empty()
+            && cells
+                .iter()
+                .all(|r| matches!(r.get(c), Some("true") | Some("false")));
+        let kind = if boolean { Kind::Bool } else { kind(name) };
         let bad = |v: &str| {
             pyo3::exceptions::PyRuntimeError::new_err(format!(
                 "runs.csv: column {name}: cannot read {v:?}"
             ))
         };
-        let arr = match kind(name) {
+        let arr = match kind {
             Kind::Str => str_array(py, col.collect())?,
             Kind::Bool => {
                 let v = col
@@ -94,7 +109,7 @@ fn runs_dict<'py>(py: Python<'py>, header: &str, rows: &[String]) -> PyResult<Bo
                 array(py, &v)
             }
         };
-        d.set_item(*name, arr)?;
+        d.set_item(name, arr)?;
     }
     Ok(d)
 }

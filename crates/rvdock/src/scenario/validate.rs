@@ -612,6 +612,7 @@ fn servicer_entries(
     controller: &ControllerConfig,
     obstacles: &[Obstacle],
 ) -> Result<Vec<ServicerConfig>, ScenarioError> {
+    let h = file.sim.integrator_dt_s;
     if file.servicers.is_empty() {
         return Err(c.err(
             "servicers",
@@ -685,7 +686,24 @@ fn servicer_entries(
             id: i + 1,
             mass_kg,
             inertia_kgm2,
-            angular_momentum: c.bounded3(&lf, l, MAX_INERTIA_KGM2, "kg m²/s")?,
+            angular_momentum: {
+                let l_vec = c.bounded3(&lf, l, MAX_INERTIA_KGM2, "kg m²/s")?;
+                // The term ω × L of the attitude dynamics turns the body rate at |L| / J; the
+                // integrator must resolve it.
+                let j_min = inertia_kgm2.diagonal().min();
+                let rate = l_vec.norm() / j_min;
+                if h * rate > MAX_INNER_LOOP_STEP {
+                    return Err(c.err(
+                        &lf,
+                        l,
+                        format!(
+                            "|L| / J_min = {rate:.4e} rad/s (with J_min = {j_min} kg m²) is too fast for sim.integrator_dt_s = {h}: h |L| / J_min = {:.3} exceeds {MAX_INNER_LOOP_STEP}",
+                            h * rate
+                        ),
+                    ));
+                }
+                l_vec
+            },
             max_force_n,
             max_torque_nm,
             initial_rotation_vector_rad: c.bounded3(
