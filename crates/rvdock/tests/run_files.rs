@@ -82,6 +82,14 @@ fn a_written_run_reads_back_within_its_precision() {
         // `{:.12}`: the rotations agree to 1e-12 rad.
         assert!(row.quaternion().unwrap().angle_to(&s.quaternion) < 1e-11);
         assert!(row.r_oi().unwrap().angle_to(&s.r_oi) < 1e-11);
+        // `{:.6}` m and `{:.9}` m/s: half a unit of the last place.
+        let (r, v) = row.eci_state().unwrap();
+        assert!(
+            (r - s.position_eci_m).amax() <= 5e-7,
+            "{r} vs {}",
+            s.position_eci_m
+        );
+        assert!((v - s.velocity_eci_mps).amax() <= 5e-10);
     }
     // Read, then written again: the same bytes.
     for (name, again) in [
@@ -243,5 +251,72 @@ fn runs_csv_cells_are_named_by_their_full_column() {
         );
         assert!(e.to_string().contains(says), "{column}: {e}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The target's recorded ECI state is the origin of the recorded LVLH frame (`R_OI` from
+/// `r_T`, `v_T`: x along `r_T`, z along `r_T × v_T`), and on the two-body truth it keeps the
+/// orbit's energy and angular momentum to the written precision, with `|r_T|` at `t = 0` the
+/// perigee radius `a (1 − e)` of the scenario's elements (`ν₀ = 0`).
+#[test]
+fn the_target_eci_state_is_the_lvlh_origin_and_a_kepler_orbit() {
+    let (sc, run) = short_paper_run(40.0);
+    let dir = tmp("eci");
+    sim::write_run(&dir, &sc, &run).unwrap();
+    let files = RunFiles::read(&dir).unwrap();
+    let mu = rvdock::math::MU_EARTH_M3PS2;
+    let el = &sc.orbit;
+    let energy0 = -mu / (2.0 * el.semi_major_axis_m);
+    let h0 = (mu * el.semi_major_axis_m * (1.0 - el.eccentricity.powi(2))).sqrt();
+    let (r0, _) = files.target[0].eci_state().unwrap();
+    assert!((r0.norm() - el.semi_major_axis_m * (1.0 - el.eccentricity)).abs() < 1e-6);
+    for row in &files.target {
+        let (r, v) = row.eci_state().unwrap();
+        let energy = 0.5 * v.norm_squared() - mu / r.norm();
+        assert!(
+            ((energy - energy0) / energy0).abs() < 1e-12,
+            "t = {}",
+            row.t_s
+        );
+        let h = r.cross(&v);
+        assert!(((h.norm() - h0) / h0).abs() < 1e-12, "t = {}", row.t_s);
+        let r_oi = row.r_oi().unwrap().to_rotation_matrix();
+        let x = r_oi.inverse() * nalgebra::Vector3::x();
+        let z = r_oi.inverse() * nalgebra::Vector3::z();
+        assert!((x - r.normalize()).amax() < 1e-11, "t = {}", row.t_s);
+        assert!((z - h.normalize()).amax() < 1e-11, "t = {}", row.t_s);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A `target.csv` from before the ECI columns reads, with no ECI state.
+#[test]
+fn a_target_file_without_the_eci_columns_reads_without_them() {
+    let (_, run) = short_paper_run(0.3);
+    let dir = tmp("no-eci");
+    let rows: Vec<TargetRow> = run.target.iter().map(TargetRow::from).collect();
+    let text = csv_text(&rows);
+    let old: String = text
+        .lines()
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            cells[..cells.len() - 6].join(",") + "\n"
+        })
+        .collect();
+    assert!(old.lines().next().unwrap().ends_with("r_oi_qz"));
+    let p = dir.join("target.csv");
+    std::fs::write(&p, old).unwrap();
+    let back: Vec<TargetRow> = read_csv(&p).unwrap();
+    assert_eq!(back.len(), rows.len());
+    assert!(back.iter().all(|r| r.eci_state().is_none()));
+    for (a, b) in back.iter().zip(&rows) {
+        assert!(a.quaternion().unwrap().angle_to(&b.quaternion().unwrap()) < 1e-11);
+        assert!(a.r_oi().unwrap().angle_to(&b.r_oi().unwrap()) < 1e-11);
+    }
+    // A required column is still required.
+    let text = std::fs::read_to_string(&p).unwrap().replacen("qw", "q0", 1);
+    std::fs::write(&p, text).unwrap();
+    let e = read_csv::<TargetRow>(&p).unwrap_err().to_string();
+    assert!(e.contains("missing column `qw`"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -829,3 +829,60 @@ fn fdir_values() {
     let e = err(&with("[fdir]\nmax_dead_reckon_s = -1.0"));
     assert!(e.contains("fdir.max_dead_reckon_s"), "{e}");
 }
+
+#[test]
+fn orbit_epoch_defaults_to_noon_2000_and_is_not_written_back() {
+    let sc = load(MIN).unwrap();
+    assert_eq!(sc.epoch, rvdock::time::UtcEpoch::default());
+    assert_eq!(sc.epoch.to_string(), rvdock::time::DEFAULT_EPOCH_UTC);
+    // The default leaves the written file as it was before the field existed.
+    assert!(!sc.to_toml().contains("epoch"), "{}", sc.to_toml());
+    assert!(!Scenario::paper().to_toml().contains("epoch"));
+}
+
+#[test]
+fn orbit_epoch_reads_a_string_or_a_toml_date_time_and_round_trips() {
+    for (value, want) in [
+        ("\"2016-12-31T23:59:60.5Z\"", "2016-12-31T23:59:60.5Z"),
+        ("2026-01-01T00:00:00Z", "2026-01-01T00:00:00Z"),
+        ("2026-03-04T05:06:07.25Z", "2026-03-04T05:06:07.25Z"),
+    ] {
+        let sc = load(&with(&format!("[orbit]\nepoch = {value}"))).unwrap();
+        assert_eq!(sc.epoch.to_string(), want, "{value}");
+        let written = sc.to_toml();
+        assert!(
+            written.contains(&format!("epoch = \"{want}\"")),
+            "{written}"
+        );
+        assert_eq!(load(&written).unwrap().epoch, sc.epoch);
+    }
+}
+
+#[test]
+fn a_bad_orbit_epoch_names_the_file_the_field_the_line_and_the_reason() {
+    let text = with("[orbit]\nepoch = \"2026-13-01T00:00:00Z\"");
+    let line = 1 + text.lines().position(|l| l.starts_with("epoch")).unwrap();
+    let e = err(&text);
+    assert!(
+        e.starts_with("test.toml")
+            && e.contains("orbit.epoch")
+            && e.contains(&format!("line {line}"))
+            && e.contains("month 13"),
+        "{e}"
+    );
+    for (value, reason) in [
+        ("\"2026-06-30T23:59:60Z\"", "leap second"),
+        ("\"1970-01-01T00:00:00Z\"", "1972"),
+        ("\"2026-01-01T00:00:00\"", "must end in `Z`"),
+        ("2026-01-01T00:00:00+01:00", "must end in `Z`"),
+        ("2026-01-01T00:00:00", "must end in `Z`"),
+        ("12.5", "a UTC epoch"),
+    ] {
+        let e = err(&with(&format!("[orbit]\nepoch = {value}")));
+        assert!(
+            e.contains("orbit.epoch") || e.contains("epoch ="),
+            "{value}: {e}"
+        );
+        assert!(e.contains(reason) && e.contains("line "), "{value}: {e}");
+    }
+}

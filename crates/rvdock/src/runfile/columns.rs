@@ -55,8 +55,10 @@ float_formats! {
     sci9 => "{:.9e}";
     /// `{:.3e}`: the slack.
     sci3 => "{:.3e}";
-    /// `{:.6}`: times (s).
+    /// `{:.6}`: times (s), ECI positions (m: 13 significant digits in low orbit).
     fixed6 => "{:.6}";
+    /// `{:.9}`: ECI velocities (m/s: 13 significant digits in low orbit).
+    fixed9 => "{:.9}";
     /// `{:.12}`: quaternion components.
     fixed12 => "{:.12}";
     /// `{:.3}`: neighbour ages (s).
@@ -67,12 +69,26 @@ float_formats! {
     exact => "{}";
 }
 
-/// [`exact`], an empty cell for `None`.
-pub(crate) fn exact_opt<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
-    match v {
-        Some(x) => exact(x, s),
-        None => s.serialize_none(),
-    }
+/// Serializers of `Option<f64>` cells: the format of the plain one, an empty cell for `None`.
+macro_rules! optional_formats {
+    ($($(#[$doc:meta])* $name:ident => $plain:ident;)*) => {$(
+        $(#[$doc])*
+        pub(crate) fn $name<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(x) => $plain(x, s),
+                None => s.serialize_none(),
+            }
+        }
+    )*};
+}
+
+optional_formats! {
+    /// [`exact`], an empty cell for `None`.
+    exact_opt => exact;
+    /// [`fixed6`], an empty cell for `None`.
+    fixed6_opt => fixed6;
+    /// [`fixed9`], an empty cell for `None`.
+    fixed9_opt => fixed9;
 }
 
 #[cfg(test)]

@@ -12,12 +12,14 @@
 //!
 //! The row structs document every column, with its unit in its name. Numbers are written in a
 //! fixed format per column (`{:.9e}` for states and errors, `{:.6}` for times, `{:.12}` for
-//! quaternion components; `runs.csv` in Rust's shortest round-trip form, so that a campaign
+//! quaternion components, `{:.6}` and `{:.9}` for the target's ECI position (m) and velocity
+//! (m/s), 13 significant digits in low orbit; `runs.csv` in Rust's shortest round-trip form, so that a campaign
 //! read back and written again is byte-identical), and read back as `f64` (`NaN` and `inf`
 //! included).
 //!
 //! Reading looks columns up by header name, so their order does not matter and extra columns
-//! are ignored; a missing column, a ragged row or a cell that does not parse is a
+//! are ignored; a column added after the format's first release may be absent
+//! ([`Row::OPTIONAL_COLUMNS`], read as `None`); a missing column, a ragged row or a cell that does not parse is a
 //! [`RunFileError`] naming the file, the line and the column.
 
 mod columns;
@@ -70,6 +72,13 @@ pub enum RunFileError {
     },
 }
 
+/// A row type of a run file.
+pub trait Row: Serialize + DeserializeOwned {
+    /// Columns that files written before they existed lack: such a file reads them as `None`
+    /// (their fields are `Option`s). Every other column is required.
+    const OPTIONAL_COLUMNS: &'static [&'static str] = &[];
+}
+
 /// The rows of a run directory's `trajectory.csv` and `target.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFiles {
@@ -105,14 +114,18 @@ pub fn csv_text<'a, T: Serialize + DeserializeOwned + 'a>(
 }
 
 /// The rows of the CSV file `path`, columns matched by header name.
-pub fn read_csv<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>, RunFileError> {
+pub fn read_csv<T: Row>(path: &Path) -> Result<Vec<T>, RunFileError> {
     let file = std::fs::File::open(path).map_err(|source| RunFileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
     let mut r = reader(std::io::BufReader::new(file));
     let headers = read_headers(&mut r, path)?;
-    require_columns(path, &headers, column_names::<T>().iter().copied())?;
+    let required = column_names::<T>()
+        .iter()
+        .copied()
+        .filter(|c| !T::OPTIONAL_COLUMNS.contains(c));
+    require_columns(path, &headers, required)?;
     let mut rows = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;

@@ -3,12 +3,17 @@
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::columns::{fixed12, fixed6, sci9};
+use super::columns::{fixed12, fixed6, fixed6_opt, fixed9_opt, sci9};
+use super::Row;
 use crate::sim::TargetSample;
 
 /// One row of `target.csv`: the target's attitude `R_d` (body → ECI) and rate at MPC step
-/// `t_s`, and `R_OI` (ECI → LVLH) for drawing. Quaternions are scalar first. The field names
-/// are the columns.
+/// `t_s`, `R_OI` (ECI → LVLH), and the target's ECI state `(r_T, v_T)` (the LVLH origin,
+/// from which a servicer's ECI state is `r_T + R_OIᵀ r`). Quaternions are scalar first. The
+/// field names are the columns.
+///
+/// The ECI columns are written by every run; a file from before they existed lacks them and
+/// reads them as `None` ([`Row::OPTIONAL_COLUMNS`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TargetRow {
     /// Time (s).
@@ -56,6 +61,35 @@ pub struct TargetRow {
     /// `R_OI`: vector part, z.
     #[serde(serialize_with = "fixed12")]
     pub r_oi_qz: f64,
+    /// `r_T`, ECI x (m).
+    #[serde(default, serialize_with = "fixed6_opt")]
+    pub eci_x_m: Option<f64>,
+    /// `r_T`, ECI y (m).
+    #[serde(default, serialize_with = "fixed6_opt")]
+    pub eci_y_m: Option<f64>,
+    /// `r_T`, ECI z (m).
+    #[serde(default, serialize_with = "fixed6_opt")]
+    pub eci_z_m: Option<f64>,
+    /// `v_T`, ECI x (m/s).
+    #[serde(default, serialize_with = "fixed9_opt")]
+    pub eci_vx_mps: Option<f64>,
+    /// `v_T`, ECI y (m/s).
+    #[serde(default, serialize_with = "fixed9_opt")]
+    pub eci_vy_mps: Option<f64>,
+    /// `v_T`, ECI z (m/s).
+    #[serde(default, serialize_with = "fixed9_opt")]
+    pub eci_vz_mps: Option<f64>,
+}
+
+impl Row for TargetRow {
+    const OPTIONAL_COLUMNS: &'static [&'static str] = &[
+        "eci_x_m",
+        "eci_y_m",
+        "eci_z_m",
+        "eci_vx_mps",
+        "eci_vy_mps",
+        "eci_vz_mps",
+    ];
 }
 
 impl From<&TargetSample> for TargetRow {
@@ -64,6 +98,8 @@ impl From<&TargetSample> for TargetRow {
         let [wx_radps, wy_radps, wz_radps] = s.angular_velocity_radps.into();
         let q = s.quaternion.quaternion();
         let o = s.r_oi.quaternion();
+        let [eci_x_m, eci_y_m, eci_z_m] = s.position_eci_m.map(Some).into();
+        let [eci_vx_mps, eci_vy_mps, eci_vz_mps] = s.velocity_eci_mps.map(Some).into();
         Self {
             t_s: s.t_s,
             phi_x_rad,
@@ -80,6 +116,12 @@ impl From<&TargetSample> for TargetRow {
             r_oi_qx: o.i,
             r_oi_qy: o.j,
             r_oi_qz: o.k,
+            eci_x_m,
+            eci_y_m,
+            eci_z_m,
+            eci_vx_mps,
+            eci_vy_mps,
+            eci_vz_mps,
         }
     }
 }
@@ -109,6 +151,24 @@ impl TargetRow {
             self.r_oi_qy,
             self.r_oi_qz,
         ))
+    }
+
+    /// `(r_T, v_T)`, ECI (m, m/s); `None` when a column is absent or a value is not finite.
+    pub fn eci_state(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let c = [
+            self.eci_x_m?,
+            self.eci_y_m?,
+            self.eci_z_m?,
+            self.eci_vx_mps?,
+            self.eci_vy_mps?,
+            self.eci_vz_mps?,
+        ];
+        c.iter().all(|x| x.is_finite()).then(|| {
+            (
+                Vector3::new(c[0], c[1], c[2]),
+                Vector3::new(c[3], c[4], c[5]),
+            )
+        })
     }
 }
 

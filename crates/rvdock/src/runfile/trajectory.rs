@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::columns::{fixed2, fixed3, fixed6, sci3, sci9};
+use super::Row;
 use crate::sim::ServicerSample;
 
 /// One row of `trajectory.csv`: servicer `id` at MPC step `t_s`. The field names are the
@@ -144,6 +145,8 @@ pub struct TrajectoryRow {
     #[serde(serialize_with = "fixed3")]
     pub max_neighbour_age_s: f64,
 }
+
+impl Row for TrajectoryRow {}
 
 impl From<&ServicerSample> for TrajectoryRow {
     fn from(s: &ServicerSample) -> Self {

@@ -32,6 +32,7 @@ use std::path::{Path, PathBuf};
 pub use crate::control::Obstacle;
 use crate::math::KeplerElements;
 use crate::qp::{ActiveSetSettings, SolverKind};
+use crate::time::UtcEpoch;
 
 /// The paper scenario of SPEC §4, as shipped in `scenarios/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
@@ -170,6 +171,8 @@ pub struct Scenario {
     pub sim: SimConfig,
     /// `[orbit]`, in radians.
     pub orbit: KeplerElements,
+    /// `orbit.epoch`: the UTC instant of `t = 0` (labels times only; see [`crate::time`]).
+    pub epoch: UtcEpoch,
     /// J2 on the truth orbit.
     pub j2: bool,
     /// `[target]`.

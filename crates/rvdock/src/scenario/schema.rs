@@ -4,7 +4,9 @@
 //! default; `[[servicers]]` is required and `[[obstacles]]` defaults to none. The resolved,
 //! validated form is [`super::Scenario`].
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+
+use crate::time::UtcEpoch;
 
 pub use super::dispersion::DispersionSection;
 pub use super::faults::{
@@ -104,6 +106,42 @@ pub struct OrbitSection {
     pub true_anomaly_deg: f64,
     /// J2 on the truth orbit (nonlinear truth only). Default false.
     pub j2: bool,
+    /// The instant of `t = 0` and of the elements, UTC (`"YYYY-MM-DDThh:mm:ss[.f…]Z"`, or a
+    /// TOML offset date-time in UTC). It labels the run's times in the CCSDS exports and never
+    /// changes the dynamics. Default `2000-01-01T12:00:00Z`; left out of the TOML written back
+    /// when it is the default.
+    #[serde(
+        deserialize_with = "orbit_epoch",
+        skip_serializing_if = "is_default_epoch"
+    )]
+    pub epoch: UtcEpoch,
+}
+
+fn is_default_epoch(e: &UtcEpoch) -> bool {
+    *e == UtcEpoch::default()
+}
+
+/// `orbit.epoch`: a string or a TOML date-time, read with [`UtcEpoch::parse`]; the error names
+/// the field (the TOML parser adds the line).
+fn orbit_epoch<'de, D: Deserializer<'de>>(d: D) -> Result<UtcEpoch, D::Error> {
+    struct V;
+    impl<'de> serde::de::Visitor<'de> for V {
+        type Value = UtcEpoch;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a UTC epoch such as \"2026-01-01T00:00:00Z\" for `orbit.epoch`")
+        }
+        fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<UtcEpoch, E> {
+            UtcEpoch::parse(s).map_err(|e| E::custom(format!("field `orbit.epoch`: {e}")))
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<UtcEpoch, A::Error> {
+            // A TOML date-time literal (`epoch = 2026-01-01T00:00:00Z`) arrives as a map.
+            let dt = toml::value::Datetime::deserialize(
+                serde::de::value::MapAccessDeserializer::new(map),
+            )?;
+            self.visit_str(&dt.to_string())
+        }
+    }
+    d.deserialize_any(V)
 }
 
 impl Default for OrbitSection {
@@ -116,6 +154,7 @@ impl Default for OrbitSection {
             arg_periapsis_deg: 0.0,
             true_anomaly_deg: 0.0,
             j2: false,
+            epoch: UtcEpoch::default(),
         }
     }
 }

@@ -229,6 +229,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         source: source.to_path_buf(),
         sim,
         orbit,
+        epoch: file.orbit.epoch,
         j2: file.orbit.j2,
         target,
         servicers,

@@ -136,6 +136,10 @@ pub struct TargetSample {
     pub angular_velocity_radps: Vector3<f64>,
     /// `R_OI` (ECI → LVLH) as a unit quaternion, for drawing.
     pub r_oi: UnitQuaternion<f64>,
+    /// The target's centre of mass `r_T`, ECI (m): the origin of LVLH.
+    pub position_eci_m: Vector3<f64>,
+    /// `v_T`, ECI (m/s).
+    pub velocity_eci_mps: Vector3<f64>,
 }
 
 /// Keeps one sample per servicer and one of the target at every MPC tick.
@@ -207,12 +211,15 @@ impl Monitor for Recorder {
             });
         }
         let rd = truth.target.state.r;
+        let (position_eci_m, velocity_eci_mps) = truth.orbit.eci_state();
         self.target.push(TargetSample {
             t_s: t,
             rotation_vector_rad: so3::log(&rd),
             quaternion: UnitQuaternion::from_rotation_matrix(&rd),
             angular_velocity_radps: truth.target.state.omega_radps,
             r_oi: UnitQuaternion::from_rotation_matrix(&view.lvlh.r_oi),
+            position_eci_m,
+            velocity_eci_mps,
         });
     }
 }
