@@ -45,7 +45,7 @@ pub mod viewer;
 
 pub use page::PageWriteError;
 pub use report::{write_mc_report, write_run_report, ReportError};
-pub use rundir::{read_run_dir, RunDirError, RunFiles};
+pub use rundir::{read_run_dir, RunDirError, RunView};
 pub use viewer::{write_viewer, ViewerData, ViewerError, ViewerOptions};
 
 #[cfg(test)]

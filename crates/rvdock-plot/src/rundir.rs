@@ -1,21 +1,23 @@
-//! What the viewer and the report pages read of a run: its scenario, its summary and its
-//! recorded time series, either from a [`RunResult`] in memory or from a finished run
-//! directory (`trajectory.csv`, `target.csv`, `summary.json`, `scenario.toml`).
+//! What the viewer and the report pages read of a run ([`RunView`]): its scenario, its
+//! summary and its recorded time series, either from a [`RunResult`] in memory or from a
+//! finished run directory (`scenario.toml`, `summary.json`, `trajectory.csv`, `target.csv`).
 //!
-//! [`read_run_dir`] is a deliberately small reader of those files, the one place that parses
-//! them here: a shared run-file reader in the core library can replace its body without
-//! touching the pages. Columns are found by header name (extra columns are ignored); every
-//! number must parse; a bad cell is an error naming the file, the line and the column.
+//! The CSV files are read by the core's run-file reader ([`rvdock::runfile::RunFiles`]), and
+//! a run in memory goes through the same rows ([`TrajectoryRow`], [`TargetRow`] of its
+//! samples), so both give the pages one form. On top of the reader's checks (columns by
+//! header name, every cell parses, errors naming the file, the line and the column), the rows
+//! must make one time grid: every servicer id of the scenario, one sample per target sample
+//! at the same time, and unit quaternions.
 //!
 //! Frames: positions are LVLH (x radial, y along-track, z orbit normal); attitudes are
 //! body → ECI (rotation vectors in `trajectory.csv`, quaternions `qw … qz` in `target.csv`);
 //! `target.csv` carries `R_OI` (ECI → LVLH) as `r_oi_qw … r_oi_qz`, so that a body's
 //! attitude in LVLH is `R_OI · R`.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rvdock::runfile::{RunFileError, RunFiles, TargetRow, TrajectoryRow};
 use rvdock::scenario::Scenario;
 use rvdock::sim::RunResult;
 use serde::{Deserialize, Deserializer};
@@ -39,6 +41,10 @@ pub enum RunDirError {
         /// What is wrong, with the line and column where there is one.
         reason: String,
     },
+    /// `trajectory.csv` or `target.csv` cannot be read (missing, a missing column, a cell
+    /// that does not parse).
+    #[error(transparent)]
+    Rows(#[from] RunFileError),
     /// `scenario.toml` is not a valid scenario.
     #[error(transparent)]
     Scenario(#[from] rvdock::scenario::ScenarioError),
@@ -258,6 +264,24 @@ pub struct ServicerSeries {
     pub fault: Vec<String>,
 }
 
+impl ServicerSeries {
+    fn push(&mut self, r: &TrajectoryRow) {
+        let v3 = |v: Vector3<f64>| [v.x, v.y, v.z];
+        self.position_m.push(v3(r.position_m()));
+        self.velocity_mps.push(v3(r.velocity_mps()));
+        self.rotation_vector_rad.push(v3(r.rotation_vector_rad()));
+        self.angular_velocity_radps
+            .push(v3(r.angular_velocity_radps()));
+        self.force_n.push(v3(r.force_n()));
+        self.torque_nm.push(v3(r.torque_nm()));
+        self.pos_err_m.push(r.pos_err_m);
+        self.holding_radius_m.push(r.holding_radius_m);
+        self.mpc_status.push(r.mpc_status.to_string());
+        self.nav_status.push(r.nav_status.to_string());
+        self.fault.push(r.fault.to_string());
+    }
+}
+
 /// A run's time series on its MPC grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
@@ -265,15 +289,15 @@ pub struct Recording {
     pub t_s: Vec<f64>,
     /// Target attitude `R_d`, body → ECI.
     pub target_attitude: Vec<UnitQuaternion<f64>>,
-    /// `R_OI` (ECI → LVLH), when the run recorded it.
-    pub r_oi: Option<Vec<UnitQuaternion<f64>>>,
+    /// `R_OI` (ECI → LVLH).
+    pub r_oi: Vec<UnitQuaternion<f64>>,
     /// Per servicer, in id order.
     pub servicers: Vec<ServicerSeries>,
 }
 
-/// A run: scenario, summary figures and time series.
+/// A run as the pages read it: scenario, summary figures and time series.
 #[derive(Debug, Clone)]
-pub struct RunFiles {
+pub struct RunView {
     /// The run's scenario.
     pub scenario: Scenario,
     /// Its summary.
@@ -282,51 +306,20 @@ pub struct RunFiles {
     pub recording: Recording,
 }
 
-fn v3(v: &Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
-impl RunFiles {
-    /// A run in memory.
+impl RunView {
+    /// A run in memory, through the rows its files would hold.
     pub fn from_run(sc: &Scenario, run: &RunResult) -> Result<Self, RunDirError> {
         let summary =
             SummaryFigures::from_summary(&run.summary).map_err(|reason| RunDirError::Format {
                 path: PathBuf::from("<summary in memory>"),
                 reason,
             })?;
-        let ns = sc.servicers.len();
-        let mut servicers: Vec<ServicerSeries> = (1..=ns)
-            .map(|id| ServicerSeries {
-                id,
-                ..Default::default()
-            })
-            .collect();
-        for s in &run.samples {
-            let Some(c) = servicers.get_mut(s.id.wrapping_sub(1)) else {
-                return Err(RunDirError::Format {
-                    path: PathBuf::from("<run in memory>"),
-                    reason: format!("sample of servicer {} in a run of {ns}", s.id),
-                });
-            };
-            c.position_m.push(v3(&s.position_m));
-            c.velocity_mps.push(v3(&s.velocity_mps));
-            c.rotation_vector_rad.push(v3(&s.rotation_vector_rad));
-            c.angular_velocity_radps.push(v3(&s.angular_velocity_radps));
-            c.force_n.push(v3(&s.force_n));
-            c.torque_nm.push(v3(&s.torque_nm));
-            c.pos_err_m.push(s.pos_err_m);
-            c.holding_radius_m.push(s.holding_radius_m);
-            c.mpc_status.push(s.mpc_status.as_str().to_owned());
-            c.nav_status.push(s.nav_status.as_str().to_owned());
-            c.fault.push(s.fault.as_str().to_owned());
-        }
-        let recording = Recording {
-            t_s: run.target.iter().map(|t| t.t_s).collect(),
-            target_attitude: run.target.iter().map(|t| t.quaternion).collect(),
-            r_oi: Some(run.target.iter().map(|t| t.r_oi).collect()),
-            servicers,
+        let files = RunFiles {
+            trajectory: run.samples.iter().map(TrajectoryRow::from).collect(),
+            target: run.target.iter().map(TargetRow::from).collect(),
         };
-        check_grid(&recording, Path::new("<run in memory>"))?;
+        let recording =
+            Recording::from_rows(&files, sc.servicers.len(), Path::new("<run in memory>"))?;
         Ok(Self {
             scenario: sc.clone(),
             summary,
@@ -340,33 +333,126 @@ pub(crate) fn first_not_increasing(v: &[f64]) -> Option<usize> {
     (1..v.len()).find(|&k| v[k].partial_cmp(&v[k - 1]) != Some(std::cmp::Ordering::Greater))
 }
 
-/// Every servicer has one sample per target sample, at strictly increasing times.
-fn check_grid(rec: &Recording, path: &Path) -> Result<(), RunDirError> {
-    let bad = |reason: String| RunDirError::Format {
-        path: path.to_path_buf(),
-        reason,
-    };
-    if rec.t_s.is_empty() {
-        return Err(bad("no samples".into()));
+/// The file line of data row `k` (after the header).
+fn line(k: usize) -> usize {
+    k + 2
+}
+
+/// A unit quaternion, or why not.
+fn unit_quaternion(q: Quaternion<f64>) -> Result<UnitQuaternion<f64>, String> {
+    let n = q.norm();
+    if !n.is_finite() || (n - 1.0).abs() > 1e-6 {
+        return Err(format!("|q| = {n}, not a unit quaternion"));
     }
-    if let Some(k) = first_not_increasing(&rec.t_s) {
-        return Err(bad(format!(
-            "sample times are not increasing: t = {} s after {} s",
-            rec.t_s[k],
-            rec.t_s[k - 1]
-        )));
-    }
-    for s in &rec.servicers {
-        if s.position_m.len() != rec.t_s.len() {
-            return Err(bad(format!(
-                "servicer {} has {} samples, the target {}",
-                s.id,
-                s.position_m.len(),
-                rec.t_s.len()
-            )));
+    Ok(UnitQuaternion::new_normalize(q))
+}
+
+impl Recording {
+    /// The time series of `files`' rows for a run of `servicers` servicers; `dir` names the
+    /// files in errors.
+    pub fn from_rows(files: &RunFiles, servicers: usize, dir: &Path) -> Result<Self, RunDirError> {
+        let (tp, jp) = (dir.join("target.csv"), dir.join("trajectory.csv"));
+        let bad = |path: &Path, reason: String| RunDirError::Format {
+            path: path.to_path_buf(),
+            reason,
+        };
+        if files.target.is_empty() {
+            return Err(bad(&tp, "the file has a header but no data rows".into()));
         }
+        let mut t_s = Vec::with_capacity(files.target.len());
+        let mut target_attitude = Vec::with_capacity(files.target.len());
+        let mut r_oi = Vec::with_capacity(files.target.len());
+        for (k, r) in files.target.iter().enumerate() {
+            let at = |cols: &str, e: String| {
+                bad(&tp, format!("line {}, columns `{cols}`: {e}", line(k)))
+            };
+            t_s.push(r.t_s);
+            target_attitude.push(
+                unit_quaternion(Quaternion::new(r.qw, r.qx, r.qy, r.qz))
+                    .map_err(|e| at("qw … qz", e))?,
+            );
+            r_oi.push(
+                unit_quaternion(Quaternion::new(r.r_oi_qw, r.r_oi_qx, r.r_oi_qy, r.r_oi_qz))
+                    .map_err(|e| at("r_oi_qw … r_oi_qz", e))?,
+            );
+        }
+        if let Some(k) = first_not_increasing(&t_s) {
+            return Err(bad(
+                &tp,
+                format!(
+                    "line {}: sample times are not increasing: t = {} s after {} s",
+                    line(k),
+                    t_s[k],
+                    t_s[k - 1]
+                ),
+            ));
+        }
+        let mut series: Vec<ServicerSeries> = (1..=servicers)
+            .map(|id| ServicerSeries {
+                id,
+                ..Default::default()
+            })
+            .collect();
+        for (k, r) in files.trajectory.iter().enumerate() {
+            let Some(s) = r.id.checked_sub(1).and_then(|i| series.get_mut(i)) else {
+                return Err(bad(
+                    &jp,
+                    format!(
+                        "line {}, column `id`: `{}` is not a servicer id of the scenario (1 … {servicers})",
+                        line(k),
+                        r.id
+                    ),
+                ));
+            };
+            let n = s.position_m.len();
+            match t_s.get(n) {
+                Some(&tk) if (r.t_s - tk).abs() <= 1e-6 * tk.abs().max(1.0) => {}
+                Some(&tk) => {
+                    return Err(bad(
+                        &jp,
+                        format!(
+                        "line {}: servicer {}'s sample {} is at t = {} s, target.csv's at {tk} s",
+                        line(k),
+                        r.id,
+                        n + 1,
+                        r.t_s
+                    ),
+                    ))
+                }
+                None => {
+                    return Err(bad(
+                        &jp,
+                        format!(
+                            "line {}: servicer {} has more samples than target.csv ({})",
+                            line(k),
+                            r.id,
+                            t_s.len()
+                        ),
+                    ))
+                }
+            }
+            s.push(r);
+        }
+        for s in &series {
+            if s.position_m.len() != t_s.len() {
+                return Err(bad(
+                    &jp,
+                    format!(
+                        "servicer {} has {} samples, target.csv {}",
+                        s.id,
+                        s.position_m.len(),
+                        t_s.len()
+                    ),
+                ));
+            }
+        }
+        Ok(Self {
+            t_s,
+            target_attitude,
+            r_oi,
+            servicers: series,
+        })
     }
-    Ok(())
 }
 
 fn read_text(path: &Path) -> Result<String, RunDirError> {
@@ -376,109 +462,8 @@ fn read_text(path: &Path) -> Result<String, RunDirError> {
     })
 }
 
-/// A comma-separated file with one header row (no quoting, as the run writes it).
-struct Csv<'a> {
-    path: &'a Path,
-    header: Vec<&'a str>,
-    /// (1-based line, cells)
-    rows: Vec<(usize, Vec<&'a str>)>,
-}
-
-impl<'a> Csv<'a> {
-    fn parse(path: &'a Path, text: &'a str) -> Result<Self, RunDirError> {
-        let bad = |reason: String| RunDirError::Format {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (_, head) = lines
-            .next()
-            .ok_or_else(|| bad("the file is empty (no header row)".into()))?;
-        let header: Vec<&str> = head.split(',').map(str::trim).collect();
-        let mut rows = Vec::new();
-        for (line, l) in lines {
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            if cells.len() != header.len() {
-                return Err(bad(format!(
-                    "line {line} has {} cells, the header has {}",
-                    cells.len(),
-                    header.len()
-                )));
-            }
-            rows.push((line, cells));
-        }
-        if rows.is_empty() {
-            return Err(bad("the file has a header but no data rows".into()));
-        }
-        Ok(Self { path, header, rows })
-    }
-
-    fn col(&self, name: &str) -> Result<usize, RunDirError> {
-        self.header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| RunDirError::Format {
-                path: self.path.to_path_buf(),
-                reason: format!("missing column `{name}`"),
-            })
-    }
-
-    fn has(&self, name: &str) -> bool {
-        self.header.contains(&name)
-    }
-
-    /// Cell `c` of row `r` as a number (`NaN`, `inf` accepted: the run may write them).
-    fn num(&self, r: usize, c: usize) -> Result<f64, RunDirError> {
-        let (line, cells) = &self.rows[r];
-        cells[c].parse::<f64>().map_err(|_| RunDirError::Format {
-            path: self.path.to_path_buf(),
-            reason: format!(
-                "line {line}, column `{}`: `{}` is not a number",
-                self.header[c], cells[c]
-            ),
-        })
-    }
-
-    fn nums<const N: usize>(&self, r: usize, cols: &[usize; N]) -> Result<[f64; N], RunDirError> {
-        let mut out = [0.0; N];
-        for (o, &c) in out.iter_mut().zip(cols) {
-            *o = self.num(r, c)?;
-        }
-        Ok(out)
-    }
-
-    fn cols<const N: usize>(&self, names: [&str; N]) -> Result<[usize; N], RunDirError> {
-        let mut out = [0; N];
-        for (o, n) in out.iter_mut().zip(names) {
-            *o = self.col(n)?;
-        }
-        Ok(out)
-    }
-
-    fn line(&self, r: usize) -> usize {
-        self.rows[r].0
-    }
-}
-
-/// A unit quaternion from `[w, x, y, z]` cells, or why not.
-fn unit_quaternion(q: [f64; 4], what: impl Fn() -> String) -> Result<UnitQuaternion<f64>, String> {
-    let q = Quaternion::new(q[0], q[1], q[2], q[3]);
-    let n = q.norm();
-    if !n.is_finite() || (n - 1.0).abs() > 1e-6 {
-        return Err(format!("{}: |q| = {n}, not a unit quaternion", what()));
-    }
-    Ok(UnitQuaternion::new_normalize(q))
-}
-
 /// Read the run in `dir`: `scenario.toml`, `summary.json`, `trajectory.csv`, `target.csv`.
-///
-/// Without the `r_oi_q*` columns in `target.csv`, [`Recording::r_oi`] is `None` (the pages
-/// then draw attitudes with `R_OI = I` and say so).
-pub fn read_run_dir(dir: &Path) -> Result<RunFiles, RunDirError> {
+pub fn read_run_dir(dir: &Path) -> Result<RunView, RunDirError> {
     let scenario = Scenario::from_file(&dir.join("scenario.toml"))?;
     let sp = dir.join("summary.json");
     let summary: SummaryFigures =
@@ -486,141 +471,19 @@ pub fn read_run_dir(dir: &Path) -> Result<RunFiles, RunDirError> {
             path: sp.clone(),
             reason: e.to_string(),
         })?;
-
-    let tp = dir.join("target.csv");
-    let text = read_text(&tp)?;
-    let t = Csv::parse(&tp, &text)?;
-    let [ct] = t.cols(["t_s"])?;
-    let cq = t.cols(["qw", "qx", "qy", "qz"])?;
-    let coi = if t.has("r_oi_qw") {
-        Some(t.cols(["r_oi_qw", "r_oi_qx", "r_oi_qy", "r_oi_qz"])?)
-    } else {
-        None
-    };
-    let fmt = |path: &Path, reason: String| RunDirError::Format {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let mut t_s = Vec::with_capacity(t.rows.len());
-    let mut target_attitude = Vec::with_capacity(t.rows.len());
-    let mut r_oi = coi.map(|_| Vec::with_capacity(t.rows.len()));
-    for r in 0..t.rows.len() {
-        t_s.push(t.num(r, ct)?);
-        let line = t.line(r);
-        target_attitude.push(
-            unit_quaternion(t.nums(r, &cq)?, || {
-                format!("line {line}, columns `qw … qz`")
-            })
-            .map_err(|e| fmt(&tp, e))?,
-        );
-        if let (Some(c), Some(v)) = (&coi, r_oi.as_mut()) {
-            v.push(
-                unit_quaternion(t.nums(r, c)?, || {
-                    format!("line {line}, columns `r_oi_qw … r_oi_qz`")
-                })
-                .map_err(|e| fmt(&tp, e))?,
-            );
-        }
-    }
-
-    let jp = dir.join("trajectory.csv");
-    let text = read_text(&jp)?;
-    let j = Csv::parse(&jp, &text)?;
-    let [cid, cts, cerr, chold, cstat, cnav, cfault] = j.cols([
-        "id",
-        "t_s",
-        "pos_err_m",
-        "holding_radius_m",
-        "mpc_status",
-        "nav_status",
-        "fault",
-    ])?;
-    let cr = j.cols(["x_m", "y_m", "z_m"])?;
-    let cv = j.cols(["vx_mps", "vy_mps", "vz_mps"])?;
-    let cphi = j.cols(["phi_x_rad", "phi_y_rad", "phi_z_rad"])?;
-    let cw = j.cols(["wx_radps", "wy_radps", "wz_radps"])?;
-    let cf = j.cols(["fx_n", "fy_n", "fz_n"])?;
-    let ctau = j.cols(["tx_nm", "ty_nm", "tz_nm"])?;
     let ns = scenario.servicers.len();
-    let mut by_id: BTreeMap<usize, ServicerSeries> = (1..=ns)
-        .map(|id| {
-            (
-                id,
-                ServicerSeries {
-                    id,
-                    ..Default::default()
-                },
-            )
-        })
-        .collect();
-    for r in 0..j.rows.len() {
-        let (line, cells) = &j.rows[r];
-        let id = cells[cid]
-            .parse::<usize>()
-            .ok()
-            .filter(|id| (1..=ns).contains(id))
-            .ok_or_else(|| {
-                fmt(
-                    &jp,
-                    format!(
-                        "line {line}, column `id`: `{}` is not a servicer id of the scenario (1 … {ns})",
-                        cells[cid]
-                    ),
-                )
-            })?;
-        let s = by_id.get_mut(&id).expect("ids 1..=ns are present");
-        let k = s.position_m.len();
-        let t_row = j.num(r, cts)?;
-        match t_s.get(k) {
-            Some(&tk) if (t_row - tk).abs() <= 1e-6 * tk.abs().max(1.0) => {}
-            Some(&tk) => {
-                return Err(fmt(
-                    &jp,
-                    format!(
-                        "line {line}: servicer {id}'s sample {} is at t = {t_row} s, target.csv's at {tk} s",
-                        k + 1
-                    ),
-                ))
-            }
-            None => {
-                return Err(fmt(
-                    &jp,
-                    format!(
-                        "line {line}: servicer {id} has more samples than target.csv ({})",
-                        t_s.len()
-                    ),
-                ))
-            }
-        }
-        s.position_m.push(j.nums(r, &cr)?);
-        s.velocity_mps.push(j.nums(r, &cv)?);
-        s.rotation_vector_rad.push(j.nums(r, &cphi)?);
-        s.angular_velocity_radps.push(j.nums(r, &cw)?);
-        s.force_n.push(j.nums(r, &cf)?);
-        s.torque_nm.push(j.nums(r, &ctau)?);
-        s.pos_err_m.push(j.num(r, cerr)?);
-        s.holding_radius_m.push(j.num(r, chold)?);
-        s.mpc_status.push(cells[cstat].to_owned());
-        s.nav_status.push(cells[cnav].to_owned());
-        s.fault.push(cells[cfault].to_owned());
-    }
-    let recording = Recording {
-        t_s,
-        target_attitude,
-        r_oi,
-        servicers: by_id.into_values().collect(),
-    };
-    check_grid(&recording, &jp)?;
     if summary.servicers.len() != ns {
-        return Err(fmt(
-            &sp,
-            format!(
+        return Err(RunDirError::Format {
+            path: sp,
+            reason: format!(
                 "{} servicers, scenario.toml has {ns}",
                 summary.servicers.len()
             ),
-        ));
+        });
     }
-    Ok(RunFiles {
+    let files = RunFiles::read(dir)?;
+    let recording = Recording::from_rows(&files, ns, dir)?;
+    Ok(RunView {
         scenario,
         summary,
         recording,
@@ -652,7 +515,7 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(r.recording.t_s.len(), 11);
         assert_eq!(r.recording.servicers.len(), 3);
-        assert!(r.recording.r_oi.is_some());
+        assert_eq!(r.recording.r_oi.len(), 11);
         assert_eq!(r.summary.servicers.len(), 3);
         assert_eq!(r.summary.scenario, "paper");
     }
@@ -692,17 +555,33 @@ mod tests {
             "{e}"
         );
 
-        // Without R_OI the run still reads; the pages say so.
-        std::fs::write(
-            &p,
-            original
-                .lines()
-                .map(|l| l.rsplitn(5, ',').last().unwrap().to_owned() + "\n")
-                .collect::<String>(),
-        )
-        .unwrap();
-        let r = read_run_dir(&dir).unwrap();
-        assert!(r.recording.r_oi.is_none());
+        // R_OI is required: the pages draw attitudes in LVLH.
+        std::fs::write(&p, &original).unwrap();
+        edit(&p, |t| t.replacen("r_oi_qx", "r_oi_q1", 1));
+        let e = read_run_dir(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("target.csv") && e.contains("missing column `r_oi_qx`"),
+            "{e}"
+        );
+
+        // A quaternion that is not a unit one, named by line and columns.
+        std::fs::write(&p, &original).unwrap();
+        edit(&p, |t| {
+            let mut lines: Vec<String> = t.lines().map(str::to_owned).collect();
+            let header: Vec<&str> = lines[0].split(',').collect();
+            let qw = header.iter().position(|h| *h == "qw").unwrap();
+            let mut cells: Vec<String> = lines[3].split(',').map(str::to_owned).collect();
+            cells[qw] = "2.0".into();
+            lines[3] = cells.join(",");
+            lines.join("\n")
+        });
+        let e = read_run_dir(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("target.csv")
+                && e.contains("line 4, columns `qw … qz`")
+                && e.contains("not a unit quaternion"),
+            "{e}"
+        );
 
         // One target sample fewer than the servicers have.
         let short: String = original

@@ -138,6 +138,13 @@ fn synthetic_run(cfg: Synth) -> (Vec<TrajectoryRow>, Vec<TargetRow>) {
             r_oi_qx: qo.i,
             r_oi_qy: qo.j,
             r_oi_qz: qo.k,
+            // The figures need no ECI state (empty cells, as a file from before the columns).
+            eci_x_m: None,
+            eci_y_m: None,
+            eci_z_m: None,
+            eci_vx_mps: None,
+            eci_vy_mps: None,
+            eci_vz_mps: None,
         });
 
         for (i, hold) in hold.iter_mut().enumerate() {

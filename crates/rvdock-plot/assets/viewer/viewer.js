@@ -351,10 +351,6 @@
   $('subtitle').textContent = D.truth + ' truth · ' + SERVICERS.length + ' servicer' +
     (SERVICERS.length === 1 ? '' : 's') + ' · ' + (D.docked_all ? 'all docked' : 'not all docked') +
     (D.stride > 1 ? ' · every ' + D.stride + 'th of ' + D.source_samples + ' samples' : '');
-  if (!D.r_oi_known) {
-    $('warning').hidden = false;
-    $('warning').textContent = 'The run did not record R_OI: attitudes are drawn as if LVLH were ECI.';
-  }
   for (const [name, text, swatch] of LAYERS) {
     const label = document.createElement('label');
     const box = document.createElement('input');

@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::page::{self, escape};
-use crate::rundir::{RunDirError, RunFiles};
+use crate::rundir::{RunDirError, RunView};
 
 pub use mc::{mc_report_html, write_mc_report};
 
@@ -186,7 +186,7 @@ fn at(t: f64) -> String {
 }
 
 /// The run's page (see the module docs). `dir` is where the run's files and figures are.
-pub fn run_report_html(dir: &Path, run: &RunFiles) -> Result<String, ReportError> {
+pub fn run_report_html(dir: &Path, run: &RunView) -> Result<String, ReportError> {
     let sc = &run.scenario;
     let s = &run.summary;
     let c = &sc.controller;
@@ -492,7 +492,7 @@ pub fn run_report_html(dir: &Path, run: &RunFiles) -> Result<String, ReportError
 }
 
 /// Write `dir/report.html` for `run`, whose figures are in `dir/figures`; returns its path.
-pub fn write_run_report(dir: &Path, run: &RunFiles) -> Result<PathBuf, ReportError> {
+pub fn write_run_report(dir: &Path, run: &RunView) -> Result<PathBuf, ReportError> {
     let html = run_report_html(dir, run)?;
     let path = dir.join("report.html");
     page::write_page(&path, &html)?;

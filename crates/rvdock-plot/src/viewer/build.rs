@@ -6,7 +6,7 @@ use super::{
     KeepOut, ObstacleShape, ServicerTrack, TargetTrack, ViewerData, ViewerError, ViewerEvent,
     ViewerOptions, FORMAT,
 };
-use crate::rundir::RunFiles;
+use crate::rundir::RunView;
 
 /// The smallest stride `k` such that every k-th of `n` samples, plus the last, fits `max`.
 pub(crate) fn stride(n: usize, bodies: usize, max_body_samples: usize) -> usize {
@@ -65,7 +65,7 @@ impl Labels {
     }
 }
 
-pub(super) fn build(run: &RunFiles, opts: &ViewerOptions) -> Result<ViewerData, ViewerError> {
+pub(super) fn build(run: &RunView, opts: &ViewerOptions) -> Result<ViewerData, ViewerError> {
     let sc = &run.scenario;
     let rec = &run.recording;
     let sum = &run.summary;
@@ -79,8 +79,7 @@ pub(super) fn build(run: &RunFiles, opts: &ViewerOptions) -> Result<ViewerData, 
     }
     let k = stride(n, ns + 1, opts.max_body_samples);
     let idx = kept(n, k);
-    let identity = UnitQuaternion::identity();
-    let r_oi = |j: usize| rec.r_oi.as_ref().map_or(identity, |v| v[j]);
+    let r_oi = |j: usize| rec.r_oi[j];
 
     let mut target_q: Vec<[f64; 4]> = Vec::with_capacity(idx.len());
     for &j in &idx {
@@ -203,7 +202,6 @@ pub(super) fn build(run: &RunFiles, opts: &ViewerOptions) -> Result<ViewerData, 
         scenario: sum.scenario.clone(),
         truth: sum.truth.clone(),
         docked_all: sum.docked_all,
-        r_oi_known: rec.r_oi.is_some(),
         source_samples: n,
         stride: k,
         t_s: idx.iter().map(|&j| rec.t_s[j]).collect(),

@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use serde::{Serialize, Serializer};
 
 use crate::page;
-use crate::rundir::{RunDirError, RunFiles};
+use crate::rundir::{RunDirError, RunView};
 
 /// The format name written into the data (`format`); a reader checks it.
 pub const FORMAT: &str = "rvdock-viewer/1";
@@ -203,8 +203,6 @@ pub struct ViewerData {
     pub truth: String,
     /// Every servicer docked.
     pub docked_all: bool,
-    /// Whether the run recorded `R_OI`; if not, attitudes are drawn with `R_OI = I`.
-    pub r_oi_known: bool,
     /// MPC samples per body in the run.
     pub source_samples: usize,
     /// Every `stride`-th of them is kept.
@@ -254,16 +252,16 @@ impl ViewerData {
         run: &rvdock::sim::RunResult,
         opts: &ViewerOptions,
     ) -> Result<Self, ViewerError> {
-        Self::from_files(&RunFiles::from_run(sc, run)?, opts)
+        Self::from_view(&RunView::from_run(sc, run)?, opts)
     }
 
     /// The data of a finished run directory (see [`crate::rundir::read_run_dir`]).
     pub fn from_dir(dir: &Path, opts: &ViewerOptions) -> Result<Self, ViewerError> {
-        Self::from_files(&crate::rundir::read_run_dir(dir)?, opts)
+        Self::from_view(&crate::rundir::read_run_dir(dir)?, opts)
     }
 
     /// The data of a run as read.
-    pub fn from_files(run: &RunFiles, opts: &ViewerOptions) -> Result<Self, ViewerError> {
+    pub fn from_view(run: &RunView, opts: &ViewerOptions) -> Result<Self, ViewerError> {
         let d = build::build(run, opts)?;
         d.validate()?;
         Ok(d)

@@ -60,7 +60,6 @@ fn target_attitude_in_lvlh_carries_the_port_to_the_docking_reference() {
     let run = rvdock::sim::run(&sc).unwrap();
     let d = ViewerData::from_run(&sc, &run, &ViewerOptions::default()).unwrap();
     assert_eq!(d.t_s.len(), run.target.len());
-    assert!(d.r_oi_known);
     for s in &d.servicers {
         let port = Vector3::from(s.docking_port_m);
         for k in 0..d.t_s.len() {
