@@ -18,8 +18,10 @@
 //! leap seconds ([`rvdock::time`]).
 //!
 //! Entry points: [`export::export`] (messages as text) and [`export::write_dir`] (files), from
-//! a [`export::RunEphemeris`]; [`oem::Oem`] and [`aem::Aem`] are the typed messages, each
-//! with a writer (`to_kvn`) and a strict reader (`from_kvn`).
+//! a [`export::RunEphemeris`], which [`run::read_run`] reads from a finished run directory
+//! (its `target.csv` records the target's ECI state) and [`RunEphemeris::from_run`] makes of a
+//! run in memory; [`oem::Oem`] and [`aem::Aem`] are the typed messages, each with a writer
+//! (`to_kvn`) and a strict reader (`from_kvn`).
 //!
 //! The KVN writer and reader are this crate's own: the subset written (two message types, one
 //! data-line format each) is small, and the maintained Rust alternative (`ccsds-ndm`, 0.0.x)
@@ -32,6 +34,7 @@ pub mod aem;
 pub mod export;
 pub mod kvn;
 pub mod oem;
+pub mod run;
 
 pub use aem::{Aem, AttitudeState};
 pub use export::{
@@ -40,3 +43,4 @@ pub use export::{
 };
 pub use kvn::{Header, ReadError};
 pub use oem::{Oem, StateVector, WriteError};
+pub use run::{read_run, RunError};

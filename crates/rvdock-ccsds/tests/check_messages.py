@@ -1,10 +1,12 @@
 """Check rvdock's CCSDS messages with independent readers.
 
-    python check_messages.py MESSAGE_DIR INPUTS_CSV [--kepler-servicers]
+    python check_messages.py MESSAGE_DIR RUN_DIR [--kepler-servicers]
 
-MESSAGE_DIR holds what `rvdock_ccsds::write_dir` wrote (target.oem, target.aem,
-servicer_<i>.oem, servicer_<i>.aem, servicer_<i>_lvlh.oem); INPUTS_CSV the exporter's inputs
-at full precision (the example `01_paper_ccsds --inputs`). Two readers that share no code with
+MESSAGE_DIR holds what `rvdock run --ccsds` or `rvdock export ccsds --relative` wrote
+(target.oem, target.aem, servicer_<i>.oem, servicer_<i>.aem, servicer_<i>_lvlh.oem); RUN_DIR
+the run itself: scenario.toml (epoch, truth), target.csv (the target's ECI state, attitude
+and R_OI as recorded) and trajectory.csv (each servicer's LVLH state and rotation vector),
+read here with the csv module. Two readers that share no code with
 rvdock read every message:
 
 * the `oem` package (OEM; epochs through astropy, leap seconds from astropy-iers-data);
@@ -55,38 +57,55 @@ def report(name, err, tol, unit):
 # ----------------------------------------------------------------------------- inputs
 
 
-def read_inputs(path):
-    with open(path) as f:
-        first = f.readline()
-        meta = dict(kv.split("=") for kv in first[1:].split())
-        rows = list(csv.DictReader(f))
-    bodies = {}
-    for r in rows:
-        bodies.setdefault(r["body"], []).append(r)
+def read_inputs(run_dir):
+    """The exporter's inputs, as the run recorded them."""
+    import tomllib
+
+    run_dir = pathlib.Path(run_dir)
+    with open(run_dir / "scenario.toml", "rb") as f:
+        sc = tomllib.load(f)
+    orbit, sim = sc.get("orbit", {}), sc.get("sim", {})
+    j2 = sim.get("truth", "nonlinear") == "nonlinear" and orbit.get("j2", False)
+
+    def rows(name):
+        with open(run_dir / name, newline="") as f:
+            return list(csv.DictReader(f))
 
     def arr(rs, keys):
         return np.array([[float(r[k]) for k in keys] for r in rs])
 
-    out = {"epoch": meta["epoch"], "j2": meta["j2"] == "true", "mu": float(meta["mu_m3ps2"])}
-    t = bodies.pop("target")
+    t = rows("target.csv")
+    out = {"epoch": str(orbit.get("epoch", "2000-01-01T12:00:00Z")), "j2": j2}
     out["t"] = arr(t, ["t_s"])[:, 0]
     out["target"] = {
-        "r": arr(t, ["x", "y", "z"]),
-        "v": arr(t, ["vx", "vy", "vz"]),
+        "r": arr(t, ["eci_x_m", "eci_y_m", "eci_z_m"]),
+        "v": arr(t, ["eci_vx_mps", "eci_vy_mps", "eci_vz_mps"]),
         "q": arr(t, ["qw", "qx", "qy", "qz"]),
-        "r_oi": arr(t, ["ow", "ox", "oy", "oz"]),
+        "r_oi": arr(t, ["r_oi_qw", "r_oi_qx", "r_oi_qy", "r_oi_qz"]),
     }
+    by_id = {}
+    for r in rows("trajectory.csv"):
+        by_id.setdefault(int(r["id"]), []).append(r)
     out["servicers"] = []
-    for i in range(1, len(bodies) + 1):
-        s = bodies[f"servicer{i}"]
+    for i in range(1, len(by_id) + 1):
+        s = by_id[i]
+        assert len(s) == len(t), f"servicer {i}: {len(s)} rows, target.csv {len(t)}"
         out["servicers"].append(
             {
-                "r": arr(s, ["x", "y", "z"]),
-                "v": arr(s, ["vx", "vy", "vz"]),
-                "q": arr(s, ["qw", "qx", "qy", "qz"]),
+                "r": arr(s, ["x_m", "y_m", "z_m"]),
+                "v": arr(s, ["vx_mps", "vy_mps", "vz_mps"]),
+                "q": np.array([quat_of_rotation_vector(p) for p in arr(s, ["phi_x_rad", "phi_y_rad", "phi_z_rad"])]),
             }
         )
     return out
+
+
+def quat_of_rotation_vector(phi):
+    """(w, x, y, z) of the rotation by |phi| about phi / |phi|."""
+    th = float(np.linalg.norm(phi))
+    if th < 1e-12:
+        return np.array([1.0, *(0.5 * phi)]) / np.sqrt(1.0 + 0.25 * th * th)
+    return np.array([math.cos(th / 2), *(math.sin(th / 2) * phi / th)])
 
 
 def rot(q):
