@@ -9,6 +9,7 @@ mod console;
 mod bench;
 mod mc;
 mod model;
+mod pages;
 mod run_report;
 
 use clap::{Parser, Subcommand};
@@ -32,7 +33,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Simulate a scenario; write summary.json, trajectory.csv, target.csv, scenario.toml, the
-    /// figures and the animation.
+    /// figures, the animation, viewer.html and report.html.
     Run {
         /// Scenario file (TOML; `rvdock scenario` prints a complete example, docs/scenarios.md
         /// describes every field); the embedded paper scenario if omitted.
@@ -40,12 +41,16 @@ enum Cmd {
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Skip the figures (and the animation).
+        /// Skip the figures (and the animation); viewer.html and report.html are still written.
         #[arg(long)]
         no_figures: bool,
         /// Skip the animation.
         #[arg(long)]
         no_animation: bool,
+        /// Also write the CCSDS orbit and attitude ephemerides (OEM, AEM) into OUT/ccsds, as
+        /// `rvdock export ccsds OUT` does.
+        #[arg(long)]
+        ccsds: bool,
         /// With --dispersed: the run seed (a `seed` of runs.csv) to draw the dispersions with.
         #[arg(long, requires = "dispersed")]
         seed: Option<u64>,
@@ -102,8 +107,46 @@ enum Cmd {
         #[arg(long)]
         no_animation: bool,
     },
-    /// Monte Carlo campaign over a scenario's [dispersion]; `mc merge` combines shards.
+    /// Write (or rewrite) viewer.html and report.html of a finished run, and print their
+    /// paths (open them in a browser: they are self-contained files).
+    View {
+        /// The run's output directory.
+        dir: PathBuf,
+    },
+    /// Export a finished run to other tools' formats.
+    Export {
+        #[command(subcommand)]
+        format: ExportFormat,
+    },
+    /// Monte Carlo campaign over a scenario's [dispersion]; `mc merge` combines shards; each
+    /// writes mc_report.html.
     Mc(mc::McArgs),
+}
+
+#[derive(Subcommand)]
+enum ExportFormat {
+    /// CCSDS orbit and attitude ephemeris messages (OEM 3.0, AEM 2.0, KVN) of every body, in
+    /// EME2000 and UTC from the scenario's orbit.epoch (docs/ccsds.md).
+    Ccsds {
+        /// The run's output directory (scenario.toml, target.csv, trajectory.csv).
+        dir: PathBuf,
+        /// Where to write the messages (default DIR/ccsds); an earlier export there is
+        /// replaced.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write each servicer relative to the target in its LVLH frame
+        /// (servicer_<i>_lvlh.oem, REF_FRAME = RSW_ROTATING).
+        #[arg(long)]
+        relative: bool,
+        /// CREATION_DATE of the headers, UTC (YYYY-MM-DDThh:mm:ss[.f]Z); default now. Fix it
+        /// for reproducible files.
+        #[arg(long, value_name = "UTC", value_parser = parse_utc)]
+        creation_date: Option<rvdock::time::UtcEpoch>,
+    },
+}
+
+fn parse_utc(s: &str) -> Result<rvdock::time::UtcEpoch, String> {
+    rvdock::time::UtcEpoch::parse(s).map_err(|e| e.to_string())
 }
 
 fn load(path: Option<&Path>) -> Result<Scenario, String> {
@@ -118,7 +161,7 @@ fn main() -> ExitCode {
     let json = match &cli.cmd {
         Cmd::Run { json, .. } | Cmd::Model { json, .. } | Cmd::Bench { json, .. } => *json,
         Cmd::Mc(args) => args.json(),
-        Cmd::Scenario | Cmd::Plot { .. } => false,
+        Cmd::Scenario | Cmd::Plot { .. } | Cmd::View { .. } | Cmd::Export { .. } => false,
     };
     console::set_mode(cli.quiet, json);
     let result = match cli.cmd {
@@ -127,6 +170,7 @@ fn main() -> ExitCode {
             out,
             no_figures,
             no_animation,
+            ccsds,
             seed,
             dispersed: _,
             force,
@@ -134,16 +178,29 @@ fn main() -> ExitCode {
         } => cmd_run(
             scenario.as_deref(),
             out,
-            force,
-            json,
-            !no_figures,
-            !no_animation,
+            RunOutputs {
+                force,
+                json,
+                figures: !no_figures,
+                animation: !no_animation,
+                ccsds,
+            },
             seed,
         ),
         Cmd::Model { scenario, json } => {
             load(scenario.as_deref()).and_then(|sc| model::cmd_model(&sc, json))
         }
         Cmd::Plot { dir, no_animation } => cmd_plot(&dir, !no_animation),
+        Cmd::View { dir } => pages::cmd_view(&dir),
+        Cmd::Export {
+            format:
+                ExportFormat::Ccsds {
+                    dir,
+                    out,
+                    relative,
+                    creation_date,
+                },
+        } => pages::cmd_export_ccsds(&dir, out.as_deref(), relative, creation_date),
         Cmd::Bench {
             scenario,
             json,
@@ -222,19 +279,25 @@ fn cmd_plot(dir: &Path, animation: bool) -> Result<(), String> {
     Ok(())
 }
 
-fn cmd_run(
-    scenario: Option<&Path>,
-    out: Option<PathBuf>,
+/// What `rvdock run` writes besides the data, and how.
+struct RunOutputs {
     force: bool,
     json: bool,
     figures: bool,
     animation: bool,
+    ccsds: bool,
+}
+
+fn cmd_run(
+    scenario: Option<&Path>,
+    out: Option<PathBuf>,
+    o: RunOutputs,
     seed: Option<u64>,
 ) -> Result<(), String> {
     let sc = load(scenario)?;
     let dir = out.unwrap_or_else(|| mc::default_run_dir(&sc, seed));
     // Checked before the run, so that a long run is not lost to a refused directory.
-    let kept = rvdock::sim::prepare_output_dir(&dir, force).map_err(|e| e.to_string())?;
+    let kept = rvdock::sim::prepare_output_dir(&dir, o.force).map_err(|e| e.to_string())?;
     for p in &kept {
         eprintln!(
             "warning: {} is not an rvdock output and was left in the output directory",
@@ -250,7 +313,7 @@ fn cmd_run(
     };
     rvdock::sim::write_run(&dir, &sc, &run)
         .map_err(|e| format!("cannot write the run's outputs: {e}"))?;
-    if json {
+    if o.json {
         console::print_json(&run.summary)?;
     } else {
         say!(
@@ -258,8 +321,21 @@ fn cmd_run(
             run_report::run_report(&sc, &run.summary, &dir).trim_end()
         );
     }
-    if figures {
-        draw(&dir, &sc, animation);
+    if o.figures {
+        draw(&dir, &sc, o.animation);
+    }
+    pages::run_pages(&dir, &sc, &run);
+    if o.ccsds {
+        let out = dir.join("ccsds");
+        let exported = rvdock::time::UtcEpoch::now()
+            .map_err(|e| format!("the system clock: {e}"))
+            .and_then(|now| pages::export_ccsds(&dir, &out, false, now));
+        match exported {
+            Ok(e) => say!("{}", pages::exported_line(&e, &out)),
+            Err(e) => {
+                eprintln!("warning: CCSDS messages not written ({e}); the run's data are written")
+            }
+        }
     }
     Ok(())
 }

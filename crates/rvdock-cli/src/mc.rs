@@ -285,6 +285,7 @@ fn cmd_campaign(a: &McArgs) -> Result<(), String> {
         figures(&dir, &sc, &records)?;
     }
     if a.json {
+        crate::pages::campaign_page(&dir);
         return console::print_json(&summary);
     }
     let rerun = a
@@ -301,6 +302,7 @@ fn cmd_campaign(a: &McArgs) -> Result<(), String> {
         count(jobs as u64, "thread", "threads"),
         duration(wall / records.len().max(1) as f64)
     );
+    crate::pages::campaign_page(&dir);
     Ok(())
 }
 
@@ -330,10 +332,12 @@ fn cmd_merge(
         count(dirs.len() as u64, "directory", "directories")
     );
     if json {
+        crate::pages::campaign_page(out);
         return console::print_json(&summary);
     }
     let scenario = format!(" {}", shell_word(&out.join("scenario.toml")));
     say!("{}", report(&summary, &scenario, out, figs).trim_end());
+    crate::pages::campaign_page(out);
     Ok(())
 }
 

@@ -49,11 +49,12 @@ fn a_run_writes_only_its_files_inside_out() {
     let out = dir.join("nested/run");
     let o = run(&sc, &out, false);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // A plain run (no --dispersed) writes every run file but dispersion.json, and the figures.
+    // A plain run (no --dispersed, no --ccsds) writes every run file but dispersion.json, and
+    // the figures.
     let mut expected: Vec<String> = rvdock::sim::RUN_FILES
         .iter()
         .chain(rvdock::sim::RUN_DIRS)
-        .filter(|s| **s != "dispersion.json")
+        .filter(|s| **s != "dispersion.json" && **s != "ccsds")
         .map(|s| s.to_string())
         .collect();
     expected.sort();

@@ -486,7 +486,7 @@ pub fn run_report_html(dir: &Path, run: &RunView) -> Result<String, ReportError>
     )?;
     b.push_str(&figures_html(
         &figs,
-        "No figures: the run was made with --no-figures (rvdock plot DIR draws them).",
+        "No figures: the run was made with --no-figures (rvdock plot DIR draws them, then rvdock view DIR rewrites this page).",
     ));
     Ok(page_html(&format!("rvdock run report: {}", s.scenario), &b))
 }

@@ -22,13 +22,14 @@ use super::stats::{summarize, McSummary};
 use crate::scenario::Scenario;
 use crate::sim::write_atomic;
 
-/// Every file [`write_campaign`] writes into a campaign directory; the figures of the
-/// command-line tool go to its `figures/` subdirectory.
+/// Every file a campaign directory holds: what [`write_campaign`] writes, and the page of the
+/// command-line tool (`mc_report.html`); its figures go to the `figures/` subdirectory.
 pub const CAMPAIGN_FILES: &[&str] = &[
     "runs.csv",
     "mc_summary.json",
     "campaign.json",
     "scenario.toml",
+    "mc_report.html",
 ];
 
 /// Make `dir` ready for a campaign, as [`crate::sim::prepare_output_dir`] does for a run: a

@@ -40,7 +40,8 @@ pub use events::{
 };
 pub use monitor::{Metrics, Monitor, Recorder, ServicerSample, TargetSample};
 pub use outdir::{
-    prepare_output_dir, prepare_output_dir_for, DirOp, OutputDirError, RUN_DIRS, RUN_FILES,
+    prepare_output_dir, prepare_output_dir_for, DirOp, OutputDirError, RUN_DIRS,
+    RUN_DIR_EXTENSIONS, RUN_FILES,
 };
 pub(crate) use output::write_atomic;
 pub use output::{write_run, OutputError, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER};

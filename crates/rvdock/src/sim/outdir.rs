@@ -15,16 +15,18 @@
 //! - a path that exists and is not a directory is refused.
 //!
 //! Only `dir` itself is touched, never a parent or a subdirectory other than the output
-//! subdirectories ([`RUN_DIRS`]), and the writer ([`super::write_run`]) writes only
-//! `dir.join(name)` for the names in [`RUN_FILES`], each through a temporary file in `dir`
-//! renamed into place.
+//! subdirectories ([`RUN_DIRS`]: in them only files with an extension of
+//! [`RUN_DIR_EXTENSIONS`] are removed), and the writers write only `dir.join(name)` for the
+//! names in [`RUN_FILES`] and files inside [`RUN_DIRS`], each through a temporary file in the
+//! same directory renamed into place.
 //!
 //! Every error names the path and what was being done to it (creating, reading or clearing
 //! the directory), so that `--out /no/such/place` says more than the OS error alone.
 
 use std::path::{Path, PathBuf};
 
-/// Every file a run writes into its directory.
+/// Every file a run writes into its directory: the data ([`super::write_run`]), and what the
+/// command-line tool adds (the animation, the pages, the draws of a dispersed run).
 pub const RUN_FILES: &[&str] = &[
     "summary.json",
     "trajectory.csv",
@@ -32,11 +34,16 @@ pub const RUN_FILES: &[&str] = &[
     "scenario.toml",
     "animation.gif",
     "dispersion.json",
+    "viewer.html",
+    "report.html",
 ];
 
-/// The directory a run may write into `dir` (the figures), holding only `.png` and `.svg`
-/// files of its own.
-pub const RUN_DIRS: &[&str] = &["figures"];
+/// The subdirectories a run may write into `dir`: `figures` (`.png`, `.svg`) and `ccsds`
+/// (the CCSDS messages, `.oem`, `.aem`).
+pub const RUN_DIRS: &[&str] = &["figures", "ccsds"];
+
+/// The extensions of the files rvdock writes in [`RUN_DIRS`]; `force` removes those only.
+pub const RUN_DIR_EXTENSIONS: &[&str] = &["png", "svg", "oem", "aem"];
 
 /// What was being done to the output directory when the OS refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -99,7 +106,7 @@ pub fn prepare_output_dir(dir: &Path, force: bool) -> Result<Vec<PathBuf>, Outpu
 }
 
 /// Make `dir` ready for outputs named `files` (regular files) and `dirs` (subdirectories of
-/// `.png` and `.svg` images); see the module docs. Returns the entries of `dir` that are not
+/// files with an extension of [`RUN_DIR_EXTENSIONS`]); see the module docs. Returns the entries of `dir` that are not
 /// rvdock's and were left in place.
 pub fn prepare_output_dir_for(
     dir: &Path,
@@ -156,8 +163,9 @@ pub fn prepare_output_dir_for(
         // Only regular files (or links) of ours; a directory of that name is left and reported.
         match std::fs::symlink_metadata(p) {
             Ok(m) if m.is_dir() => {
-                // A figures directory: remove its images; anything else in it stays, and so
-                // does the directory, reported as foreign.
+                // A figures or messages directory: remove its files of ours (and temporaries
+                // a crashed writer left); anything else in it stays, and so does the
+                // directory, reported as foreign.
                 let is_run_dir = p
                     .file_name()
                     .is_some_and(|n| dirs.contains(&n.to_string_lossy().as_ref()));
@@ -168,9 +176,9 @@ pub fn prepare_output_dir_for(
                 let mut kept = false;
                 for e in std::fs::read_dir(p).map_err(io(DirOp::Read, p))? {
                     let q = e.map_err(io(DirOp::Read, p))?.path();
-                    let image = q.extension().is_some_and(|x| x == "png" || x == "svg")
+                    let ours = is_subdir_output(&q)
                         && std::fs::symlink_metadata(&q).is_ok_and(|m| m.is_file());
-                    if image {
+                    if ours {
                         std::fs::remove_file(&q).map_err(io(DirOp::Remove, &q))?;
                     } else {
                         kept = true;
@@ -187,4 +195,24 @@ pub fn prepare_output_dir_for(
     }
     foreign.sort();
     Ok(foreign)
+}
+
+/// A file of ours in an output subdirectory: `NAME.EXT`, or the temporary `.NAME.EXT.tmp-PID`
+/// of its writer, with `EXT` in [`RUN_DIR_EXTENSIONS`].
+fn is_subdir_output(p: &Path) -> bool {
+    let Some(name) = p.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return false;
+    };
+    let name = match name.strip_prefix('.') {
+        Some(rest) => match rest.rsplit_once(".tmp-") {
+            Some((file, pid)) if !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) => {
+                file.to_owned()
+            }
+            _ => return false,
+        },
+        None => name,
+    };
+    Path::new(&name)
+        .extension()
+        .is_some_and(|x| RUN_DIR_EXTENSIONS.iter().any(|e| x == *e))
 }
