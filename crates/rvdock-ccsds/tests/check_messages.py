@@ -2,8 +2,9 @@
 
     python check_messages.py MESSAGE_DIR RUN_DIR [--kepler-servicers]
 
-MESSAGE_DIR holds what `rvdock run --ccsds` or `rvdock export ccsds --relative` wrote
-(target.oem, target.aem, servicer_<i>.oem, servicer_<i>.aem, servicer_<i>_lvlh.oem); RUN_DIR
+MESSAGE_DIR holds what `rvdock run --ccsds` or `rvdock export ccsds` wrote (target.oem,
+target.aem, servicer_<i>.oem, servicer_<i>.aem, and with --relative servicer_<i>_lvlh.oem,
+whose checks are skipped when absent); RUN_DIR
 the run itself: scenario.toml (epoch, truth), target.csv (the target's ECI state, attitude
 and R_OI as recorded) and trajectory.csv (each servicer's LVLH state and rotation vector),
 read here with the csv module. Two readers that share no code with
@@ -319,7 +320,10 @@ def main():
     expected = {"target.oem": (T["r"], T["v"])}
     for i, s in enumerate(inp["servicers"], 1):
         expected[f"servicer_{i}.oem"] = servicer_eci(inp, s)
-        expected[f"servicer_{i}_lvlh.oem"] = (s["r"], s["v"])
+        if (d / f"servicer_{i}_lvlh.oem").exists():
+            expected[f"servicer_{i}_lvlh.oem"] = (s["r"], s["v"])
+        else:
+            print(f"skip   servicer_{i}_lvlh.oem: not written (an export without --relative)")
 
     read = {}
     for name, (r_want, v_want) in expected.items():
@@ -338,6 +342,8 @@ def main():
 
     for i in range(1, n + 1):
         name = f"servicer_{i}_lvlh.oem"
+        if name not in read:
+            continue
         meta = read[name][0]
         frame = meta.getReferenceFrame().getName()
         lof = OrbitRelativeFrame.valueOf(frame).getLofType()
