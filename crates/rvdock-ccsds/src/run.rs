@@ -56,9 +56,9 @@ impl RunEphemeris {
     /// The epoch is `sc.epoch`; the LVLH frame rate has its J2 part when the truth is the
     /// nonlinear model with J2. Every target row must carry the ECI state (a `target.csv`
     /// from before those columns does not), and every servicer of `sc` one row per target
-    /// row, at the same time.
+    /// row, at the same time ([`RunFiles::servicer_rows`]).
     pub fn from_rows(sc: &Scenario, files: &RunFiles, dir: &Path) -> Result<Self, RunError> {
-        let (tp, jp) = (dir.join("target.csv"), dir.join("trajectory.csv"));
+        let tp = dir.join("target.csv");
         let bad = |path: &Path, line: Option<usize>, reason: String| RunError::Format {
             path: path.to_path_buf(),
             line,
@@ -98,51 +98,21 @@ impl RunEphemeris {
                 )?,
             });
         }
-        let ns = sc.servicers.len();
-        let mut servicers: Vec<Vec<ServicerSample>> = vec![Vec::with_capacity(target.len()); ns];
-        for (k, r) in files.trajectory.iter().enumerate() {
-            let Some(s) = r.id.checked_sub(1).and_then(|i| servicers.get_mut(i)) else {
-                return Err(bad(
-                    &jp,
-                    line(k),
-                    format!("`{}` is not a servicer id of the scenario (1 … {ns})", r.id),
-                ));
-            };
-            match target.get(s.len()) {
-                Some(t) if (t.t_s - r.t_s).abs() <= 1e-6 * t.t_s.abs().max(1.0) => {}
-                Some(t) => {
-                    return Err(bad(
-                        &jp,
-                        line(k),
-                        format!(
-                            "servicer {}'s sample {} is at t = {} s, target.csv's at {} s",
-                            r.id,
-                            s.len() + 1,
-                            r.t_s,
-                            t.t_s
-                        ),
-                    ))
-                }
-                None => {
-                    return Err(bad(
-                        &jp,
-                        line(k),
-                        format!(
-                            "servicer {} has more samples than target.csv ({})",
-                            r.id,
-                            target.len()
-                        ),
-                    ))
-                }
-            }
-            s.push(ServicerSample {
-                position_lvlh_m: r.position_m(),
-                velocity_lvlh_mps: r.velocity_mps(),
-                q_body_to_eci: UnitQuaternion::from_rotation_matrix(&so3::exp(
-                    &r.rotation_vector_rad(),
-                )),
-            });
-        }
+        let servicers = files
+            .servicer_rows(sc.servicers.len(), dir)?
+            .into_iter()
+            .map(|rows| {
+                rows.into_iter()
+                    .map(|r| ServicerSample {
+                        position_lvlh_m: r.position_m(),
+                        velocity_lvlh_mps: r.velocity_mps(),
+                        q_body_to_eci: UnitQuaternion::from_rotation_matrix(&so3::exp(
+                            &r.rotation_vector_rad(),
+                        )),
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(Self {
             epoch: sc.epoch,
             j2: sc.sim.truth == TruthKind::Nonlinear && sc.j2,

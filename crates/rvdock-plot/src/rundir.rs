@@ -6,8 +6,9 @@
 //! a run in memory goes through the same rows ([`TrajectoryRow`], [`TargetRow`] of its
 //! samples), so both give the pages one form. On top of the reader's checks (columns by
 //! header name, every cell parses, errors naming the file, the line and the column), the rows
-//! must make one time grid: every servicer id of the scenario, one sample per target sample
-//! at the same time, and unit quaternions.
+//! must make one time grid ([`RunFiles::servicer_rows`]: every servicer id of the scenario,
+//! one sample per target sample at the same time), at increasing times, with unit
+//! quaternions.
 //!
 //! Frames: positions are LVLH (x radial, y along-track, z orbit normal); attitudes are
 //! body → ECI (rotation vectors in `trajectory.csv`, quaternions `qw … qz` in `target.csv`);
@@ -351,7 +352,7 @@ impl Recording {
     /// The time series of `files`' rows for a run of `servicers` servicers; `dir` names the
     /// files in errors.
     pub fn from_rows(files: &RunFiles, servicers: usize, dir: &Path) -> Result<Self, RunDirError> {
-        let (tp, jp) = (dir.join("target.csv"), dir.join("trajectory.csv"));
+        let tp = dir.join("target.csv");
         let bad = |path: &Path, reason: String| RunDirError::Format {
             path: path.to_path_buf(),
             reason,
@@ -387,64 +388,16 @@ impl Recording {
                 ),
             ));
         }
-        let mut series: Vec<ServicerSeries> = (1..=servicers)
-            .map(|id| ServicerSeries {
-                id,
+        let mut series: Vec<ServicerSeries> = Vec::with_capacity(servicers);
+        for (i, rows) in files.servicer_rows(servicers, dir)?.into_iter().enumerate() {
+            let mut s = ServicerSeries {
+                id: i + 1,
                 ..Default::default()
-            })
-            .collect();
-        for (k, r) in files.trajectory.iter().enumerate() {
-            let Some(s) = r.id.checked_sub(1).and_then(|i| series.get_mut(i)) else {
-                return Err(bad(
-                    &jp,
-                    format!(
-                        "line {}, column `id`: `{}` is not a servicer id of the scenario (1 … {servicers})",
-                        line(k),
-                        r.id
-                    ),
-                ));
             };
-            let n = s.position_m.len();
-            match t_s.get(n) {
-                Some(&tk) if (r.t_s - tk).abs() <= 1e-6 * tk.abs().max(1.0) => {}
-                Some(&tk) => {
-                    return Err(bad(
-                        &jp,
-                        format!(
-                        "line {}: servicer {}'s sample {} is at t = {} s, target.csv's at {tk} s",
-                        line(k),
-                        r.id,
-                        n + 1,
-                        r.t_s
-                    ),
-                    ))
-                }
-                None => {
-                    return Err(bad(
-                        &jp,
-                        format!(
-                            "line {}: servicer {} has more samples than target.csv ({})",
-                            line(k),
-                            r.id,
-                            t_s.len()
-                        ),
-                    ))
-                }
+            for r in rows {
+                s.push(r);
             }
-            s.push(r);
-        }
-        for s in &series {
-            if s.position_m.len() != t_s.len() {
-                return Err(bad(
-                    &jp,
-                    format!(
-                        "servicer {} has {} samples, target.csv {}",
-                        s.id,
-                        s.position_m.len(),
-                        t_s.len()
-                    ),
-                ));
-            }
+            series.push(s);
         }
         Ok(Self {
             t_s,

@@ -320,3 +320,48 @@ fn a_target_file_without_the_eci_columns_reads_without_them() {
     assert!(e.contains("missing column `qw`"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `servicer_rows` puts each servicer's rows on the target's time grid, and names the line of
+/// a row that does not fit.
+#[test]
+fn servicer_rows_follow_the_target_grid_or_name_the_line() {
+    let (sc, run) = short_paper_run(0.3);
+    let mut files = RunFiles {
+        trajectory: run.samples.iter().map(TrajectoryRow::from).collect(),
+        target: run.target.iter().map(TargetRow::from).collect(),
+    };
+    let ns = sc.servicers.len();
+    let dir = Path::new("run");
+    let rows = files.servicer_rows(ns, dir).unwrap();
+    assert_eq!(rows.len(), ns);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), files.target.len());
+        assert!(r.iter().all(|x| x.id == i + 1));
+        assert!(r.iter().zip(&files.target).all(|(x, t)| x.t_s == t.t_s));
+    }
+    let msg = |f: &RunFiles, n: usize| f.servicer_rows(n, dir).unwrap_err().to_string();
+    // One servicer fewer in the scenario than in the file: the first row of servicer 3.
+    let e = msg(&files, ns - 1);
+    assert!(
+        e.contains("run/trajectory.csv: line 4, column `id`: `3` is not a servicer id"),
+        "{e}"
+    );
+    // A row off the grid, then a missing last row.
+    files.trajectory[4].t_s += 0.05;
+    let e = msg(&files, ns);
+    assert!(
+        e.contains("line 6, column `t_s`: servicer 2's sample 2"),
+        "{e}"
+    );
+    files.trajectory[4].t_s -= 0.05;
+    files.trajectory.pop();
+    let e = msg(&files, ns);
+    assert!(
+        e.contains(&format!(
+            "servicer 3 has {} samples, target.csv {}",
+            files.target.len() - 1,
+            files.target.len()
+        )),
+        "{e}"
+    );
+}
