@@ -64,7 +64,7 @@ def run_case(name, scenario, tmp):
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return {
         f"{name}/trajectory.csv": sha(trajectory(os.path.join(out, "trajectory.csv"))),
-        f"{name}/target.csv": sha(open(os.path.join(out, "target.csv"), "rb").read()),
+        f"{name}/target.csv": sha(trajectory(os.path.join(out, "target.csv"))),
         f"{name}/summary.json": sha(summary(os.path.join(out, "summary.json"))),
     }
 

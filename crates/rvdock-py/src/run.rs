@@ -125,6 +125,12 @@ fn target_cell(name: &str, r: &TargetSample) -> Option<f64> {
         "r_oi_qx" => o.i,
         "r_oi_qy" => o.j,
         "r_oi_qz" => o.k,
+        "eci_x_m" => r.position_eci_m.x,
+        "eci_y_m" => r.position_eci_m.y,
+        "eci_z_m" => r.position_eci_m.z,
+        "eci_vx_mps" => r.velocity_eci_mps.x,
+        "eci_vy_mps" => r.velocity_eci_mps.y,
+        "eci_vz_mps" => r.velocity_eci_mps.z,
         _ => return None,
     })
 }

@@ -12,12 +12,14 @@
 //!
 //! The row structs document every column, with its unit in its name. Numbers are written in a
 //! fixed format per column (`{:.9e}` for states and errors, `{:.6}` for times, `{:.12}` for
-//! quaternion components; `runs.csv` in Rust's shortest round-trip form, so that a campaign
+//! quaternion components, `{:.6}` and `{:.9}` for the target's ECI position (m) and velocity
+//! (m/s), 13 significant digits in low orbit; `runs.csv` in Rust's shortest round-trip form, so that a campaign
 //! read back and written again is byte-identical), and read back as `f64` (`NaN` and `inf`
 //! included).
 //!
 //! Reading looks columns up by header name, so their order does not matter and extra columns
-//! are ignored; a missing column, a ragged row or a cell that does not parse is a
+//! are ignored; a column added after the format's first release may be absent
+//! ([`Row::OPTIONAL_COLUMNS`], read as `None`); a missing column, a ragged row or a cell that does not parse is a
 //! [`RunFileError`] naming the file, the line and the column.
 
 mod columns;
@@ -70,6 +72,13 @@ pub enum RunFileError {
     },
 }
 
+/// A row type of a run file.
+pub trait Row: Serialize + DeserializeOwned {
+    /// Columns that files written before they existed lack: such a file reads them as `None`
+    /// (their fields are `Option`s). Every other column is required.
+    const OPTIONAL_COLUMNS: &'static [&'static str] = &[];
+}
+
 /// The rows of a run directory's `trajectory.csv` and `target.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFiles {
@@ -89,6 +98,88 @@ impl RunFiles {
     }
 }
 
+impl RunFiles {
+    /// `trajectory.csv`'s rows per servicer (`[i]`: id `i + 1`, of `servicers`), each on
+    /// `target.csv`'s time grid: one row per target row, at its time (to 1e-6 relative).
+    /// `dir` names the files in errors: a row of another id, a time off the grid, a servicer
+    /// with more or fewer rows than the target, each with its line.
+    pub fn servicer_rows(
+        &self,
+        servicers: usize,
+        dir: &Path,
+    ) -> Result<Vec<Vec<&TrajectoryRow>>, RunFileError> {
+        let path = dir.join("trajectory.csv");
+        let bad = |line: u64, column: Option<&str>, reason: String| RunFileError::Format {
+            path: path.clone(),
+            line,
+            column: column.map(str::to_owned),
+            reason,
+        };
+        let mut out: Vec<Vec<&TrajectoryRow>> =
+            vec![Vec::with_capacity(self.target.len()); servicers];
+        for (k, r) in self.trajectory.iter().enumerate() {
+            // Data row k is line k + 2 (after the header).
+            let line = k as u64 + 2;
+            let Some(rows) = r.id.checked_sub(1).and_then(|i| out.get_mut(i)) else {
+                return Err(bad(
+                    line,
+                    Some("id"),
+                    format!(
+                        "`{}` is not a servicer id of the scenario (1 … {servicers})",
+                        r.id
+                    ),
+                ));
+            };
+            let n = rows.len();
+            match self.target.get(n) {
+                Some(t) if (r.t_s - t.t_s).abs() <= 1e-6 * t.t_s.abs().max(1.0) => {}
+                Some(t) => {
+                    return Err(bad(
+                        line,
+                        Some("t_s"),
+                        format!(
+                            "servicer {}'s sample {} is at t = {} s, target.csv's at {} s",
+                            r.id,
+                            n + 1,
+                            r.t_s,
+                            t.t_s
+                        ),
+                    ))
+                }
+                None => {
+                    return Err(bad(
+                        line,
+                        None,
+                        format!(
+                            "servicer {} has more samples than target.csv ({})",
+                            r.id,
+                            self.target.len()
+                        ),
+                    ))
+                }
+            }
+            rows.push(r);
+        }
+        if let Some((i, rows)) = out
+            .iter()
+            .enumerate()
+            .find(|(_, rows)| rows.len() != self.target.len())
+        {
+            return Err(bad(
+                self.trajectory.len() as u64 + 1,
+                None,
+                format!(
+                    "servicer {} has {} samples, target.csv {}",
+                    i + 1,
+                    rows.len(),
+                    self.target.len()
+                ),
+            ));
+        }
+        Ok(out)
+    }
+}
+
 /// The CSV text of `rows` under the header of `T`'s columns (written even when `rows` is
 /// empty).
 pub fn csv_text<'a, T: Serialize + DeserializeOwned + 'a>(
@@ -105,14 +196,18 @@ pub fn csv_text<'a, T: Serialize + DeserializeOwned + 'a>(
 }
 
 /// The rows of the CSV file `path`, columns matched by header name.
-pub fn read_csv<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>, RunFileError> {
+pub fn read_csv<T: Row>(path: &Path) -> Result<Vec<T>, RunFileError> {
     let file = std::fs::File::open(path).map_err(|source| RunFileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
     let mut r = reader(std::io::BufReader::new(file));
     let headers = read_headers(&mut r, path)?;
-    require_columns(path, &headers, column_names::<T>().iter().copied())?;
+    let required = column_names::<T>()
+        .iter()
+        .copied()
+        .filter(|c| !T::OPTIONAL_COLUMNS.contains(c));
+    require_columns(path, &headers, required)?;
     let mut rows = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
