@@ -59,7 +59,7 @@ fn mpc_step(c: &mut Criterion) {
     let meas = *sim.measurements(0);
     let mut g = c.benchmark_group("mpc_step");
     {
-        let agent = sim.agent_mut(0);
+        let agent = sim.agent_mut(0).expect("in-process agents");
         g.bench_function("plan", |b| b.iter(|| agent.plan(t, black_box(&inbox))));
     }
     let mut null = Agent::with_solver(sc.agent_config(0).expect("paper model"), Box::new(NoSolve));
@@ -70,7 +70,12 @@ fn mpc_step(c: &mut Criterion) {
     g.finish();
 
     // The backend alone, on the QP of that step.
-    let qp = sim.agent(0).mpc().last_qp().clone();
+    let qp = sim
+        .agent(0)
+        .expect("in-process agents")
+        .mpc()
+        .last_qp()
+        .clone();
     let mut solver = ActiveSetSolver::default();
     let mut x = DVector::zeros(qp.n());
     solver.solve(&qp, &mut x);

@@ -60,7 +60,7 @@ struct FlightRecorder(Vec<Recorded>);
 
 impl Monitor for FlightRecorder {
     fn on_sample(&mut self, sim: &Simulation) {
-        let a = sim.agent(0);
+        let a = sim.agent(0).expect("in-process agents");
         assert_eq!(
             sim.report(0).outcome.map(|o| o.status),
             Some(MpcStatus::Solved)

@@ -391,7 +391,7 @@ impl Monitor for Checker {
             for i in 0..sim.servicers() {
                 let out = sim.report(i).outcome.expect("every agent plans");
                 let label = format!("t = {:.1} s, servicer {}", sim.time_s(), i + 1);
-                let agent = sim.agent(i);
+                let agent = sim.agent(i).expect("in-process agents");
                 let own = agent.estimate().expect("navigation").0;
                 let report = check_agent(
                     &label,
@@ -410,7 +410,13 @@ impl Monitor for Checker {
             }
         }
         self.prev = (0..sim.servicers())
-            .map(|i| sim.agent(i).mpc().predicted_errors().to_vec())
+            .map(|i| {
+                sim.agent(i)
+                    .expect("in-process agents")
+                    .mpc()
+                    .predicted_errors()
+                    .to_vec()
+            })
             .collect();
     }
 }

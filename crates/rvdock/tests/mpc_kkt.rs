@@ -467,7 +467,7 @@ impl Monitor for KktCheck {
                 continue;
             };
             let label = format!("t = {:.1} s, servicer {}", sim.time_s(), i + 1);
-            let agent = sim.agent(i);
+            let agent = sim.agent(i).expect("in-process agents");
             let m = check_agent(&label, agent, &out);
             // Not vacuous: rows rest on bounds with nonzero multipliers at every step.
             assert!(m.applied.strongly_active > 0, "{label}: {m:?}");

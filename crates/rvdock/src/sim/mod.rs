@@ -1,5 +1,5 @@
-//! The closed-loop simulation: a [`Plant`], one [`Agent`] per servicer, and the observers of
-//! the run.
+//! The closed-loop simulation: a [`Plant`], the servicers' flight software (a [`Fleet`]: one
+//! [`Agent`] per servicer, in this process or elsewhere), and the observers of the run.
 //!
 //! # Timing
 //!
@@ -30,6 +30,7 @@
 //! simulation no longer asks for commands.
 
 mod events;
+mod fleet;
 pub mod monitor;
 mod outdir;
 mod output;
@@ -38,6 +39,7 @@ mod summary;
 pub use events::{
     EventKind, EventLog, FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS,
 };
+pub use fleet::{Agents, ControlMode, Fleet, FleetTick};
 pub use monitor::{Metrics, Monitor, Recorder, ServicerSample, TargetSample};
 pub use outdir::{prepare_output_dir, OutputDirError, RUN_DIRS, RUN_FILES};
 pub(crate) use output::write_atomic;
@@ -117,17 +119,6 @@ impl FaultLabel {
     }
 }
 
-/// What the simulation asks of one servicer's flight software.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Mode {
-    /// Controlling.
-    Active,
-    /// Control is off for the run.
-    Off,
-    /// Its controller stopped (a fault); navigation and messages go on.
-    Stopped,
-}
-
 /// A steppable closed-loop run of one scenario.
 #[derive(Debug)]
 pub struct Simulation {
@@ -137,11 +128,13 @@ pub struct Simulation {
     mpc_steps: usize,
     control: bool,
     plant: Plant,
-    agents: Vec<Agent>,
+    fleet: Box<dyn Fleet>,
     ports_m: Vec<Vector3<f64>>,
     /// Per servicer, when its controller stops (the earliest `[[faults.stop_control]]`).
     stop_at_s: Vec<Option<f64>>,
-    modes: Vec<Mode>,
+    modes: Vec<ControlMode>,
+    /// Per servicer, whether it listens at the tick being handled.
+    listening: Vec<bool>,
     log: EventLog,
     /// Integrator steps taken.
     tick: usize,
@@ -150,6 +143,8 @@ pub struct Simulation {
     finished: bool,
     measurements: Vec<Measurements>,
     nav_was: Vec<NavStatus>,
+    /// Per servicer, its navigation status at its last measurement.
+    nav_now: Vec<NavStatus>,
     sent: Vec<Option<NeighbourState>>,
     inbox: Vec<Vec<Option<NeighbourState>>>,
     reports: Vec<MpcReport>,
@@ -207,7 +202,19 @@ impl<'a> SimulationBuilder<'a> {
                 None => Agent::new(cfg)?,
             });
         }
-        Ok(Simulation::from_parts(sc, plant, agents))
+        let fleet = Agents::new(agents, sc.sim.integrator_dt_s);
+        Ok(Simulation::from_parts(sc, plant, Box::new(fleet)))
+    }
+
+    /// Build the plant, and drive `fleet` as the servicers' flight software instead of agents
+    /// in this process (it must have one servicer per scenario servicer, in id order).
+    pub fn build_with_fleet(self, fleet: Box<dyn Fleet>) -> Result<Simulation, SimError> {
+        let sc = self.sc;
+        let plant = match self.perturbations {
+            Some(p) => Plant::perturbed(sc, p)?,
+            None => Plant::new(sc)?,
+        };
+        Ok(Simulation::from_parts(sc, plant, fleet))
     }
 }
 
@@ -226,8 +233,8 @@ impl Simulation {
         }
     }
 
-    fn from_parts(sc: &Scenario, plant: Plant, agents: Vec<Agent>) -> Self {
-        let ns = agents.len();
+    fn from_parts(sc: &Scenario, plant: Plant, fleet: Box<dyn Fleet>) -> Self {
+        let ns = fleet.servicers();
         let control = sc.sim.control == ControlKind::Mpc;
         let stop_at_s = (0..ns)
             .map(|i| {
@@ -239,17 +246,19 @@ impl Simulation {
                     .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))))
             })
             .collect();
-        let mut agents = agents;
-        let reports = agents
-            .iter_mut()
-            .map(|a| {
-                a.idle(if control {
-                    MpcState::NavLost
-                } else {
-                    MpcState::Off
-                })
-            })
-            .collect();
+        // What an agent reports before its first MPC tick: idle, at its initial r_hold.
+        let initial = MpcReport {
+            state: if control {
+                MpcState::NavLost
+            } else {
+                MpcState::Off
+            },
+            outcome: None,
+            plan_us: 0.0,
+            holding_radius_m: sc.controller.holding_radius_initial_m,
+            drifting_neighbours: 0,
+            max_neighbour_age_s: 0.0,
+        };
         let zero = Vector3::zeros();
         Self {
             integrator_dt_s: sc.sim.integrator_dt_s,
@@ -258,10 +267,18 @@ impl Simulation {
             mpc_steps: sc.sim.mpc_steps,
             control,
             plant,
-            ports_m: agents.iter().map(Agent::docking_port_m).collect(),
-            agents,
+            ports_m: sc.servicers.iter().map(|s| s.docking_port_m).collect(),
+            fleet,
             stop_at_s,
-            modes: vec![if control { Mode::Active } else { Mode::Off }; ns],
+            modes: vec![
+                if control {
+                    ControlMode::Active
+                } else {
+                    ControlMode::Off
+                };
+                ns
+            ],
+            listening: vec![false; ns],
             log: EventLog::new(ns, !sc.faults.is_empty()),
             tick: 0,
             t_s: 0.0,
@@ -269,9 +286,10 @@ impl Simulation {
             finished: false,
             measurements: vec![Measurements::none(); ns],
             nav_was: vec![NavStatus::Measured; ns],
+            nav_now: vec![NavStatus::Lost; ns],
             sent: Vec::with_capacity(ns),
             inbox: vec![vec![None; ns.saturating_sub(1)]; ns],
-            reports,
+            reports: vec![initial; ns],
             actuation: vec![
                 Actuation {
                     force_cmd_n: zero,
@@ -312,9 +330,12 @@ impl Simulation {
         self.t_s = t;
         let mpc_tick = sub == 0;
         let last = mpc_tick && step == self.mpc_steps;
-        self.sense(t, mpc_tick);
         if mpc_tick {
             self.update_modes(t);
+        }
+        self.sense(self.tick, t, mpc_tick, last);
+        if mpc_tick {
+            self.log_stops(t);
         }
         if !last {
             self.count_nav(t);
@@ -348,26 +369,50 @@ impl Simulation {
 
     /// Stage 1: the measurements of every servicer that listens at `t` (all at an MPC tick;
     /// between ticks, those that control), and their navigation updates.
-    fn sense(&mut self, t: f64, mpc_tick: bool) {
-        for i in 0..self.agents.len() {
-            if mpc_tick || self.modes[i] == Mode::Active {
+    fn sense(&mut self, tick: usize, t: f64, mpc_tick: bool, last: bool) {
+        for i in 0..self.modes.len() {
+            self.listening[i] = mpc_tick || self.modes[i] == ControlMode::Active;
+            if self.listening[i] {
                 self.measurements[i] = self.plant.measure(i, t, &mut self.log);
-                self.agents[i].sense(t, &self.measurements[i]);
+            }
+        }
+        let tick = FleetTick {
+            tick,
+            t_s: t,
+            mpc_tick,
+            last,
+        };
+        self.fleet
+            .sense(&tick, &self.modes, &self.listening, &self.measurements);
+        for i in 0..self.modes.len() {
+            if self.listening[i] {
+                self.nav_now[i] = self.fleet.nav_status(i);
             }
         }
     }
 
-    /// At an MPC tick: which controllers have stopped.
+    /// At an MPC tick: which controllers have stopped (the fleet is told at this tick's
+    /// [`Fleet::sense`]; the events are logged after the tick's sensor events).
     fn update_modes(&mut self, t: f64) {
         if !self.control {
             return;
         }
-        for i in 0..self.agents.len() {
-            let Some(t0) = self.stop_at_s[i].filter(|t0| t >= t0 - 1e-9) else {
+        for i in 0..self.modes.len() {
+            if self.stop_at_s[i].is_some_and(|t0| t >= t0 - 1e-9) {
+                self.modes[i] = ControlMode::Stopped;
+            }
+        }
+    }
+
+    /// The events of the controllers that stopped at this MPC tick.
+    fn log_stops(&mut self, t: f64) {
+        for i in 0..self.modes.len() {
+            let Some(t0) = self.stop_at_s[i] else {
                 continue;
             };
-            if self.modes[i] != Mode::Stopped {
-                self.modes[i] = Mode::Stopped;
+            if self.modes[i] == ControlMode::Stopped
+                && self.log.counts.control_stopped_at_s[i].is_none()
+            {
                 self.log.counts.control_stopped_at_s[i] = Some(t0);
                 self.log.push(
                     t,
@@ -385,11 +430,11 @@ impl Simulation {
     /// The navigation statuses of the servicers that control, counted per integrator step,
     /// with an event at every change.
     fn count_nav(&mut self, t: f64) {
-        for i in 0..self.agents.len() {
-            if self.modes[i] != Mode::Active {
+        for i in 0..self.modes.len() {
+            if self.modes[i] != ControlMode::Active {
                 continue;
             }
-            let s = self.agents[i].nav_status();
+            let s = self.nav_now[i];
             let nav = &mut self.log.counts.nav;
             match s {
                 NavStatus::Measured => {}
@@ -422,8 +467,9 @@ impl Simulation {
     /// Stage 2: every servicer's state message over the comms link.
     fn exchange(&mut self, step: usize, t: f64) {
         self.sent.clear();
-        for a in &self.agents {
-            self.sent.push(a.state_message());
+        for i in 0..self.modes.len() {
+            let m = self.fleet.state_message(i);
+            self.sent.push(m);
         }
         self.plant
             .exchange(step, t, &self.sent, &mut self.inbox, &mut self.log);
@@ -431,42 +477,36 @@ impl Simulation {
 
     /// Stage 3: each agent's MPC tick.
     fn plan(&mut self, t: f64) {
-        for i in 0..self.agents.len() {
-            let agent = &mut self.agents[i];
-            self.reports[i] = match self.modes[i] {
-                Mode::Off => agent.idle(MpcState::Off),
-                Mode::Stopped => agent.idle(MpcState::Stopped),
-                Mode::Active => {
-                    let r = agent.plan(t, &self.inbox[i]);
-                    if r.state.planned() {
-                        for &(slot, e) in agent.neighbour_events() {
-                            let j = if slot < i { slot } else { slot + 1 };
-                            tracker_event(&mut self.log, t, i, j, e);
-                        }
-                        let m = &mut self.log.counts.messages;
-                        m.max_age_used_s = m.max_age_used_s.max(r.max_neighbour_age_s);
-                    }
-                    r
+        for i in 0..self.modes.len() {
+            let mode = self.modes[i];
+            let r = self.fleet.plan(i, t, mode, &self.inbox[i]);
+            if mode == ControlMode::Active && r.state.planned() {
+                for &(slot, e) in self.fleet.neighbour_events(i) {
+                    let j = if slot < i { slot } else { slot + 1 };
+                    tracker_event(&mut self.log, t, i, j, e);
                 }
-            };
+                let m = &mut self.log.counts.messages;
+                m.max_age_used_s = m.max_age_used_s.max(r.max_neighbour_age_s);
+            }
+            self.reports[i] = r;
         }
     }
 
     /// Stages 4 and 5: commands through the actuator chains; when `apply`, the agents are
     /// told what was applied and the plant's effects record what they did.
     fn decide_and_actuate(&mut self, t: f64, apply: bool) {
-        let dt = self.integrator_dt_s;
-        for i in 0..self.agents.len() {
+        for i in 0..self.modes.len() {
             let c = match self.modes[i] {
-                Mode::Active => self.agents[i].command(),
-                Mode::Off | Mode::Stopped => crate::agent::Command::zero(),
+                ControlMode::Active => self.fleet.command(i),
+                ControlMode::Off | ControlMode::Stopped => crate::agent::Command::zero(),
             };
             let log = apply.then_some(&mut self.log);
             let a = self
                 .plant
                 .actuate(i, t, &c.force_body_n, &c.torque_body_nm, log);
             if apply {
-                self.agents[i].applied(&a.force_saturated_n, &a.torque_saturated_nm, dt);
+                self.fleet
+                    .applied(i, &a.force_saturated_n, &a.torque_saturated_nm);
                 self.forces[i] = a.force_n;
                 self.torques[i] = a.torque_nm;
             }
@@ -498,7 +538,7 @@ impl Simulation {
 
     /// Number of servicers.
     pub fn servicers(&self) -> usize {
-        self.agents.len()
+        self.modes.len()
     }
 
     /// The plant.
@@ -506,15 +546,33 @@ impl Simulation {
         &self.plant
     }
 
-    /// Servicer `i`'s flight software.
-    pub fn agent(&self, i: usize) -> &Agent {
-        &self.agents[i]
+    /// Servicer `i`'s flight software, when it runs in this process (`None` for a remote
+    /// [`Fleet`]).
+    pub fn agent(&self, i: usize) -> Option<&Agent> {
+        self.fleet.agent(i)
     }
 
-    /// Servicer `i`'s flight software, mutable (benchmarks and tools re-plan with it; the
-    /// agent still sees only what its API hands it).
-    pub fn agent_mut(&mut self, i: usize) -> &mut Agent {
-        &mut self.agents[i]
+    /// Servicer `i`'s flight software, mutable, when it runs in this process (benchmarks and
+    /// tools re-plan with it; the agent still sees only what its API hands it).
+    pub fn agent_mut(&mut self, i: usize) -> Option<&mut Agent> {
+        self.fleet.agent_mut(i)
+    }
+
+    /// The servicers' flight software.
+    pub fn fleet(&self) -> &dyn Fleet {
+        self.fleet.as_ref()
+    }
+
+    /// The servicers' flight software, mutable.
+    pub fn fleet_mut(&mut self) -> &mut dyn Fleet {
+        self.fleet.as_mut()
+    }
+
+    /// The fault report so far, with the fleet's count of rejected messages.
+    pub fn fault_report(&self) -> FaultReport {
+        let mut r = self.log.counts.clone();
+        r.messages.rejected_nonfinite += self.fleet.rejected_messages();
+        r
     }
 
     /// What servicer `i`'s sensors delivered at its last measurement.
@@ -544,7 +602,7 @@ impl Simulation {
 
     /// Servicer `i`'s navigation status at its last measurement.
     pub fn nav_status(&self, i: usize) -> NavStatus {
-        self.agents[i].nav_status()
+        self.nav_now[i]
     }
 
     /// Servicer `i`'s actuation at the current tick.
@@ -556,7 +614,7 @@ impl Simulation {
     /// actuator fault, a faulty comms link).
     pub fn fault_label(&self, i: usize) -> FaultLabel {
         let t = self.t_s;
-        if self.modes[i] == Mode::Stopped {
+        if self.modes[i] == ControlMode::Stopped {
             return FaultLabel::Stopped;
         }
         match self.plant.sensors().fault(i, t) {
@@ -586,9 +644,7 @@ impl Simulation {
     /// The event log, with the agents' counts of rejected messages added.
     pub fn into_fault_report(self) -> FaultReport {
         let mut r = self.log.into_report();
-        for a in &self.agents {
-            r.messages.rejected_nonfinite += a.rejected_messages();
-        }
+        r.messages.rejected_nonfinite += self.fleet.rejected_messages();
         r
     }
 }
