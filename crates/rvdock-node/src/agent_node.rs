@@ -15,9 +15,9 @@
 //!   measurement it has already answered is answered again from a cache (the plant
 //!   re-sends when an answer is late).
 //! - **real time**: the inner loop runs at the integrator rate on the newest measurement as it
-//!   arrives, with a watchdog: when no measurement has arrived one and a half periods after
-//!   the last tick, it runs the tick on its own clock without one (the navigation
-//!   dead-reckons). The MPC runs every `mpc_dt_s` of the agent's clock, with the neighbour
+//!   arrives, with a watchdog: when no measurement has arrived [`WATCHDOG_PERIODS`] periods
+//!   after the last tick, it runs the tick on its own clock without one (the navigation
+//!   dead-reckons), and again every period after that. The MPC runs every `mpc_dt_s` of the agent's clock, with the neighbour
 //!   messages the [real-time link model](crate::link::RealtimeLink) has delivered. A tick
 //!   whose work takes longer than a period, or that the watchdog had to start, is a deadline
 //!   miss.
@@ -50,6 +50,9 @@ pub const MEAS_QUEUE: usize = 64;
 pub const STATE_QUEUE: usize = 256;
 /// Clock messages queued at most.
 pub const CLOCK_QUEUE: usize = 16;
+/// Real time: the inner loop runs on its own clock when no measurement has arrived for this
+/// many integrator steps.
+pub const WATCHDOG_PERIODS: f64 = 3.0;
 /// Ticks of neighbour state messages a lockstep agent keeps at most.
 const STATE_TICKS_KEPT: usize = 8;
 
@@ -523,7 +526,7 @@ impl Node {
     fn serve_realtime(&mut self) -> Result<AgentExit, String> {
         let dt = self.sc.sim.integrator_dt_s;
         let period = Duration::from_secs_f64(dt);
-        let watchdog = Duration::from_secs_f64(1.5 * dt);
+        let watchdog = Duration::from_secs_f64(WATCHDOG_PERIODS * dt);
         let mpc_dt = self.sc.sim.mpc_dt_s;
         // The newest measurement used: (message, when it arrived).
         let mut last: Option<(MeasMsg, Instant)> = None;
@@ -601,13 +604,14 @@ impl Node {
                     n.realtime_link.arrive(slot, s.t_s, st);
                 }
             });
-            let next = *next_mpc_s.get_or_insert_with(|| (t_s / mpc_dt).ceil() * mpc_dt);
-            let report = if t_s >= next - 0.5 * dt {
-                let mut k = next;
-                while k <= t_s - 0.5 * dt {
+            // The MPC's own schedule: at the first tick, then every mpc_dt of the agent's clock
+            // (a late tick plans at once, and the schedule keeps its grid).
+            let report = if next_mpc_s.is_none_or(|n| t_s >= n - 0.5 * dt) {
+                let mut k = next_mpc_s.unwrap_or(((t_s + 0.5 * dt) / mpc_dt).floor() * mpc_dt);
+                while k <= t_s + 0.5 * dt {
                     k += mpc_dt;
                 }
-                next_mpc_s = Some(k + mpc_dt);
+                next_mpc_s = Some(k);
                 if self.sc.sim.control == rvdock::scenario::ControlKind::Mpc {
                     let own = self.state_msg(tick, t_s);
                     self.put(&self.state_pub, &wire::encode(&own));
@@ -625,7 +629,10 @@ impl Node {
             if started.elapsed() > period {
                 self.stats.deadline_misses += 1;
             }
-            deadline = Some(started + watchdog);
+            deadline = Some(match deadline {
+                Some(d) if !fresh => d + period,
+                _ => started + watchdog,
+            });
             if fresh && m_last(&last) {
                 return Ok(self.exit());
             }

@@ -92,6 +92,10 @@ enum Cmd {
         /// Real time: a command older than this is not applied (s).
         #[arg(long, default_value_t = 0.1)]
         command_timeout_s: f64,
+        /// Real time: apply the newest commands this long after a tick starts (s; default
+        /// half the integrator step). A command that comes later is used at the next tick.
+        #[arg(long)]
+        apply_after_s: Option<f64>,
     },
     /// Start one plant and one agent per servicer on this machine, wait, write the run.
     Launch {
@@ -170,6 +174,7 @@ fn main() -> ExitCode {
             join_timeout_s,
             lost_after_s,
             command_timeout_s,
+            apply_after_s,
         } => load(&scenario).and_then(|sc| {
             if !rvdock_node::wire::valid_run_id(&net.run) {
                 return Err(format!("--run {:?}: 1 to 64 of A-Z a-z 0-9 _ -", net.run));
@@ -177,6 +182,7 @@ fn main() -> ExitCode {
             let dir = out.unwrap_or_else(|| default_out(&sc));
             let o = PlantOptions {
                 expect: expect.unwrap_or(sc.servicers.len()),
+                apply_after_s: apply_after_s.unwrap_or(0.5 * sc.sim.integrator_dt_s),
                 scenario: sc,
                 run: net.run.clone(),
                 endpoints: net.endpoints(),

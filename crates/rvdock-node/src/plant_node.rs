@@ -75,6 +75,9 @@ pub struct PlantOptions {
     pub lost_after_s: f64,
     /// Real time: a command older than this is not applied (s of wall time).
     pub command_timeout_s: f64,
+    /// Real time: how long after a tick starts the plant applies the newest commands (s);
+    /// a command that arrives later is used at the next tick.
+    pub apply_after_s: f64,
 }
 
 /// Latency figures (ms).
@@ -121,8 +124,9 @@ pub struct ServicerTransport {
     pub commands_applied: u64,
     /// Measurement published → command applied.
     pub latency: Latency,
-    /// Ticks at which the command applied answered a measurement older than the previous
-    /// tick's (real time), or at which none could be applied (the servicer silent).
+    /// Real time: ticks at which the command applied did not answer that tick's measurement
+    /// (it came too late, and the previous command was used), or at which none could be
+    /// applied (the servicer silent).
     pub deadline_misses: u64,
     /// Ticks at which it was silent (zero command applied).
     pub silent_ticks: u64,
@@ -203,6 +207,7 @@ pub struct RemoteFleet {
     control: bool,
     lost_after: Duration,
     command_timeout: Duration,
+    apply_after: Duration,
     meas_pub: Vec<Publisher<'static>>,
     clock_pub: Publisher<'static>,
     cmds: Ring,
@@ -291,6 +296,7 @@ impl RemoteFleet {
             control: sc.sim.control == rvdock::scenario::ControlKind::Mpc,
             lost_after: Duration::from_secs_f64(o.lost_after_s),
             command_timeout: Duration::from_secs_f64(o.command_timeout_s),
+            apply_after: Duration::from_secs_f64(o.apply_after_s),
             meas_pub,
             clock_pub,
             cmds,
@@ -608,6 +614,26 @@ impl RemoteFleet {
         }
     }
 
+    /// Real time: take the commands that arrive until every servicer that is heard from has
+    /// answered tick `k`, or until `until`.
+    fn collect(&mut self, k: u64, until: Instant) {
+        loop {
+            // Waited for: a servicer heard from recently that has not answered tick k, or one
+            // whose process is up and has not answered yet.
+            let waiting = (0..self.ns).any(|i| match &self.slots[i].latest {
+                Some((c, _)) => c.tick < k && !self.silent_now(i),
+                None => self.slots[i].alive,
+            });
+            if !waiting {
+                return;
+            }
+            match self.cmds.recv_deadline(until) {
+                Ok(Some(s)) => self.take_cmd(&s),
+                _ => return,
+            }
+        }
+    }
+
     /// Real time: whether servicer `i`'s newest command is too old to apply.
     fn silent_now(&self, i: usize) -> bool {
         self.slots[i]
@@ -631,6 +657,7 @@ impl Fleet for RemoteFleet {
     ) {
         self.tick = *tick;
         let t0 = *self.started.get_or_insert_with(Instant::now);
+        let mut apply_at = None;
         if self.pacing == Pacing::Realtime {
             let due = t0 + Duration::from_secs_f64(tick.tick as f64 * self.dt_s);
             let now = Instant::now();
@@ -639,6 +666,7 @@ impl Fleet for RemoteFleet {
             } else if now - due > Duration::from_secs_f64(self.dt_s) {
                 self.overruns += 1;
             }
+            apply_at = Some(Instant::now().max(due) + self.apply_after);
         }
         for s in &mut self.slots {
             s.cmd_now = None;
@@ -650,6 +678,9 @@ impl Fleet for RemoteFleet {
             self.publish_report();
         }
         self.pump();
+        if let Some(at) = apply_at {
+            self.collect(tick.tick as u64, at);
+        }
     }
 
     fn nav_status(&mut self, i: usize) -> NavStatus {
@@ -799,7 +830,7 @@ impl Fleet for RemoteFleet {
                 }
             }
         }
-        if self.pacing == Pacing::Realtime && c.tick + 1 < now_tick {
+        if self.pacing == Pacing::Realtime && c.tick < now_tick {
             s.t.deadline_misses += 1;
         }
         Command {
