@@ -101,14 +101,15 @@ pub fn spawn_plant(
     })
 }
 
-/// Start `exe agent` for servicer `id` with `args`.
-pub fn spawn_agent(exe: &Path, id: u32, args: &[String]) -> Result<Child, String> {
+/// Start `exe agent` for servicer `id` with `args`, its standard error to `stderr`.
+pub fn spawn_agent(exe: &Path, id: u32, args: &[String], stderr: Stdio) -> Result<Child, String> {
     Command::new(exe)
         .arg("agent")
         .arg("--id")
         .arg(id.to_string())
         .args(args)
         .stdin(Stdio::null())
+        .stderr(stderr)
         .spawn()
         .map_err(|e| format!("starting {} agent --id {id}: {e}", exe.display()))
 }
@@ -253,7 +254,7 @@ pub fn launch(o: &LaunchOptions) -> Result<ExitStatus, String> {
             args.push("--connect".to_owned());
             args.push(c.clone());
         }
-        match spawn_agent(&o.exe, id, &args) {
+        match spawn_agent(&o.exe, id, &args, Stdio::inherit()) {
             Ok(c) => agents.push(c),
             Err(e) => {
                 for a in &mut agents {

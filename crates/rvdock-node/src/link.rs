@@ -224,8 +224,9 @@ mod tests {
         let mut out = vec![None; 2];
         let n = 4000;
         let mut got = 0;
+        // Over the run's 40 s (the fault window), a message every 10 ms.
         for k in 0..n {
-            let t = k as f64 * 0.1;
+            let t = k as f64 * 0.01;
             l.arrive(0, t, msg(t));
             l.inbox(t, &mut out);
             if let Some(m) = out[0] {
@@ -237,6 +238,7 @@ mod tests {
         let rate = l.lost as f64 / n as f64;
         // Binomial: σ = sqrt(0.25·0.75/4000) ≈ 0.0068; 5σ.
         assert!((rate - 0.25).abs() < 0.035, "{rate}");
-        assert!(got as u64 + l.lost >= n as u64 - 3);
+        // All delivered but the last 0.3 s still held.
+        assert!(got as u64 + l.lost >= n as u64 - 31);
     }
 }
