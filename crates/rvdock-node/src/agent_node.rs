@@ -107,7 +107,7 @@ struct Node {
     realtime_link: RealtimeLink,
     inbox: Vec<Option<NeighbourState>>,
     last_input: Instant,
-    opts_idle_exit_s: f64,
+    idle_exit_s: f64,
     neighbour_wait_s: f64,
 }
 
@@ -192,7 +192,7 @@ impl Node {
             pending: BTreeMap::new(),
             cache: None,
             last_input: Instant::now(),
-            opts_idle_exit_s: o.idle_exit_s,
+            idle_exit_s: o.idle_exit_s,
             neighbour_wait_s: o.neighbour_wait_s,
         })
     }
@@ -223,7 +223,7 @@ impl Node {
 
     fn idle_too_long(&self) -> Result<(), String> {
         let idle = self.last_input.elapsed().as_secs_f64();
-        if idle > self.opts_idle_exit_s {
+        if idle > self.idle_exit_s {
             return Err(format!(
                 "servicer {}: nothing from the plant for {idle:.1} s",
                 self.id

@@ -201,6 +201,8 @@ pub struct LaunchOptions {
     pub connect: Vec<String>,
     /// Which processes to start here.
     pub nodes: NodeSelection,
+    /// A Zenoh configuration file every process starts from.
+    pub zenoh_config: Option<PathBuf>,
 }
 
 /// Start the processes, wait for the plant, stop the agents. The plant's exit status (the
@@ -215,6 +217,10 @@ pub fn launch(o: &LaunchOptions) -> Result<ExitStatus, String> {
     for c in &o.connect {
         common.push("--connect".to_owned());
         common.push(c.clone());
+    }
+    if let Some(f) = &o.zenoh_config {
+        common.push("--zenoh-config".to_owned());
+        common.push(f.display().to_string());
     }
     crate::say!(
         "run {} ({:?}): {}{} agents",

@@ -34,6 +34,9 @@ struct Net {
     /// Zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447. Repeatable.
     #[arg(long, value_name = "ENDPOINT")]
     connect: Vec<String>,
+    /// Zenoh configuration file (JSON5) to start from: access control, TLS, authentication.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
 }
 
 impl Net {
@@ -41,6 +44,7 @@ impl Net {
         Endpoints {
             listen: self.listen.clone(),
             connect: self.connect.clone(),
+            config_file: self.zenoh_config.clone(),
         }
     }
 }
@@ -60,8 +64,9 @@ enum Cmd {
         /// Exit with an error when nothing has come from the plant for this long (s).
         #[arg(long, default_value_t = 30.0)]
         idle_exit_s: f64,
-        /// Lockstep: how long to wait for a neighbour's state message (s).
-        #[arg(long, default_value_t = 5.0)]
+        /// Lockstep: how long to wait for a neighbour's state message (s; shorter than the
+        /// plant's --lost-after-s, so that a dead neighbour costs a wait, not this servicer).
+        #[arg(long, default_value_t = 2.0)]
         neighbour_wait_s: f64,
     },
     /// Run the truth, the sensors and the actuators, and write the run as `rvdock run` does.
@@ -122,6 +127,9 @@ enum Cmd {
         /// Start only these processes here, e.g. `plant,1` (default: all).
         #[arg(long, value_name = "LIST")]
         nodes: Option<String>,
+        /// Zenoh configuration file (JSON5) every process starts from.
+        #[arg(long, value_name = "FILE")]
+        zenoh_config: Option<PathBuf>,
     },
 }
 
@@ -202,6 +210,7 @@ fn main() -> ExitCode {
             listen,
             connect,
             nodes,
+            zenoh_config,
         } => load(&scenario).and_then(|sc| {
             let ns = sc.servicers.len();
             let nodes = match nodes {
@@ -225,6 +234,7 @@ fn main() -> ExitCode {
                 listen,
                 connect,
                 nodes,
+                zenoh_config,
             };
             launch(&o).and_then(|s| {
                 if s.success() {

@@ -675,7 +675,6 @@ impl Fleet for RemoteFleet {
         self.publish_meas(tick, modes, listening, measurements);
         if tick.mpc_tick {
             self.clock(Phase::Running);
-            self.publish_report();
         }
         self.pump();
         if let Some(at) = apply_at {
@@ -976,7 +975,7 @@ pub fn plant_main(o: &PlantOptions, out: &OutputOptions) -> Result<PlantRun, Str
     let listen = transport::resolved_listen(&o.endpoints)?;
     let ep = Endpoints {
         listen: listen.clone(),
-        connect: o.endpoints.connect.clone(),
+        ..o.endpoints.clone()
     };
     let session = transport::open(&ep)?;
     for l in &listen {

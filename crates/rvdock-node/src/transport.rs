@@ -18,6 +18,9 @@ pub struct Endpoints {
     pub listen: Vec<String>,
     /// Endpoints to connect to.
     pub connect: Vec<String>,
+    /// A Zenoh configuration file (JSON5) to start from: access control, TLS, authentication
+    /// (`docs/nodes.md`). The mode, the endpoints and multicast scouting are set over it.
+    pub config_file: Option<std::path::PathBuf>,
 }
 
 /// The loopback endpoint a node listens on by default.
@@ -29,7 +32,10 @@ fn json_list(items: &[String]) -> String {
 
 /// The Zenoh configuration of a node.
 pub fn config(ep: &Endpoints) -> Result<Config, String> {
-    let mut c = Config::default();
+    let mut c = match &ep.config_file {
+        Some(p) => Config::from_file(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => Config::default(),
+    };
     let listen = if ep.listen.is_empty() {
         vec![LOOPBACK_ANY_PORT.to_owned()]
     } else {

@@ -343,6 +343,7 @@ fn a_flood_of_bad_messages_leaves_every_agent_running() {
     let session = rvdock_node::transport::open(&rvdock_node::transport::Endpoints {
         listen: vec!["tcp/127.0.0.1:0".into()],
         connect: p.plant.locators.clone(),
+        config_file: None,
     })
     .unwrap();
     use zenoh::Wait as _;
@@ -385,7 +386,7 @@ fn a_flood_of_bad_messages_leaves_every_agent_running() {
     let mut peak = [0u64; 3];
     for k in 0..n {
         let id = (k % 3) as u32 + 1;
-        let (topic, payload) = match k % 6 {
+        let (topic, payload) = match (k / 3) % 6 {
             0 => (Topic::Meas, noise(4096)),
             1 => (Topic::Meas, {
                 let mut b = good.clone();
@@ -446,7 +447,8 @@ fn a_flood_of_bad_messages_leaves_every_agent_running() {
         assert!(total > 0, "servicer {} rejected nothing", j + 1);
         assert!(growth_mib < 64.0, "servicer {}: +{growth_mib} MiB", j + 1);
     }
-    eprintln!("flood: {sent} of {n} messages put in {flood_s:.1} s; {rejected} rejected by the agents, the rest overwritten in their bounded queues");
+    // A state message reaches the two agents whose key it is not on; a measurement one.
+    eprintln!("flood: {sent} of {n} messages put in {flood_s:.1} s; {rejected} rejections counted by the agents (a bad state message counts at both of its receivers; the rest were overwritten in the bounded queues)");
     assert_eq!(sent, n);
     // The run went on: every servicer kept commanding.
     for v in s["transport"]["servicers"].as_array().unwrap() {
