@@ -12,15 +12,22 @@
 //! - [`wire`]: the key expressions and the versioned CBOR messages (`docs/nodes.md`);
 //! - [`link`]: the scenario's comms faults acting on the messages a node receives.
 //!
+//! The default feature `net` builds the Zenoh nodes and the binary; without it the crate is
+//! [`wire`] and [`link`] only.
+//!
 //! In lockstep a run is bitwise the in-process `rvdock run` of the same scenario; in real time
 //! the plant follows the wall clock and each agent its own timers.
 
 #![warn(missing_docs)]
 
+#[cfg(feature = "net")]
 pub mod agent_node;
+#[cfg(feature = "net")]
 pub mod launch;
 pub mod link;
+#[cfg(feature = "net")]
 pub mod plant_node;
+#[cfg(feature = "net")]
 pub mod transport;
 pub mod wire;
 
@@ -36,6 +43,7 @@ macro_rules! say {
 }
 
 /// Print a run's summary as `rvdock run` does, with the transport figures.
+#[cfg(feature = "net")]
 pub fn print_summary(s: &rvdock::sim::Summary, t: &plant_node::TransportReport) {
     say!(
         "scenario {} ({} truth, {}): docked_all = {}, wall {:.3} s",

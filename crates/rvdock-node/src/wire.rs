@@ -504,7 +504,8 @@ pub enum Phase {
 }
 
 /// How the plant paces the run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "net", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Pacing {
     /// The plant waits for every servicer's command at every tick: bitwise `rvdock run`.
