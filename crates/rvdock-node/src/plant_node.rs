@@ -698,10 +698,10 @@ impl Fleet for RemoteFleet {
                     (None, None) => NavStatus::Lost,
                 }
             }
-            Pacing::Realtime => self.slots[i]
-                .latest
-                .as_ref()
-                .map_or(NavStatus::Lost, |(c, _)| c.nav.into()),
+            Pacing::Realtime => match &self.slots[i].latest {
+                Some((c, _)) if !self.silent_now(i) => c.nav.into(),
+                _ => NavStatus::Lost,
+            },
         }
     }
 

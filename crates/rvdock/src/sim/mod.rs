@@ -568,13 +568,6 @@ impl Simulation {
         self.fleet.as_mut()
     }
 
-    /// The fault report so far, with the fleet's count of rejected messages.
-    pub fn fault_report(&self) -> FaultReport {
-        let mut r = self.log.counts.clone();
-        r.messages.rejected_nonfinite += self.fleet.rejected_messages();
-        r
-    }
-
     /// What servicer `i`'s sensors delivered at its last measurement.
     pub fn measurements(&self, i: usize) -> &Measurements {
         &self.measurements[i]
