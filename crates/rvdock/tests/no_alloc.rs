@@ -5,8 +5,9 @@
 //! MPC, the inner loops, the actuator chains, the truth, and the recorder and metrics of a
 //! real run). After a few MPC steps of warm-up (the backends size their workspaces on the
 //! first solves), the paper scenario is run to the end and the count must be zero. A second
-//! case loses every neighbour message (the MPC plans with aged messages), and a third runs a
-//! variant with four servicers. Fault events are logged as text and do allocate; the counted
+//! case loses every neighbour message (the MPC plans with aged messages), a third runs a
+//! variant with four servicers, and a fourth the navigation filter on raw sensors with
+//! latencies (`[navigation] filter = "kalman"`). Fault events are logged as text and do allocate; the counted
 //! runs have none after the warm-up.
 //!
 //! To find where an allocation comes from, run
@@ -200,6 +201,31 @@ fn four_servicers_allocate_nothing_after_set_up() {
     sc.sim.mpc_steps = 100;
     let tally = counted_run(&sc);
     assert!(tally.plans >= 300, "{tally:?}");
+    assert_eq!(tally.allocations, 0, "{tally:?}");
+}
+
+#[test]
+fn the_navigation_filter_allocates_nothing_after_set_up() {
+    // Raw sensors at their rates with latencies (the filter re-propagates from each late
+    // measurement through its ring of past states) and the broadcast schedule.
+    let text = format!(
+        "{}\n{}",
+        rvdock::scenario::PAPER_TOML,
+        r#"
+[navigation]
+filter = "kalman"
+relative_latency_s = 0.05
+gyro_latency_s = 0.02
+star_tracker_latency_s = 0.03
+target_pose_latency_s = 0.1
+broadcast_rate_hz = 5.0
+broadcast_latency_s = 0.15
+"#
+    );
+    let mut sc = Scenario::from_toml_str(&text, std::path::Path::new("kalman.toml")).unwrap();
+    sc.sim.mpc_steps = 100;
+    let tally = counted_run(&sc);
+    assert!(tally.plans >= 200, "{tally:?}");
     assert_eq!(tally.allocations, 0, "{tally:?}");
 }
 

@@ -67,11 +67,13 @@
 //! `examples/embed_agent.rs` flies an agent in a plant written by hand, with nothing of
 //! rvdock's, as a Basilisk or testbed user would.
 
+pub mod filter;
 pub mod nav;
 
 use nalgebra::Vector3;
 use std::time::Instant;
 
+pub use filter::{FilterSettings, NavFilter, NavSigmas, NavigationSettings};
 pub use nav::{Measurement, Measurements, NavGuard, NavStatus};
 
 use crate::control::inner::{tracking_error, InnerLoop, OwnState};
@@ -150,6 +152,8 @@ pub struct AgentConfig {
     pub holding: HoldingRadius,
     /// Fault handling.
     pub fdir: FdirSettings,
+    /// The navigation: the guard, or the Kalman filter and its sensors.
+    pub navigation: NavigationSettings,
 }
 
 /// Why an agent could not be built.
@@ -215,6 +219,15 @@ pub struct MpcReport {
     pub max_neighbour_age_s: f64,
 }
 
+/// The navigation an agent runs.
+#[derive(Debug)]
+enum Navigation {
+    /// The complete solution through the guard (`filter = "none"`).
+    Guard(Box<NavGuard>),
+    /// The raw sensors through the Kalman filter (`filter = "kalman"`).
+    Filter(Box<NavFilter>),
+}
+
 /// One servicer's flight software.
 #[derive(Debug)]
 pub struct Agent {
@@ -222,7 +235,8 @@ pub struct Agent {
     port_m: Vector3<f64>,
     inner: InnerLoop,
     pub(crate) mpc: Mpc,
-    nav: NavGuard,
+    nav: Navigation,
+    sensor_sigmas: NavSigmas,
     /// The estimate of the last [`Agent::sense`], `None` when navigation is lost.
     estimate: Option<Measurement>,
     nav_status: NavStatus,
@@ -261,7 +275,17 @@ impl Agent {
             port_m: cfg.docking_port_m,
             inner,
             mpc,
-            nav: NavGuard::new(inner, cfg.fdir.max_dead_reckon_s),
+            nav: match cfg.navigation.filter {
+                None => {
+                    Navigation::Guard(Box::new(NavGuard::new(inner, cfg.fdir.max_dead_reckon_s)))
+                }
+                Some(f) => Navigation::Filter(Box::new(NavFilter::new(
+                    f,
+                    &inner,
+                    cfg.fdir.max_dead_reckon_s,
+                ))),
+            },
+            sensor_sigmas: cfg.navigation.sensor_sigmas,
             estimate: None,
             nav_status: NavStatus::Lost,
             correction: Input6::zeros(),
@@ -284,11 +308,16 @@ impl Agent {
         self.port_m
     }
 
-    /// Take the measurements of control tick `t_s` (s): the navigation update. A complete,
-    /// finite measurement becomes the estimate; a missing or non-finite one is replaced by the
-    /// dead-reckoned estimate, until that is too old ([`nav`]).
+    /// Take the measurements of control tick `t_s` (s): the navigation update. With the guard
+    /// (`filter = "none"`) a complete, finite measurement becomes the estimate; a missing or
+    /// non-finite one is replaced by the dead-reckoned estimate, until that is too old
+    /// ([`nav`]). With the Kalman filter each raw measurement updates the filter at the time
+    /// it was taken, and the estimate is the filter's ([`filter`]).
     pub fn sense(&mut self, _t_s: f64, measurements: &Measurements) -> NavStatus {
-        let (status, estimate) = self.nav.update(measurements.solution());
+        let (status, estimate) = match &mut self.nav {
+            Navigation::Guard(g) => g.update(measurements.solution()),
+            Navigation::Filter(f) => f.update(measurements),
+        };
         self.nav_status = status;
         self.estimate = estimate;
         status
@@ -391,14 +420,52 @@ impl Agent {
     }
 
     /// What the actuators report they applied over the next `dt_s` (s): the body force and
-    /// torque after saturation. The navigation dead-reckons with it.
+    /// torque after saturation. The navigation dead-reckons (the guard) or propagates (the
+    /// filter) with it.
     pub fn applied(
         &mut self,
         force_body_n: &Vector3<f64>,
         torque_body_nm: &Vector3<f64>,
         dt_s: f64,
     ) {
-        self.nav.propagate(force_body_n, torque_body_nm, dt_s);
+        match &mut self.nav {
+            Navigation::Guard(g) => g.propagate(force_body_n, torque_body_nm, dt_s),
+            Navigation::Filter(f) => f.propagate(force_body_n, torque_body_nm, dt_s),
+        }
+    }
+
+    /// The navigation filter (`None` with `filter = "none"`): its states, covariances and
+    /// innovations, for telemetry and consistency checks.
+    pub fn nav_filter(&self) -> Option<&NavFilter> {
+        match &self.nav {
+            Navigation::Guard(_) => None,
+            Navigation::Filter(f) => Some(f),
+        }
+    }
+
+    /// The estimated body-frame acceleration bias (m/s²): what the delivered acceleration
+    /// departs from the commanded `f/m` by, in the body frame (the filter's `b + diag(u) s`,
+    /// [`filter::translation`]). Zero with `filter = "none"`.
+    pub fn acceleration_bias_body_mps2(&self) -> Vector3<f64> {
+        self.nav_filter()
+            .map_or_else(Vector3::zeros, NavFilter::acceleration_bias_mps2)
+    }
+
+    /// The estimated angular-acceleration bias (rad/s², body): what `ω̇` departs from the
+    /// nominal `J⁻¹(τ − ω × L)` by ([`filter::attitude`]). Zero with `filter = "none"`.
+    pub fn angular_acceleration_bias_radps2(&self) -> Vector3<f64> {
+        self.nav_filter()
+            .map_or_else(Vector3::zeros, NavFilter::angular_acceleration_bias_radps2)
+    }
+
+    /// The 1-σ of the estimate the controller uses ([`NavSigmas`]: each along the worst
+    /// direction of its covariance). With `filter = "none"`, the configured 1-σ of the raw
+    /// sensors and zero for the biases.
+    pub fn nav_sigmas(&self) -> NavSigmas {
+        match &self.nav {
+            Navigation::Guard(_) => self.sensor_sigmas,
+            Navigation::Filter(f) => f.sigmas(),
+        }
     }
 
     /// The neighbours as the last plan used them (slot order; aged, drift flags set).

@@ -34,6 +34,12 @@ use crate::math::{so3, LvlhFrame};
 /// its own attitude and body rate, the target's attitude and rate as seen by its pose
 /// sensor, and its orbit knowledge (the LVLH frame). Attitudes are body → ECI, rates in the
 /// own body frame.
+///
+/// With `[navigation] filter = "none"` a tick delivers the complete navigation solution or
+/// nothing. With `filter = "kalman"` each sensor delivers at its own rate: the relative
+/// navigation `position_m` and `velocity_mps`, the gyro `angular_velocity_radps`, the star
+/// tracker `attitude`, the pose sensor `target_attitude` (the target's rate and its derivative
+/// are not measured), each with its age; the LVLH frame every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Measurements {
     /// `r` in LVLH (m).
@@ -52,6 +58,23 @@ pub struct Measurements {
     pub target_angular_acceleration_radps2: Option<Vector3<f64>>,
     /// The LVLH frame: `R_OI`, `ω_O`, `ω̇_O`.
     pub lvlh: Option<LvlhFrame>,
+    /// How long before its arrival the relative navigation took `position_m` and
+    /// `velocity_mps` (s). `None`: its configured latency. Used by the navigation filter
+    /// ([`crate::agent::filter`]); the guard of `filter = "none"` ignores every age.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_age_s: Option<f64>,
+    /// How long before its arrival the gyro took `angular_velocity_radps` (s). `None`: its
+    /// configured latency.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_velocity_age_s: Option<f64>,
+    /// How long before its arrival the star tracker took `attitude` (s). `None`: its
+    /// configured latency.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_age_s: Option<f64>,
+    /// How long before its arrival the pose sensor took `target_attitude` (s). `None`: its
+    /// configured latency.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_attitude_age_s: Option<f64>,
 }
 
 impl Measurements {
@@ -66,6 +89,7 @@ impl Measurements {
             target_angular_velocity_radps: Some(target.angular_velocity_radps),
             target_angular_acceleration_radps2: Some(target.angular_acceleration_radps2),
             lvlh: Some(target.lvlh),
+            ..Self::default()
         }
     }
 

@@ -59,6 +59,7 @@ mod integrator;
 mod target;
 mod translation;
 
+pub(crate) use attitude::rkmk4_step;
 pub use attitude::{step_servicer_attitude, AttitudeState};
 pub use integrator::rk4_step;
 pub use target::{TargetAttitude, TargetMotion};

@@ -26,7 +26,12 @@
 //! * **Actuators** — per servicer, for the force and then the torque: the scale factors
 //!   `1 + σ_s n_k` (redrawn while ≤ 0), then the misalignment: an axis uniform on the sphere
 //!   (a normalized normal triple) and an angle uniform in `[0, a]`.
-//! * **Navigation** — seeds the [`crate::sim::Sensors`] of the run.
+//! * **Navigation** — seeds the [sensor chain](crate::plant::sensor) of the run: the noise of
+//!   the complete solution every integrator step (`[navigation] filter = "none"`) or of each
+//!   raw sensor at its rate (`"kalman"`), with the `[dispersion] nav_*` 1-σ. The dispersed
+//!   scenario keeps what its servicers assume of their sensors and actuators (the
+//!   `[navigation.kalman]` defaults drawn from `[dispersion]`, written out), since its
+//!   `[dispersion]` is cleared.
 //!
 //! With every σ zero the dispersed scenario *is* the base scenario (no field is rewritten) and
 //! the perturbations are [`Perturbations::none`], so the run is bitwise the nominal one.
@@ -116,8 +121,9 @@ pub struct DrawRecord {
 pub struct DispersedRun {
     /// The run seed.
     pub seed: u64,
-    /// The dispersed scenario (its `[dispersion]` cleared): initial conditions, target and
-    /// obstacles as drawn, the nominal mass properties.
+    /// The dispersed scenario (its `[dispersion]` cleared, what its servicers assume of their
+    /// sensors and actuators written into `[navigation.kalman]`): initial conditions, target
+    /// and obstacles as drawn, the nominal mass properties.
     pub scenario: Scenario,
     /// What the truth does differently from the scenario.
     pub perturbations: Perturbations,
@@ -220,6 +226,7 @@ pub fn draw(base: &Scenario, seed: u64) -> Result<DispersedRun, DrawError> {
         loop {
             let mut file = base.file.clone();
             file.dispersion = DispersionSection::default();
+            file.navigation = base.navigation_resolved();
             for s in file.servicers.iter_mut() {
                 let (dr, dv, dphi, dw) = (n3(&mut rng), n3(&mut rng), n3(&mut rng), n3(&mut rng));
                 if d.initial_position_m > 0.0 {

@@ -1,12 +1,15 @@
 //! The inter-servicer link: every MPC tick each servicer broadcasts its state message, and
 //! every other servicer receives it, perhaps late, perhaps never.
 //!
-//! Without a comms fault each message arrives at once (age 0). During the scenario's
+//! The nominal link ([`Comms::with_schedule`], the scenario's `[navigation] broadcast_*`)
+//! carries a message every `k`-th MPC tick and delivers it `d` ticks after it was sent (the
+//! latency rounded up to MPC ticks: a receiver reads at its MPC ticks). By default (`k = 1`,
+//! `d = 0`) each message arrives at once (age 0). During the scenario's
 //! `[faults.comms]` window each message on each link is lost with probability `p`, drawn
 //! independently from one SplitMix64 generator seeded with `faults.comms.seed` in a fixed order
 //! (MPC tick, then receiver, then sender), and the others are delivered `delay_steps` MPC ticks
-//! after they were sent; a receiver gets the newest message that has arrived on each link, with
-//! its age. A run is therefore reproducible.
+//! after they were sent (on top of the nominal `d`); a receiver gets the newest message that
+//! has arrived on each link, with its age. A run is therefore reproducible.
 
 use std::collections::VecDeque;
 
@@ -40,6 +43,10 @@ pub struct Comms {
     /// Per link `i * n + j` (receiver i, sender j): (deliver tick, send tick, message).
     links: Vec<VecDeque<(usize, usize, NeighbourState)>>,
     active_was: bool,
+    /// A message goes out every this many MPC ticks.
+    every: usize,
+    /// Nominal delivery delay (MPC ticks).
+    delay: usize,
 }
 
 impl Comms {
@@ -56,7 +63,19 @@ impl Comms {
                 .map(|_| VecDeque::new())
                 .collect(),
             active_was: false,
+            every: 1,
+            delay: 0,
         }
+    }
+
+    /// Send every `every ≥ 1` MPC ticks and deliver `delay` ticks later (the nominal link).
+    pub fn with_schedule(mut self, every: usize, delay: usize) -> Self {
+        self.every = every.max(1);
+        self.delay = delay;
+        for link in &mut self.links {
+            link.reserve(delay + 1);
+        }
+        self
     }
 
     /// Whether the loss and delay model acts at `t_s`.
@@ -87,6 +106,10 @@ impl Comms {
             .as_ref()
             .map_or((0.0, 0), |c| (c.loss_probability, c.delay_steps));
         let is_active = active.is_some();
+        let sends = step % self.every == 0;
+        // Messages still in flight when the fault ends are dropped (as they are without a
+        // nominal delay, where every link is cleared outside the fault).
+        let ended = self.active_was && !is_active;
         if is_active != self.active_was {
             let detail = if is_active {
                 format!(
@@ -111,17 +134,25 @@ impl Comms {
                     continue;
                 }
                 let link = &mut self.links[i * ns + j];
-                if !is_active {
+                let msg = if sends { sent[j] } else { None };
+                if ended {
                     link.clear();
-                    inbox[i][k] = sent[j];
+                }
+                if !is_active && self.delay == 0 {
+                    link.clear();
+                    inbox[i][k] = msg;
                 } else {
-                    if let Some(m) = sent[j] {
-                        log.counts.messages.sent += 1;
-                        if self.rng.next_f64() < p {
-                            log.counts.messages.lost += 1;
+                    if let Some(m) = msg {
+                        if !is_active {
+                            link.push_back((step + self.delay, step, m));
                         } else {
-                            log.counts.messages.delivered += 1;
-                            link.push_back((step + delay, step, m));
+                            log.counts.messages.sent += 1;
+                            if self.rng.next_f64() < p {
+                                log.counts.messages.lost += 1;
+                            } else {
+                                log.counts.messages.delivered += 1;
+                                link.push_back((step + self.delay + delay, step, m));
+                            }
                         }
                     }
                     let mut newest = None;

@@ -4,10 +4,12 @@
 //! translation and attitude, integrated at the integrator step) plus three chains of effects
 //! that make what the servicers see and do depart from it:
 //!
-//! - the [sensor chain](sensor): exact → white noise → dropout / NaN windows;
+//! - the [sensor chain](sensor): exact → white noise → dropout / NaN windows (the complete
+//!   navigation solution every step, or raw sensors at their rates and latencies);
 //! - one [actuator chain](actuator) per servicer: non-finite guard → saturation → axis-limit
 //!   faults → scale and misalignment errors;
-//! - the [comms link](comms): loss and delay of the servicers' state messages.
+//! - the [comms link](comms): the broadcast schedule, loss and delay of the servicers' state
+//!   messages.
 //!
 //! The plant's departures from the nominal scenario ([`Perturbations`]: true mass properties,
 //! actuator errors, navigation noise) are applied when it is built, once; nothing changes the
@@ -28,12 +30,13 @@ pub use comms::Comms;
 pub use perturb::{Perturbations, ServicerPerturbation};
 pub use sensor::{
     exact_own_state, exact_state_message, exact_target_view, NavigationNoise, SensorChain,
+    SensorSchedule,
 };
 pub use truth::{ServicerBody, Truth};
 
 use crate::agent::Measurements;
 use crate::control::NeighbourState;
-use crate::scenario::Scenario;
+use crate::scenario::{FilterKind, Scenario};
 use crate::sim::EventLog;
 
 /// Why a plant could not be built.
@@ -91,11 +94,20 @@ impl Plant {
             );
         }
         let (state, stream) = p.navigation_seed;
-        let mut sensors = SensorChain::exact(ns, sc.faults.navigation.clone())
-            .with_noise(p.navigation, Pcg64::new(state, stream));
+        let mut sensors = SensorChain::exact(ns, sc.faults.navigation.clone());
+        if sc.navigation.filter == FilterKind::Kalman {
+            sensors = sensors.with_schedule(SensorSchedule {
+                dt_s: sc.sim.integrator_dt_s,
+                steps: sc.navigation.sensor_steps,
+            });
+        }
+        let mut sensors = sensors.with_noise(p.navigation, Pcg64::new(state, stream));
         sensors.refresh(&truth);
         let end_s = sc.sim.mpc_steps as f64 * sc.sim.mpc_dt_s;
-        let comms = Comms::new(ns, sc.sim.mpc_dt_s, end_s, sc.faults.comms.clone());
+        let comms = Comms::new(ns, sc.sim.mpc_dt_s, end_s, sc.faults.comms.clone()).with_schedule(
+            sc.navigation.broadcast_every_steps,
+            sc.navigation.broadcast_delay_steps,
+        );
         Ok(Self {
             truth,
             actuators,

@@ -1,8 +1,22 @@
 //! The sensor chain: the only path from the truth to a servicer's flight software.
 //!
 //! Assumption 1 of the paper: relative position and velocity of the target and of the other
-//! servicers are available from on-board navigation. [`SensorChain::measure`] builds what
-//! servicer `i` measures at one instant in three stages:
+//! servicers are available from on-board navigation. The chain delivers it in one of two
+//! forms, after the scenario's `[navigation] filter`:
+//!
+//! - **`none`: the complete navigation solution** every integrator step (below);
+//! - **`kalman`: raw sensors** at their own rates ([`SensorSchedule`]): the relative
+//!   navigation (`r`, `ṙ` in LVLH), the gyro (`ω`), the star tracker (`R`) and the target pose
+//!   sensor (`R_d`), each with the white noise of the solution below at its own rate (the
+//!   same `σ`: `σ_r`, `σ_v` on the relative navigation, `σ_φ` on the star tracker and the
+//!   pose, `σ_ω` on the gyro), each taken `latency` before it arrives (the measurement waits
+//!   in a bounded queue), and the exact LVLH frame every tick. A sensor samples the truth at
+//!   the ticks that are whole multiples of its period; the draws of one tick are made
+//!   servicer by servicer in the order relative (`n_r`, `n_v`), gyro, star tracker, pose, for
+//!   the sensors that sample then. A fault window acts on what arrives during it.
+//!
+//! [`SensorChain::measure`] builds the complete solution of servicer `i` at one instant in
+//! three stages:
 //!
 //! 1. **exact** ([`exact_own_state`], [`exact_target_view`]): the truth as a servicer's
 //!    navigation would report it;
@@ -27,6 +41,8 @@
 //! A neighbour's message is not a measurement: each servicer broadcasts its own navigation
 //! estimate ([`crate::agent::Agent::state_message`]), so a receiver sees the sender's
 //! navigation error.
+
+use std::collections::VecDeque;
 
 use nalgebra::{Rotation3, Vector3};
 use rand_distr::{Distribution, StandardNormal};
@@ -128,10 +144,150 @@ impl Noisy {
     }
 }
 
+/// When the raw sensors sample and deliver (`filter = "kalman"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSchedule {
+    /// The integrator step (s): one tick.
+    pub dt_s: f64,
+    /// Per sensor (relative navigation, gyro, star tracker, target pose): its period and its
+    /// latency, in ticks (period ≥ 1).
+    pub steps: [(usize, usize); 4],
+}
+
+/// One raw reading.
+#[derive(Debug, Clone, Copy)]
+enum Reading {
+    Relative(Vector3<f64>, Vector3<f64>),
+    Gyro(Vector3<f64>),
+    StarTracker(Rotation3<f64>),
+    TargetPose(Rotation3<f64>),
+}
+
+/// A reading in flight: taken at `taken`, delivered from tick `due` on.
+#[derive(Debug, Clone, Copy)]
+struct InFlight {
+    taken: u64,
+    due: u64,
+    reading: Reading,
+}
+
+/// The raw sensors of every servicer.
+#[derive(Debug, Clone)]
+struct Raw {
+    schedule: SensorSchedule,
+    noise: NavigationNoise,
+    rng: Option<Pcg64>,
+    /// The tick of the next refresh.
+    tick: u64,
+    /// Per servicer and sensor, the readings in flight (oldest first).
+    queues: Vec<[VecDeque<InFlight>; 4]>,
+}
+
+impl Raw {
+    fn new(servicers: usize, schedule: SensorSchedule) -> Self {
+        let queue = |k: usize| {
+            let (period, latency) = schedule.steps[k];
+            VecDeque::with_capacity(latency / period.max(1) + 3)
+        };
+        Self {
+            schedule,
+            noise: NavigationNoise::default(),
+            rng: None,
+            tick: 0,
+            queues: (0..servicers).map(|_| std::array::from_fn(queue)).collect(),
+        }
+    }
+
+    fn refresh(&mut self, truth: &Truth) {
+        let k = self.tick;
+        let view = exact_target_view(truth);
+        let s = self.noise;
+        for i in 0..self.queues.len() {
+            for sensor in 0..4 {
+                let (period, latency) = self.schedule.steps[sensor];
+                if k % period as u64 != 0 {
+                    continue;
+                }
+                let mut draw = |sigma: f64| match self.rng.as_mut() {
+                    Some(rng) => normal3(rng, sigma),
+                    None => Vector3::zeros(),
+                };
+                let reading = match sensor {
+                    0 => {
+                        let (r, v) = truth.translation[i].lvlh(&truth.orbit);
+                        let nr = draw(s.position_m);
+                        let nv = draw(s.velocity_mps);
+                        Reading::Relative(r + nr, v + nv)
+                    }
+                    1 => Reading::Gyro(
+                        truth.attitude[i].omega_radps + draw(s.angular_velocity_radps),
+                    ),
+                    2 => {
+                        Reading::StarTracker(truth.attitude[i].r * so3::exp(&draw(s.attitude_rad)))
+                    }
+                    _ => Reading::TargetPose(view.attitude * so3::exp(&draw(s.attitude_rad))),
+                };
+                let q = &mut self.queues[i][sensor];
+                q.push_back(InFlight {
+                    taken: k,
+                    due: k + latency as u64,
+                    reading,
+                });
+                // A reading superseded by a newer one that is also due is never delivered.
+                while q.len() >= 2 && q[1].due <= k {
+                    q.pop_front();
+                }
+            }
+        }
+        self.tick += 1;
+    }
+
+    /// What servicer `i`'s sensors deliver at `t_s`: the newest due reading of each.
+    fn deliver(&mut self, truth: &Truth, i: usize, t_s: f64) -> Measurements {
+        let now = (t_s / self.schedule.dt_s).round().max(0.0) as u64;
+        let dt = self.schedule.dt_s;
+        let mut m = Measurements {
+            lvlh: Some(truth.orbit.lvlh()),
+            ..Measurements::default()
+        };
+        for q in self.queues[i].iter_mut() {
+            let mut newest = None;
+            while q.front().is_some_and(|r| r.due <= now) {
+                newest = q.pop_front();
+            }
+            let Some(r) = newest else {
+                continue;
+            };
+            let age = Some(now.saturating_sub(r.taken) as f64 * dt);
+            match r.reading {
+                Reading::Relative(p, v) => {
+                    m.position_m = Some(p);
+                    m.velocity_mps = Some(v);
+                    m.relative_age_s = age;
+                }
+                Reading::Gyro(w) => {
+                    m.angular_velocity_radps = Some(w);
+                    m.angular_velocity_age_s = age;
+                }
+                Reading::StarTracker(a) => {
+                    m.attitude = Some(a);
+                    m.attitude_age_s = age;
+                }
+                Reading::TargetPose(a) => {
+                    m.target_attitude = Some(a);
+                    m.target_attitude_age_s = age;
+                }
+            }
+        }
+        m
+    }
+}
+
 /// The sensors of every servicer: exact, optionally noisy, and the navigation faults.
 #[derive(Debug, Clone)]
 pub struct SensorChain {
     noisy: Option<Noisy>,
+    raw: Option<Raw>,
     faults: Vec<NavigationFault>,
     /// Per servicer, the fault mode of the last measurement (for the event log).
     mode_was: Vec<Option<NavFaultMode>>,
@@ -142,14 +298,27 @@ impl SensorChain {
     pub fn exact(servicers: usize, faults: Vec<NavigationFault>) -> Self {
         Self {
             noisy: None,
+            raw: None,
             faults,
             mode_was: vec![None; servicers],
         }
     }
 
+    /// Deliver raw sensors on `schedule` instead of the complete solution (call before
+    /// [`SensorChain::with_noise`]).
+    pub fn with_schedule(mut self, schedule: SensorSchedule) -> Self {
+        self.raw = Some(Raw::new(self.mode_was.len(), schedule));
+        self
+    }
+
     /// Add white noise of `noise` drawn from `rng` (nothing when every σ is 0).
     pub fn with_noise(mut self, noise: NavigationNoise, rng: Pcg64) -> Self {
-        if !noise.is_zero() {
+        if let Some(raw) = self.raw.as_mut() {
+            if !noise.is_zero() {
+                raw.noise = noise;
+                raw.rng = Some(rng);
+            }
+        } else if !noise.is_zero() {
             self.noisy = Some(Noisy {
                 noise,
                 rng,
@@ -160,10 +329,14 @@ impl SensorChain {
         self
     }
 
-    /// Take a new noise sample of the current truth (after every integrator step).
+    /// Take a new noise sample of the current truth, or let the raw sensors sample it (once
+    /// at the start and after every integrator step).
     pub fn refresh(&mut self, truth: &Truth) {
         if let Some(n) = self.noisy.as_mut() {
             n.refresh(truth);
+        }
+        if let Some(r) = self.raw.as_mut() {
+            r.refresh(truth);
         }
     }
 
@@ -204,12 +377,38 @@ impl SensorChain {
             log.push(t_s, i + 1, kind, detail.to_owned());
             self.mode_was[i] = mode;
         }
+        if let Some(raw) = self.raw.as_mut() {
+            let m = raw.deliver(truth, i, t_s);
+            return match mode {
+                None => m,
+                // The orbit knowledge goes on; the servicer's own sensors are silent.
+                Some(NavFaultMode::Dropout) => Measurements {
+                    lvlh: m.lvlh,
+                    ..Measurements::default()
+                },
+                Some(NavFaultMode::Nan) => nan_raw(&m),
+            };
+        }
         let (own, view) = self.sample(truth, i);
         match mode {
             None => Measurements::complete(&own, &view),
             Some(NavFaultMode::Dropout) => Measurements::none(),
             Some(NavFaultMode::Nan) => nan_measurement(&view),
         }
+    }
+}
+
+/// Raw measurements corrupted: every reading that arrived is NaN (the LVLH frame stays).
+fn nan_raw(m: &Measurements) -> Measurements {
+    let nan3 = Vector3::from_element(f64::NAN);
+    let nan_r = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_element(f64::NAN));
+    Measurements {
+        position_m: m.position_m.map(|_| nan3),
+        velocity_mps: m.velocity_mps.map(|_| nan3),
+        attitude: m.attitude.map(|_| nan_r),
+        angular_velocity_radps: m.angular_velocity_radps.map(|_| nan3),
+        target_attitude: m.target_attitude.map(|_| nan_r),
+        ..*m
     }
 }
 

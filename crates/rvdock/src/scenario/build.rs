@@ -95,6 +95,7 @@ impl Scenario {
                     silence_s: self.fdir.neighbour_silence_s,
                 },
             },
+            navigation: self.navigation_settings(),
         })
     }
 }

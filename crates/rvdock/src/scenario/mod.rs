@@ -10,6 +10,7 @@ pub mod dispersion;
 mod error;
 mod exact;
 mod faults;
+pub mod navigation;
 pub mod schema;
 mod validate;
 
@@ -22,8 +23,8 @@ pub use error::ScenarioError;
 pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
     ActuatorFault, ActuatorKind, Axis, CommsFault, ControlKind, DispersionSection, FaultsSection,
-    FdirSection, MotionKind, NavFaultMode, NavigationFault, ScenarioFile, StopControlFault,
-    TruthKind,
+    FdirSection, FilterKind, MotionKind, NavFaultMode, NavigationFault, NavigationSection,
+    ScenarioFile, StopControlFault, TruthKind,
 };
 
 use nalgebra::{Matrix3, Vector3};
@@ -186,6 +187,8 @@ pub struct Scenario {
     pub faults: FaultsSection,
     /// `[fdir]`, validated.
     pub fdir: FdirSection,
+    /// `[navigation]`, resolved.
+    pub navigation: navigation::NavigationConfig,
 }
 
 impl Scenario {

@@ -11,6 +11,7 @@ pub use super::faults::{
     ActuatorFault, ActuatorKind, Axis, CommsFault, FaultsSection, FdirSection, NavFaultMode,
     NavigationFault, StopControlFault,
 };
+pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -395,6 +396,10 @@ pub struct ScenarioFile {
     /// `[fdir]`: the servicers' fault handling.
     #[serde(default)]
     pub fdir: FdirSection,
+    /// `[navigation]`: sensors, navigation filter, broadcasts. Left out of the TOML written
+    /// back when at its defaults.
+    #[serde(default, skip_serializing_if = "NavigationSection::is_default")]
+    pub navigation: NavigationSection,
 }
 
 fn is_default_active_set(s: &crate::qp::ActiveSetSettings) -> bool {

@@ -222,7 +222,16 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
         sim.mpc_steps as f64 * sim.mpc_dt_s,
         source,
     )?;
+    let navigation = super::navigation::resolve(
+        &file.navigation,
+        &file.dispersion,
+        &sim,
+        controller.max_angular_velocity_radps,
+        target.motion,
+        source,
+    )?;
     Ok(Scenario {
+        navigation,
         faults: file.faults.clone(),
         fdir: file.fdir.clone(),
         name: file.name.clone(),

@@ -1,0 +1,292 @@
+//! The small dense algebra the filters share: the matrix exponential of an error-state
+//! Jacobian, the Joseph-form Kalman update, and the 1-σ of a 3×3 covariance block.
+
+use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector};
+
+/// `exp(A)` by an 8th-order Taylor series with scaling and squaring: `A` is scaled by `2^{-s}`
+/// until its ∞-norm is at most 1/8, the series is summed, and the result squared `s` times.
+/// The truncation error of the scaled series is below `(1/8)⁹/9! ≈ 2e-14`; one control step
+/// (`‖A dt‖ ≲ 0.05`) needs no squaring.
+pub(crate) fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let norm = (0..N)
+        .map(|i| (0..N).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut s = 0;
+    let mut scale = 1.0;
+    while norm * scale > 0.125 && s < 60 {
+        scale *= 0.5;
+        s += 1;
+    }
+    let x = a * scale;
+    let mut term = SMatrix::<f64, N, N>::identity();
+    let mut sum = term;
+    for k in 1..=8 {
+        term = term * x / k as f64;
+        sum += term;
+    }
+    for _ in 0..s {
+        sum = sum * sum;
+    }
+    sum
+}
+
+/// `r` made orthonormal to rounding again by one Newton step of its polar decomposition,
+/// `R ← R (3I − RᵀR)/2` (a rotation composed step after step would otherwise drift off SO(3)
+/// by its rounding errors; the step removes a departure `ε` down to `O(ε²)`).
+pub(crate) fn renormalized(r: &Rotation3<f64>) -> Rotation3<f64> {
+    let m = r.matrix();
+    let fix = (Matrix3::identity() * 3.0 - m.transpose() * m) * 0.5;
+    Rotation3::from_matrix_unchecked(m * fix)
+}
+
+/// `E = exp(A h)` and `Φ₁ = ∫₀ʰ exp(A σ) dσ` of a 6×6 `A`: the series
+/// `E = Σ (Ah)^k/k!`, `Φ₁ = h Σ (Ah)^k/(k+1)!` on `h/2^s` with `‖A h/2^s‖∞ ≤ 1/8`, summed until
+/// a term is below 1e-18 of the sum, then doubled `s` times by `Φ₁(2h) = (I + E(h)) Φ₁(h)`,
+/// `E(2h) = E(h)²`.
+pub(crate) fn exp_phi1(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
+    let norm = (0..6)
+        .map(|i| (0..6).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut s = 0;
+    let mut hs = h;
+    while norm * hs.abs() > 0.125 && s < 60 {
+        hs *= 0.5;
+        s += 1;
+    }
+    let x = a * hs;
+    let i6 = Matrix6::<f64>::identity();
+    let mut e = i6;
+    let mut phi = i6 * hs;
+    let mut term = i6;
+    for k in 1..30 {
+        term = term * x / k as f64;
+        e += term;
+        let t1 = term * (hs / (k + 1) as f64);
+        phi += t1;
+        if term.amax() < 1e-18 {
+            break;
+        }
+    }
+    for _ in 0..s {
+        phi = (i6 + e) * phi;
+        e = e * e;
+    }
+    (e, phi)
+}
+
+/// `P ← F P Fᵀ + Q` for `F = [[E, B], [0, I]]`: six core states driven by `M = N − 6`
+/// parameters that the step leaves unchanged, with the blocks
+///
+/// ```text
+///   P_cc ← E P_cc Eᵀ + E P_cp Bᵀ + B P_pc Eᵀ + B P_pp Bᵀ,    P_cp ← E P_cp + B P_pp,    P_pp ← P_pp
+/// ```
+///
+/// (a few hundred operations instead of the `2N³` of the dense product).
+pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    e: &Matrix6<f64>,
+    b: &SMatrix<f64, 6, M>,
+    q: &SMatrix<f64, N, N>,
+) {
+    debug_assert_eq!(N, 6 + M);
+    let pcc: Matrix6<f64> = p.fixed_view::<6, 6>(0, 0).into_owned();
+    let pcp: SMatrix<f64, 6, M> = p.fixed_view::<6, M>(0, 6).into_owned();
+    let ppp: SMatrix<f64, M, M> = p.fixed_view::<M, M>(6, 6).into_owned();
+    let cp = e * pcp + b * ppp;
+    let epcp_bt = (e * pcp) * b.transpose();
+    let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + b * ppp * b.transpose();
+    p.fixed_view_mut::<6, 6>(0, 0).copy_from(&cc);
+    p.fixed_view_mut::<6, M>(0, 6).copy_from(&cp);
+    p.fixed_view_mut::<M, 6>(6, 0).copy_from(&cp.transpose());
+    *p += q;
+    symmetrize(p);
+}
+
+/// Make `p` exactly symmetric.
+pub(crate) fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
+    for i in 0..N {
+        for j in i + 1..N {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
+        }
+    }
+}
+
+/// `χ²_{1−10⁻⁹}(m)` for `m = 1 … 6`: the innovation gate of [`joseph_update`]. A
+/// consistent filter exceeds it at one update in a billion (a campaign of a thousand paper
+/// runs makes about 10⁷ updates), a model that has lost the truth at once.
+pub(crate) const GATE: [f64; 6] = [
+    37.324893, 41.446532, 44.841275, 47.879456, 50.692194, 53.344573,
+];
+
+/// The Kalman update of the error `δx` (zero before the update) and covariance `P` with the
+/// innovation `y = z − h(x̂)`, Jacobian `H` and measurement covariance `R`, in Joseph form:
+///
+/// ```text
+///   S = H P Hᵀ + R,   K = P Hᵀ S⁻¹,   δx ← δx + K y,   P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ
+/// ```
+///
+/// Returns the normalized innovation squared `NIS = yᵀ S⁻¹ y`, or `None` (nothing changed)
+/// when `S` is not positive definite.
+///
+/// **Gate.** An innovation beyond [`GATE`] says that the model has lost the truth (an
+/// actuator that does not deliver what it reports, a long dropout): `P` is first inflated by
+/// `NIS/m`, so that the estimate follows the measurement instead of a prediction it can no
+/// longer trust, and so that the parameters (biases, scale factors) can move again. The NIS
+/// returned is the one before the inflation.
+pub(crate) fn joseph_update<const N: usize, const M: usize>(
+    dx: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    h: &SMatrix<f64, M, N>,
+    y: &SVector<f64, M>,
+    r: &SMatrix<f64, M, M>,
+) -> Option<f64> {
+    let mut pht = *p * h.transpose();
+    let mut chol = (h * pht + r).cholesky()?;
+    let nis = y.dot(&chol.solve(y));
+    if M <= GATE.len() && nis > GATE[M - 1] {
+        *p *= nis / M as f64;
+        pht = *p * h.transpose();
+        chol = (h * pht + r).cholesky()?;
+    }
+    // K = P Hᵀ S⁻¹, i.e. Kᵀ = S⁻¹ H P (S and P symmetric).
+    let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
+    *dx += k * y;
+    let ikh = SMatrix::<f64, N, N>::identity() - k * h;
+    *p = ikh * *p * ikh.transpose() + k * r * k.transpose();
+    symmetrize(p);
+    Some(nis)
+}
+
+/// The 1-σ of a 3×3 covariance block along its worst direction: `sqrt(λ_max)`. A sphere of
+/// radius `k σ` then contains the `k`-σ ellipsoid.
+pub(crate) fn sigma_max(p: &Matrix3<f64>) -> f64 {
+    let sym = 0.5 * (p + p.transpose());
+    match nalgebra::SymmetricEigen::try_new(sym, f64::EPSILON, 100) {
+        Some(e) => e.eigenvalues.max().max(0.0).sqrt(),
+        // A bounded fallback: the trace bounds the largest eigenvalue of a PSD matrix.
+        None => sym.trace().max(0.0).sqrt(),
+    }
+}
+
+/// `q² · [[dt³/3, dt²/2], [dt²/2, dt]]` per axis: the covariance that a white acceleration of
+/// density `q` (per axis) adds to a position and velocity over `dt`.
+pub(crate) fn kinematic_q(q: f64, dt: f64) -> (f64, f64, f64) {
+    let q2 = q * q;
+    (q2 * dt * dt * dt / 3.0, q2 * dt * dt / 2.0, q2 * dt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix4, Vector2};
+
+    /// The series agrees with nalgebra's Padé exponential, for small and for large arguments.
+    #[test]
+    fn expm_matches_pade() {
+        for scale in [1e-3, 0.05, 1.0, 7.0] {
+            let a = Matrix4::new(
+                0.1, -0.7, 0.3, 0.0, 0.7, 0.2, -0.4, 0.5, -0.3, 0.4, -0.1, 0.9, 0.0, -0.5, -0.9,
+                0.3,
+            ) * scale;
+            let want = a.exp();
+            let got = expm(&a);
+            assert!(
+                (got - want).norm() <= 1e-12 * want.norm(),
+                "scale {scale}: {:e}",
+                (got - want).norm() / want.norm()
+            );
+        }
+    }
+
+    /// `E` and `Φ₁` against the exponential of the augmented matrix `[[A h, I h], [0, 0]]`,
+    /// whose top blocks they are.
+    #[test]
+    fn exp_phi1_matches_the_augmented_exponential() {
+        let a = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1 - 0.2);
+        for h in [0.01, 0.5, 4.0] {
+            let mut m = SMatrix::<f64, 12, 12>::zeros();
+            m.fixed_view_mut::<6, 6>(0, 0).copy_from(&(a * h));
+            m.fixed_view_mut::<6, 6>(0, 6)
+                .copy_from(&(Matrix6::identity() * h));
+            let x = m.exp();
+            let (e, phi) = exp_phi1(&a, h);
+            let e_want = x.fixed_view::<6, 6>(0, 0).into_owned();
+            let p_want = x.fixed_view::<6, 6>(0, 6).into_owned();
+            assert!((e - e_want).norm() < 1e-12 * e_want.norm(), "h {h}");
+            assert!((phi - p_want).norm() < 1e-12 * p_want.norm(), "h {h}");
+        }
+    }
+
+    /// The block propagation is the dense `F P Fᵀ + Q`.
+    #[test]
+    fn block_propagation_is_the_dense_product() {
+        let l = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
+            if j <= i {
+                ((i + 2 * j) % 7) as f64 * 0.3 + 0.1
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let e = Matrix6::from_fn(|i, j| {
+            if i == j {
+                1.0
+            } else {
+                ((i + j) % 3) as f64 * 0.01
+            }
+        });
+        let b = SMatrix::<f64, 6, 3>::from_fn(|i, j| ((i * j) % 4) as f64 * 0.02);
+        let q = SMatrix::<f64, 9, 9>::from_diagonal_element(1e-3);
+        let mut f = SMatrix::<f64, 9, 9>::identity();
+        f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
+        f.fixed_view_mut::<6, 3>(0, 6).copy_from(&b);
+        let want = f * p0 * f.transpose() + q;
+        let mut p = p0;
+        propagate_blocks::<9, 3>(&mut p, &e, &b, &q);
+        assert!((p - want).norm() < 1e-13 * want.norm());
+    }
+
+    /// A scalar update against its closed form: `K = P/(P + R)`, `P⁺ = P R/(P + R)`.
+    #[test]
+    fn joseph_update_is_the_scalar_kalman_update() {
+        let mut dx = Vector2::zeros();
+        let mut p = SMatrix::<f64, 2, 2>::new(4.0, 1.0, 1.0, 3.0);
+        let h = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+        let y = SVector::<f64, 1>::new(2.0);
+        let r = SMatrix::<f64, 1, 1>::new(1.0);
+        let nis = joseph_update(&mut dx, &mut p, &h, &y, &r).unwrap();
+        assert!((nis - 4.0 / 5.0).abs() < 1e-15);
+        assert!((dx[0] - 2.0 * 4.0 / 5.0).abs() < 1e-15);
+        assert!((dx[1] - 2.0 * 1.0 / 5.0).abs() < 1e-15);
+        assert!((p[(0, 0)] - 4.0 / 5.0).abs() < 1e-14);
+        assert!((p[(0, 1)] - 1.0 / 5.0).abs() < 1e-14);
+        assert!((p[(1, 1)] - (3.0 - 1.0 / 5.0)).abs() < 1e-14);
+    }
+
+    /// Beyond the gate the update follows the measurement: with `P = 1`, `R = 1` and
+    /// `y = 10` (NIS 50), `P` is inflated to 50 first, so `δx = 10 · 50/51`; below it (`y = 8`,
+    /// NIS 32) the update is the plain one, `δx = 4`.
+    #[test]
+    fn a_gross_innovation_inflates_the_covariance() {
+        let h = SMatrix::<f64, 1, 1>::new(1.0);
+        let r = SMatrix::<f64, 1, 1>::new(1.0);
+        let mut dx = SVector::<f64, 1>::zeros();
+        let mut p = SMatrix::<f64, 1, 1>::new(1.0);
+        let nis = joseph_update(&mut dx, &mut p, &h, &SVector::<f64, 1>::new(10.0), &r).unwrap();
+        assert!((nis - 50.0).abs() < 1e-12);
+        assert!((dx[0] - 10.0 * 50.0 / 51.0).abs() < 1e-12);
+        assert!((p[(0, 0)] - 50.0 / 51.0).abs() < 1e-12);
+        let mut dx = SVector::<f64, 1>::zeros();
+        let mut p = SMatrix::<f64, 1, 1>::new(1.0);
+        let nis = joseph_update(&mut dx, &mut p, &h, &SVector::<f64, 1>::new(8.0), &r).unwrap();
+        assert!((nis - 32.0).abs() < 1e-12 && (dx[0] - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sigma_max_is_the_largest_axis() {
+        let p = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 9.0, 4.0));
+        assert!((sigma_max(&p) - 3.0).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,266 @@
+//! The MEKF of the target's tumble, from the pose sensor alone.
+//!
+//! The global state is the target attitude `R̂_d` (target body → ECI), its body rate `ω̂_d`
+//! and its rate derivative `α̂_d = ω̇_d` (both in the target body frame); the error state is
+//! `[δθ, δω, δα]` (9) with `R_d = R̂_d exp(δθ^×)`. The target is not modelled beyond
+//! kinematics (its inertia is unknown to a servicer): the rate derivative is a random walk,
+//!
+//! ```text
+//!   Ṙ_d = R_d ω_d^×,    ω̇_d = α_d + w_ω,    α̇_d = w_j
+//! ```
+//!
+//! which holds the paper's prescribed `ω_d(t) = ω_d(0) + ω̇_d t` exactly and follows a
+//! torque-free tumble's slowly turning body rate through `w_j` (density `q_j`, rad/s³ per
+//! √Hz) and `w_ω` (density `q_ω`, rad/s² per √Hz).
+//!
+//! **Propagation** over `h`: `ω₁ = ω₀ + α h`, `R̂_d ← R̂_d exp(h (ω₀ + ω₁)/2)` (exact for a
+//! constant rate and for a linear rate about a fixed axis, as [`TargetView::predict`]);
+//! `F = exp(A h)` with `δθ̇ = −ω̂^× δθ + δω`, `δω̇ = δα`, `δα̇ = 0`; the process noise of the
+//! chains `[δθ, δω, δα]` driven by `w_j` (`q_j² [[h⁵/20, h⁴/8, h³/6], [h⁴/8, h³/3, h²/2],
+//! [h³/6, h²/2, h]]` per axis) and `[δθ, δω]` driven by `w_ω`.
+//!
+//! **Measurement**: the pose sensor's `R̃_d = R_d exp(n^×)`, innovation `log(R̂_dᵀ R̃_d)`,
+//! `H = [I 0 0]`; the rate is never measured.
+//!
+//! **Initialization**, without the truth: from the first two pose fixes `R̃₁`, `R̃₂`, `Δt`
+//! apart, `ω̂_d = log(R̃₁ᵀ R̃₂)/Δt` (the mean rate over the interval), `R̂_d = R̃₂`, `α̂_d = 0`.
+//! To first order the errors are `δθ = n₂`, `δω = (n₂ − n₁)/Δt + δα Δt/2`, so
+//!
+//! ```text
+//!   P_θθ = σ² I,   P_θω = σ²/Δt I,   P_ωω = (2σ²/Δt² + σ_α² Δt²/4) I,   P_ωα = σ_α² Δt/2 I,   P_αα = σ_α² I
+//! ```
+//!
+//! with `σ` the pose sensor's 1-σ and `σ_α` the prior on `α_d`.
+//!
+//! [`TargetView::predict`]: crate::control::TargetView::predict
+
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
+
+use super::history::Model;
+use super::linalg::{expm, joseph_update, kinematic_q, renormalized, symmetrize};
+use crate::math::so3;
+
+type Mat9 = SMatrix<f64, 9, 9>;
+
+/// The target filter's mean and covariance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetState {
+    /// `R̂_d`: target body → ECI.
+    pub attitude: Rotation3<f64>,
+    /// `ω̂_d` (rad/s, target body).
+    pub angular_velocity_radps: Vector3<f64>,
+    /// `α̂_d = ω̇_d` (rad/s², target body).
+    pub angular_acceleration_radps2: Vector3<f64>,
+    /// Covariance of `[δθ, δω, δα]`.
+    pub p: Mat9,
+}
+
+/// The tuning of the target filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetTuning {
+    /// 1-σ of the pose sensor, per axis (rad).
+    pub attitude_sigma_rad: f64,
+    /// `q_ω`: white angular-acceleration noise density (rad/s² per √Hz).
+    pub rate_noise: f64,
+    /// `q_j`: random-walk density of `α_d` (rad/s³ per √Hz).
+    pub jerk_noise: f64,
+    /// Prior 1-σ of `α_d` (rad/s²).
+    pub accel_prior_radps2: f64,
+    /// The longest interval between the two fixes that initialize the rate (s).
+    pub max_init_gap_s: f64,
+    /// The control step, to turn ticks into seconds (s).
+    pub dt_s: f64,
+}
+
+/// The model of [`super::history::Delayed`] for the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetModel {
+    tuning: TargetTuning,
+    /// The first fix of a pending initialization: its tick and attitude.
+    first: Option<(u64, Rotation3<f64>)>,
+}
+
+impl TargetModel {
+    /// A model with `tuning`.
+    pub fn new(tuning: TargetTuning) -> Self {
+        Self {
+            tuning,
+            first: None,
+        }
+    }
+
+    /// The error-state transition over `dt_s` from `st`.
+    pub fn jacobian(&self, st: &TargetState, dt_s: f64) -> Mat9 {
+        let mut a = Mat9::zeros();
+        a.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(-so3::hat(&st.angular_velocity_radps)));
+        a.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(3, 6)
+            .copy_from(&Matrix3::identity());
+        expm(&(a * dt_s))
+    }
+
+    /// The process noise over `dt_s`.
+    pub fn process_noise(&self, dt_s: f64) -> Mat9 {
+        let t = &self.tuning;
+        let h = dt_s;
+        let j2 = t.jerk_noise * t.jerk_noise;
+        let (qtt, qtw, qww) = kinematic_q(t.rate_noise, h);
+        let mut q = Mat9::zeros();
+        for k in 0..3 {
+            let (a, w, al) = (k, 3 + k, 6 + k);
+            q[(a, a)] = qtt + j2 * h.powi(5) / 20.0;
+            q[(a, w)] = qtw + j2 * h.powi(4) / 8.0;
+            q[(a, al)] = j2 * h.powi(3) / 6.0;
+            q[(w, w)] = qww + j2 * h.powi(3) / 3.0;
+            q[(w, al)] = j2 * h * h / 2.0;
+            q[(al, al)] = j2 * h;
+            q[(w, a)] = q[(a, w)];
+            q[(al, a)] = q[(a, al)];
+            q[(al, w)] = q[(w, al)];
+        }
+        q
+    }
+}
+
+impl Model for TargetModel {
+    type State = TargetState;
+    type Input = f64;
+    type Meas = Rotation3<f64>;
+
+    fn slot(_m: &Rotation3<f64>) -> usize {
+        0
+    }
+
+    fn propagate(&self, st: &mut TargetState, dt_s: &f64) {
+        let h = *dt_s;
+        let f = self.jacobian(st, h);
+        let w0 = st.angular_velocity_radps;
+        let w1 = w0 + st.angular_acceleration_radps2 * h;
+        st.attitude = renormalized(&(st.attitude * so3::exp(&(0.5 * h * (w0 + w1)))));
+        st.angular_velocity_radps = w1;
+        st.p = f * st.p * f.transpose() + self.process_noise(h);
+        symmetrize(&mut st.p);
+    }
+
+    fn update(&self, st: &mut TargetState, m: &Rotation3<f64>) -> Option<(f64, usize)> {
+        let y = so3::log(&(st.attitude.inverse() * m));
+        let mut h = SMatrix::<f64, 3, 9>::zeros();
+        h.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        let s2 = self.tuning.attitude_sigma_rad.powi(2);
+        let mut dx = SVector::<f64, 9>::zeros();
+        let nis = joseph_update(&mut dx, &mut st.p, &h, &y, &(Matrix3::identity() * s2))?;
+        let dth = dx.fixed_rows::<3>(0).into_owned();
+        st.attitude = renormalized(&(st.attitude * so3::exp(&dth)));
+        st.angular_velocity_radps += dx.fixed_rows::<3>(3);
+        st.angular_acceleration_radps2 += dx.fixed_rows::<3>(6);
+        let mut g = Mat9::identity();
+        g.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() - 0.5 * so3::hat(&dth)));
+        st.p = g * st.p * g.transpose();
+        symmetrize(&mut st.p);
+        Some((nis, 3))
+    }
+
+    fn init(&mut self, m: &Rotation3<f64>, tick: u64) -> Option<TargetState> {
+        let t = self.tuning;
+        let max_gap = (t.max_init_gap_s / t.dt_s).round() as u64;
+        match self.first {
+            Some((k1, r1)) if tick > k1 && tick - k1 <= max_gap => {
+                let dt = (tick - k1) as f64 * t.dt_s;
+                let w = so3::log(&(r1.inverse() * m)) / dt;
+                let s2 = t.attitude_sigma_rad.powi(2);
+                let a2 = t.accel_prior_radps2.powi(2);
+                let mut p = Mat9::zeros();
+                for k in 0..3 {
+                    let (a, r, al) = (k, 3 + k, 6 + k);
+                    p[(a, a)] = s2;
+                    p[(a, r)] = s2 / dt;
+                    p[(r, a)] = s2 / dt;
+                    p[(r, r)] = 2.0 * s2 / (dt * dt) + a2 * dt * dt / 4.0;
+                    p[(r, al)] = a2 * dt / 2.0;
+                    p[(al, r)] = a2 * dt / 2.0;
+                    p[(al, al)] = a2;
+                }
+                Some(TargetState {
+                    attitude: *m,
+                    angular_velocity_radps: w,
+                    angular_acceleration_radps2: Vector3::zeros(),
+                    p,
+                })
+            }
+            _ => {
+                self.first = Some((tick, *m));
+                None
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tuning() -> TargetTuning {
+        TargetTuning {
+            attitude_sigma_rad: 1e-3,
+            rate_noise: 0.0,
+            jerk_noise: 1e-5,
+            accel_prior_radps2: 1e-3,
+            max_init_gap_s: 0.25,
+            dt_s: 0.01,
+        }
+    }
+
+    /// A prescribed tumble with a constant `ω̇_d` about a fixed axis: propagation alone follows
+    /// it exactly, and noise-free fixes at 10 Hz identify the rate and its derivative from the
+    /// first two fixes on.
+    #[test]
+    fn prescribed_tumble_is_tracked() {
+        let mut m = TargetModel::new(tuning());
+        let axis = Vector3::new(0.4, 0.3, 0.2).normalize();
+        let (w0, wd) = (0.5, 0.004);
+        let r0 = so3::exp(&Vector3::new(2.3, -2.0, 0.0));
+        // R_d(t) = R₀ exp((w₀ t + ½ ẇ t²) â^×), ω_d = (w₀ + ẇ t) â.
+        let truth = |t: f64| r0 * so3::exp(&(axis * (w0 * t + 0.5 * wd * t * t)));
+        assert!(m.init(&truth(0.0), 0).is_none());
+        let mut st = m.init(&truth(0.1), 10).unwrap();
+        // The two-point rate is the mean rate over [0, 0.1].
+        assert!((st.angular_velocity_radps - axis * (w0 + wd * 0.05)).norm() < 1e-12);
+        for k in 11..=3000u64 {
+            m.propagate(&mut st, &0.01);
+            if k % 10 == 0 {
+                m.update(&mut st, &truth(k as f64 * 0.01)).unwrap();
+            }
+        }
+        let t = 30.0;
+        let e = so3::log(&(truth(t).inverse() * st.attitude)).norm();
+        assert!(e < 1e-6, "attitude error {e:e}");
+        let ew = (st.angular_velocity_radps - axis * (w0 + wd * t)).norm();
+        assert!(ew < 1e-5, "rate error {ew:e}");
+        let ea = (st.angular_acceleration_radps2 - axis * wd).norm();
+        assert!(ea < 1e-4, "ω̇ error {ea:e}");
+        // Pure propagation of the exact state is exact.
+        let mut exact = st;
+        exact.attitude = truth(t);
+        exact.angular_velocity_radps = axis * (w0 + wd * t);
+        exact.angular_acceleration_radps2 = axis * wd;
+        for _ in 0..500 {
+            m.propagate(&mut exact, &0.01);
+        }
+        let e = so3::log(&(truth(t + 5.0).inverse() * exact.attitude)).norm();
+        assert!(e < 1e-12, "{e:e}");
+    }
+
+    /// Two fixes too far apart do not initialize: the second becomes the new first.
+    #[test]
+    fn initialization_needs_two_close_fixes() {
+        let mut m = TargetModel::new(tuning());
+        let r = Rotation3::identity();
+        assert!(m.init(&r, 0).is_none());
+        assert!(m.init(&r, 26).is_none());
+        assert!(m.init(&r, 36).is_some());
+    }
+}
