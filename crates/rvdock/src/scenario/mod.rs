@@ -11,6 +11,7 @@ mod error;
 mod exact;
 mod faults;
 mod guidance;
+pub mod navigation;
 pub mod schema;
 mod validate;
 
@@ -23,7 +24,8 @@ pub use error::ScenarioError;
 pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
     ActuatorFault, ActuatorKind, Axis, CaptureSection, CommsFault, ControlKind, CorridorSection,
-    DispersionSection, FaultsSection, FdirSection, MotionKind, NavFaultMode, NavigationFault,
+    DispersionSection, FaultsSection, FdirSection, FilterKind, MotionKind, NavFaultMode,
+    NavigationFault, NavigationSection,
     ScenarioFile, StopControlFault, TruthKind,
 };
 
@@ -199,6 +201,8 @@ pub struct Scenario {
     pub corridor: Option<CorridorSettings>,
     /// `[capture]`.
     pub capture: CaptureSection,
+    /// `[navigation]`, resolved.
+    pub navigation: navigation::NavigationConfig,
 }
 
 impl Scenario {

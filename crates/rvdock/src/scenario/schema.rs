@@ -14,6 +14,7 @@ pub use super::faults::{
     NavigationFault, StopControlFault,
 };
 pub use super::guidance::{CaptureSection, CorridorSection};
+pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -453,6 +454,10 @@ pub struct ScenarioFile {
     /// `[capture]`: the capture envelope. Left out of the TOML written back at its defaults.
     #[serde(default, skip_serializing_if = "CaptureSection::is_default")]
     pub capture: CaptureSection,
+    /// `[navigation]`: sensors, navigation filter, broadcasts. Left out of the TOML written
+    /// back when at its defaults.
+    #[serde(default, skip_serializing_if = "NavigationSection::is_default")]
+    pub navigation: NavigationSection,
 }
 
 fn is_zero(v: &f64) -> bool {
