@@ -12,6 +12,15 @@ use rvdock::scenario::{Scenario, ScenarioError, PAPER_TOML};
 use rvdock::sim::{EventLog, Monitor, Simulation};
 
 /// The paper scenario with `extra` TOML appended, cut to `duration_s`.
+/// Servicer 1 at one tick: position, velocity, rate, attitude, target attitude.
+type PastTick = (
+    Vector3<f64>,
+    Vector3<f64>,
+    Vector3<f64>,
+    Rotation3<f64>,
+    Rotation3<f64>,
+);
+
 fn paper_with(extra: &str, duration_s: f64) -> Scenario {
     let text = format!("{PAPER_TOML}\n{extra}\n");
     let mut file: rvdock::scenario::ScenarioFile = toml::from_str(&text).expect("parses");
@@ -42,13 +51,7 @@ fn raw_sensors_deliver_at_their_rates_with_their_latency() {
     let mut log = EventLog::default();
     let zero = vec![Vector3::zeros(); sc.servicers.len()];
     // (position, velocity, rate, attitude, target attitude) of servicer 1 at every tick.
-    let mut past: Vec<(
-        Vector3<f64>,
-        Vector3<f64>,
-        Vector3<f64>,
-        Rotation3<f64>,
-        Rotation3<f64>,
-    )> = Vec::new();
+    let mut past: Vec<PastTick> = Vec::new();
     let close =
         |a: &Rotation3<f64>, b: &Rotation3<f64>| so3::log(&(a.inverse() * b)).norm() < 1e-12;
     let mut seen = [0usize; 4];
