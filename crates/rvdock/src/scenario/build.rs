@@ -81,6 +81,7 @@ impl Scenario {
             reference_fallback: c.reference_fallback,
             braking_deceleration_mps2: c.braking_deceleration_mps2,
             nav_sigma_margin: c.nav_sigma_margin,
+            neighbour_prediction: c.neighbour_prediction,
             corridor: self
                 .corridor
                 .map(|cs| Corridor::new(s.docking_port_m, None, cs)),

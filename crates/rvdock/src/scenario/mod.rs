@@ -32,6 +32,7 @@ pub use schema::{
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 
+use crate::control::mpc::NeighbourPredictionKind;
 use crate::control::CorridorSettings;
 pub use crate::control::Obstacle;
 use crate::math::KeplerElements;
@@ -151,6 +152,8 @@ pub struct ControllerConfig {
     pub braking_deceleration_mps2: Option<f64>,
     /// `k` of the navigation margins (0: none).
     pub nav_sigma_margin: f64,
+    /// How the neighbours are predicted along the horizon.
+    pub neighbour_prediction: NeighbourPredictionKind,
 }
 
 /// Docking tolerances (SPEC §5).

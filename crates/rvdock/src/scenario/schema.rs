@@ -16,6 +16,8 @@ pub use super::faults::{
 pub use super::guidance::{CaptureSection, CorridorSection};
 pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
+pub use crate::control::mpc::NeighbourPredictionKind;
+
 /// Truth model of the relative translation (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -327,8 +329,8 @@ pub struct ControllerSection {
     /// Quadratic penalty weight `ρ₂` on soft-constraint slack. Default 1e3.
     pub soft_penalty_l2: f64,
     /// Braking rows at the end of the horizon: the point where the servicer would stop,
-    /// decelerating at this rate against its closing speed, stays out of every obstacle and
-    /// neighbour keep-out (m/s²). Default: none (the paper's formulation).
+    /// decelerating at this rate against its closing speed, stays out of every obstacle's
+    /// keep-out (m/s²). Default: none (the paper's formulation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub braking_deceleration_mps2: Option<f64>,
     /// `k` of the navigation margins: every keep-out grows by `k` times the navigation's 1-σ
@@ -336,6 +338,12 @@ pub struct ControllerSection {
     /// shrink by `k σ_v`, `k σ_ω` (1). Default 0 (the paper's formulation).
     #[serde(skip_serializing_if = "is_zero")]
     pub nav_sigma_margin: f64,
+    /// How a servicer predicts its neighbours along the horizon: `"stabilized"` (the paper's
+    /// stabilized error model toward their ports) or `"limited"` (the same, kept within what
+    /// the velocity limit and the thrust allow from the broadcast state). Default
+    /// `"stabilized"`.
+    #[serde(skip_serializing_if = "NeighbourPredictionKind::is_stabilized")]
+    pub neighbour_prediction: NeighbourPredictionKind,
 }
 
 impl Default for ControllerSection {
@@ -368,6 +376,7 @@ impl Default for ControllerSection {
             soft_penalty_l2: 1.0e3,
             braking_deceleration_mps2: None,
             nav_sigma_margin: 0.0,
+            neighbour_prediction: NeighbourPredictionKind::Stabilized,
         }
     }
 }

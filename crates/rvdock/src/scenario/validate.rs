@@ -505,6 +505,7 @@ fn controller_section(
             0.0,
             10.0,
         )?,
+        neighbour_prediction: k.neighbour_prediction,
     })
 }
 

@@ -15,7 +15,7 @@
 /// | servicer keep-out, per neighbour slot | N each | soft |
 /// | obstacle keep-out, per obstacle | N each | soft |
 /// | approach corridor, per face of its pyramid (with a corridor) | N each | soft |
-/// | braking at k = N, per neighbour slot and per obstacle (when on) | 1 each | soft |
+/// | braking at k = N, per obstacle (when on) | 1 each | soft |
 ///
 /// The MPC, the scenario validation (to bound memory) and the benchmark all count rows
 /// with this one type.
@@ -43,7 +43,7 @@ pub struct MpcLayout {
     pub corridor: usize,
     /// Faces of the corridor's pyramid (0: no corridor).
     pub corridor_faces: usize,
-    /// First braking row (neighbour slot `j` at `braking + j`, obstacle `o` after them).
+    /// First braking row (obstacle `o` at `braking + o`).
     pub braking: usize,
     /// Braking rows (0: off).
     pub braking_rows: usize,
@@ -103,7 +103,7 @@ impl MpcLayout {
     /// The same layout with (or without) the braking rows.
     pub const fn with_braking(mut self, on: bool) -> Self {
         self.braking_rows = if on {
-            self.neighbours + self.obstacles
+            self.obstacles
         } else {
             0
         };

@@ -106,10 +106,33 @@ pub struct MpcSetup {
     /// neighbour, whose estimate is as uncertain as one's own), and the velocity and body-rate
     /// limits shrink by `k σ_v`, `k σ_ω`, with the σ's of [`NavQuality`] (0: no margins).
     pub nav_sigma_margin: f64,
-    /// With `Some(a)`, a braking row at the end of the horizon for every obstacle and neighbour:
+    /// With `Some(a)`, a braking row at the end of the horizon for every obstacle:
     /// the point where the servicer would stop, decelerating at `a` (m/s²) against its
     /// closing speed, stays out of the keep-out (see [`MpcLayout`]).
     pub braking_deceleration_mps2: Option<f64>,
+    /// How the neighbours are predicted along the horizon.
+    pub neighbour_prediction: NeighbourPredictionKind,
+}
+
+/// How a servicer predicts its neighbours along the MPC horizon (`[controller]
+/// neighbour_prediction`; [`crate::control::mpc`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeighbourPredictionKind {
+    /// The paper's prediction: the neighbour's error propagated by the stabilized model
+    /// `A_d^k` toward its port, which ignores saturation.
+    #[default]
+    Stabilized,
+    /// The stabilized prediction kept, per LVLH axis, inside the set the neighbour can reach
+    /// from its broadcast state under the velocity limit and its thrust.
+    Limited,
+}
+
+impl NeighbourPredictionKind {
+    /// The paper's prediction.
+    pub fn is_stabilized(&self) -> bool {
+        *self == Self::Stabilized
+    }
 }
 
 /// A keep-out sphere fixed in LVLH (an obstacle).
@@ -159,10 +182,66 @@ impl NeighbourState {
 enum NeighbourPrediction {
     /// No message: its rows are off.
     Off,
-    /// The stabilized model: its error now (aged), propagated by `A_d^k`, plus its reference.
-    Stabilized(State12, Vector3<f64>),
+    /// The stabilized model: its error now (aged), propagated by `A_d^k`, plus its reference;
+    /// with `Some`, kept inside the set it can reach from its broadcast state.
+    Stabilized(State12, Vector3<f64>, Option<Reach>),
     /// Free drift: its `[r, ṙ]` now (aged), propagated by `Φ_CW^k`.
     Drift(nalgebra::Vector6<f64>),
+}
+
+/// A neighbour's broadcast state, from which its reachable set grows.
+#[derive(Debug, Clone, Copy)]
+struct Reach {
+    /// Position when it was sent (m, LVLH).
+    position_m: Vector3<f64>,
+    /// Velocity when it was sent (m/s, LVLH).
+    velocity_mps: Vector3<f64>,
+    /// Its age now (s).
+    age_s: f64,
+}
+
+impl Reach {
+    /// The state `(r, ṙ)` predicted at `t_s` after now, kept per LVLH axis inside what the
+    /// neighbour can reach from its broadcast state `(r₀, v₀)` in `τ = age + t_s`: with the
+    /// per-axis velocity limit `v_max` and acceleration bound `a`,
+    ///
+    /// ```text
+    ///   ṙ ∈ [max(v₀ − aτ, −v_max), min(v₀ + aτ, v_max)],
+    ///   r − r₀ ∈ [max(v₀τ − aτ²/2, −v_max τ), min(v₀τ + aτ²/2, v_max τ)],
+    /// ```
+    ///
+    /// (each velocity-limit bound dropped when it contradicts the kinematic one, as for a
+    /// neighbour that is faster than the limit now).
+    fn limit(
+        &self,
+        t_s: f64,
+        v_max: f64,
+        a: f64,
+        r: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let tau = self.age_s + t_s;
+        let bound = |lo_kin: f64, hi_kin: f64, lim: f64| {
+            let lo = lo_kin.max(-lim);
+            let hi = hi_kin.min(lim);
+            if lo <= hi {
+                (lo, hi)
+            } else {
+                (lo_kin, hi_kin)
+            }
+        };
+        let mut r_out = *r;
+        let mut v_out = *v;
+        for i in 0..3 {
+            let v0 = self.velocity_mps[i];
+            let (lo, hi) = bound(v0 - a * tau, v0 + a * tau, v_max);
+            v_out[i] = v[i].clamp(lo, hi);
+            let half = 0.5 * a * tau * tau;
+            let (lo, hi) = bound(v0 * tau - half, v0 * tau + half, v_max * tau);
+            r_out[i] = self.position_m[i] + (r[i] - self.position_m[i]).clamp(lo, hi);
+        }
+        (r_out, v_out)
+    }
 }
 
 /// What one MPC step is computed from: the servicer's estimates now.
@@ -708,50 +787,40 @@ impl Mpc {
             }
         }
         if let Some(a) = self.setup.braking_deceleration_mps2 {
-            self.braking_rows(a, r_cas, d_keep);
+            self.braking_rows(a, d_keep);
         }
     }
 
-    /// The braking rows at the end of the horizon: with `n̂` the unit vector from the keep-out's
-    /// centre `c` to the linearization point `r̄_N`, and `v̄_c = −n̂ᵀ(v̄_N − v_c)` the closing
-    /// speed there (0 if opening), the point where the servicer would stop,
+    /// The braking rows at the end of the horizon, one per obstacle: with `n̂` the unit vector
+    /// from the obstacle's centre `c` to the linearization point `r̄_N`, and `v̄_c = −n̂ᵀv̄_N` the
+    /// closing speed there (0 if opening), the point where the servicer would stop,
     ///
     /// ```text
-    ///   n̂ᵀ(r_N − c) + τ n̂ᵀ(ṙ_N − v_c) ≥ (ρ² + ‖r̄_N − c‖²)/(2‖r̄_N − c‖),   τ = v̄_c / (2a),
+    ///   n̂ᵀ(r_N − c) + τ n̂ᵀṙ_N ≥ (ρ² + ‖r̄_N − c‖²)/(2‖r̄_N − c‖),   τ = v̄_c / (2a),
     /// ```
     ///
     /// stays outside the sphere: at `ṙ_N = v̄_N` the left side is the distance minus the
-    /// stopping distance `v̄_c²/(2a)`. It sees a keep-out that the horizon reaches too late to
-    /// brake for. `v_c` is a neighbour's predicted velocity (0 for an obstacle).
-    fn braking_rows(&mut self, a: f64, r_cas: f64, d_keep: f64) {
+    /// stopping distance `v̄_c²/(2a)`. It sees an obstacle that the horizon reaches too late to
+    /// brake for. Neighbours get none: they move, and both of a pair would brake.
+    fn braking_rows(&mut self, a: f64, d_keep: f64) {
         let n = self.setup.horizon;
         let lay = self.layout;
         let rf = self.refs[n];
         let r_bar = self.lin[n].fixed_rows::<3>(0).into_owned() + rf.position_m;
         let v_bar = self.lin[n].fixed_rows::<3>(3).into_owned() + rf.velocity_mps;
-        for jn in 0..self.setup.neighbours {
-            let row = lay.braking + jn;
-            match self.neighbour_state(jn, n) {
-                Some((rj, vj)) => self.braking_row(row, a, &r_bar, &v_bar, &rj, &vj, r_cas),
-                None => self.off_row(row),
-            }
-        }
         for o in 0..self.setup.obstacles.len() {
             let ob = self.setup.obstacles[o];
-            let row = lay.braking + self.setup.neighbours + o;
             self.braking_row(
-                row,
+                lay.braking + o,
                 a,
                 &r_bar,
                 &v_bar,
                 &ob.center_m,
-                &Vector3::zeros(),
                 ob.radius_m + d_keep,
             );
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn braking_row(
         &mut self,
         row: usize,
@@ -759,7 +828,6 @@ impl Mpc {
         r_bar: &Vector3<f64>,
         v_bar: &Vector3<f64>,
         c: &Vector3<f64>,
-        v_c: &Vector3<f64>,
         rho: f64,
     ) {
         let n = self.setup.horizon;
@@ -767,7 +835,7 @@ impl Mpc {
         let d = r_bar - c;
         let dn = d.norm().max(1e-9);
         let nhat = d / dn;
-        let closing = (-nhat.dot(&(v_bar - v_c))).max(0.0);
+        let closing = (-nhat.dot(v_bar)).max(0.0);
         let tau = closing / (2.0 * a);
         let lb = (rho * rho + dn * dn) / (2.0 * dn);
         let coeffs = [
@@ -778,7 +846,7 @@ impl Mpc {
             (4, tau * nhat.y),
             (5, tau * nhat.z),
         ];
-        let e = nhat.dot(&(rf.position_m - c)) + tau * nhat.dot(&(rf.velocity_mps - v_c));
+        let e = nhat.dot(&(rf.position_m - c)) + tau * nhat.dot(&rf.velocity_mps);
         self.state_row(row, n, &coeffs, e, lb, f64::INFINITY);
     }
 
@@ -912,27 +980,38 @@ impl Mpc {
         if steps > 0 {
             xj = mat_pow(&self.setup.model.ad, steps) * xj;
         }
-        NeighbourPrediction::Stabilized(xj, nb.docking_port_m)
+        let reach = match self.setup.neighbour_prediction {
+            NeighbourPredictionKind::Stabilized => None,
+            NeighbourPredictionKind::Limited => Some(Reach {
+                position_m: nb.position_m,
+                velocity_mps: nb.velocity_mps,
+                age_s: nb.age_s,
+            }),
+        };
+        NeighbourPrediction::Stabilized(xj, nb.docking_port_m, reach)
     }
 
-    /// Neighbour slot `jn`'s predicted position and velocity at step k (`None`: no message).
-    fn neighbour_state(&self, jn: usize, k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        match self.nb_pred[jn] {
-            NeighbourPrediction::Off => None,
-            NeighbourPrediction::Stabilized(xj, port) => {
-                let xk = self.pow[k] * xj;
-                let rfk = self.views[k].docking_reference(&port);
-                Some((
-                    xk.fixed_rows::<3>(0).into_owned() + rfk.position_m,
-                    xk.fixed_rows::<3>(3).into_owned() + rfk.velocity_mps,
-                ))
-            }
-            NeighbourPrediction::Drift(x) => {
-                let xk = self.drift.power(k) * x;
-                Some((
-                    xk.fixed_rows::<3>(0).into_owned(),
-                    xk.fixed_rows::<3>(3).into_owned(),
-                ))
+    /// A neighbour's stabilized prediction at step `k`, `(r, ṙ)`, limited to its reachable
+    /// set when `reach` is given. The acceleration bound is `√3 f_max / m` of this servicer
+    /// (neighbours are taken to fly under the same limits; a body-axis force box gives at most
+    /// √3 times its side along an LVLH axis).
+    fn stabilized_state(
+        &self,
+        xj: &State12,
+        port: &Vector3<f64>,
+        reach: &Option<Reach>,
+        k: usize,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let xk = self.pow[k] * xj;
+        let rfk = self.views[k].docking_reference(port);
+        let r = xk.fixed_rows::<3>(0).into_owned() + rfk.position_m;
+        let v = xk.fixed_rows::<3>(3).into_owned() + rfk.velocity_mps;
+        match reach {
+            None => (r, v),
+            Some(reach) => {
+                let a = 3f64.sqrt() * self.setup.max_force_n / self.setup.inner.mass_kg;
+                let t = k as f64 * self.setup.model.dt_s;
+                reach.limit(t, self.setup.max_velocity_mps, a, &r, &v)
             }
         }
     }
@@ -941,10 +1020,13 @@ impl Mpc {
     fn neighbour_position(&self, jn: usize, k: usize) -> Option<Vector3<f64>> {
         match self.nb_pred[jn] {
             NeighbourPrediction::Off => None,
-            NeighbourPrediction::Stabilized(xj, port) => {
+            NeighbourPrediction::Stabilized(xj, port, None) => {
                 let xk = self.pow[k] * xj;
                 let rfk = self.views[k].r_ot() * port;
                 Some(xk.fixed_rows::<3>(0).into_owned() + rfk)
+            }
+            NeighbourPrediction::Stabilized(xj, port, reach) => {
+                Some(self.stabilized_state(&xj, &port, &reach, k).0)
             }
             NeighbourPrediction::Drift(x) => {
                 Some((self.drift.power(k) * x).fixed_rows::<3>(0).into_owned())
