@@ -102,11 +102,7 @@ impl MpcLayout {
 
     /// The same layout with (or without) the braking rows.
     pub const fn with_braking(mut self, on: bool) -> Self {
-        self.braking_rows = if on {
-            self.obstacles
-        } else {
-            0
-        };
+        self.braking_rows = if on { self.obstacles } else { 0 };
         self.rows = self.braking + self.braking_rows;
         self
     }
