@@ -3,7 +3,7 @@
 //! With `[navigation] filter = "kalman"` a servicer's sensors deliver raw measurements at
 //! their own rates (the relative navigation, the gyro, the star tracker and the target pose
 //! sensor; [`crate::agent::Measurements`]), each taken `latency` before it arrives, and the
-//! agent runs three filters at the control rate (`docs/design.md`, § Navigation filter):
+//! agent runs three filters at the control rate (`docs/robust-gnc.md`, § Navigation filter):
 //!
 //! - [`translation`]: a Kalman filter of the relative position and velocity on the
 //!   controller's CW model, driven by the commanded acceleration (the saturated body force
