@@ -134,6 +134,8 @@ impl PyMeasurements {
                     "target_angular_acceleration_radps2",
                 )?,
                 lvlh,
+                // The ages: each sensor's configured latency.
+                ..Measurements::default()
             },
         })
     }

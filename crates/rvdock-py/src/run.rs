@@ -2,8 +2,10 @@
 //!
 //! The columns of `RunResult.trajectory` and `RunResult.target` are those of `trajectory.csv`
 //! and `target.csv` (`docs/outputs.md`), in the same order, at full precision (the CSV files
-//! round to 10 significant digits). Status columns are arrays of strings, `id`,
-//! `qp_iterations` and `drifting_neighbours` integer arrays, every other column float64.
+//! round to 10 significant digits): the cells of the run-file rows ([`rvdock::runfile`]), so
+//! the columns are spelled in one place. Status columns are arrays of strings, `id`,
+//! `qp_iterations` and `drifting_neighbours` integer arrays, every other column float64 (an
+//! empty cell, such as a navigation column without a filter, is NaN).
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -12,9 +14,8 @@ use numpy::PyArray1;
 use pyo3::exceptions::{PyImportError, PyNotImplementedError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rvdock::sim::{
-    RunResult, ServicerSample, TargetSample, TARGET_CSV_HEADER, TRAJECTORY_CSV_HEADER,
-};
+use rvdock::runfile::{column_names, row_cells, Cell, Row, TargetRow, TrajectoryRow};
+use rvdock::sim::RunResult;
 
 use crate::convert::{array, json_to_py, str_array};
 use crate::guard;
@@ -22,19 +23,19 @@ use crate::scenario::PyScenario;
 
 /// The column names of `trajectory.csv`.
 pub fn trajectory_columns() -> Vec<&'static str> {
-    TRAJECTORY_CSV_HEADER.split(',').collect()
+    column_names::<TrajectoryRow>().to_vec()
 }
 
 /// The column names of `target.csv`.
 pub fn target_columns() -> Vec<&'static str> {
-    TARGET_CSV_HEADER.split(',').collect()
+    column_names::<TargetRow>().to_vec()
 }
 
 /// One column being filled.
 enum Column {
     Float(Vec<f64>),
     Int(Vec<i64>),
-    Str(Vec<&'static str>),
+    Str(Vec<String>),
 }
 
 impl Column {
@@ -42,145 +43,68 @@ impl Column {
         match self {
             Column::Float(v) => Ok(array(py, &v)),
             Column::Int(v) => Ok(PyArray1::from_vec(py, v).into_any()),
-            Column::Str(v) => str_array(py, v),
+            Column::Str(v) => str_array(py, v.iter().map(String::as_str).collect()),
         }
     }
 }
 
-/// One cell of a row.
-enum Cell {
-    F(f64),
-    I(i64),
-    S(&'static str),
+fn bad_row(file: &str, reason: String) -> PyErr {
+    PyRuntimeError::new_err(format!("{file}: {reason}"))
 }
 
-fn servicer_cell(name: &str, r: &ServicerSample) -> Option<Cell> {
-    use Cell::{F, I, S};
-    Some(match name {
-        "t_s" => F(r.t_s),
-        "id" => I(r.id as i64),
-        "x_m" => F(r.position_m.x),
-        "y_m" => F(r.position_m.y),
-        "z_m" => F(r.position_m.z),
-        "vx_mps" => F(r.velocity_mps.x),
-        "vy_mps" => F(r.velocity_mps.y),
-        "vz_mps" => F(r.velocity_mps.z),
-        "phi_x_rad" => F(r.rotation_vector_rad.x),
-        "phi_y_rad" => F(r.rotation_vector_rad.y),
-        "phi_z_rad" => F(r.rotation_vector_rad.z),
-        "wx_radps" => F(r.angular_velocity_radps.x),
-        "wy_radps" => F(r.angular_velocity_radps.y),
-        "wz_radps" => F(r.angular_velocity_radps.z),
-        "fx_cmd_n" => F(r.force_cmd_n.x),
-        "fy_cmd_n" => F(r.force_cmd_n.y),
-        "fz_cmd_n" => F(r.force_cmd_n.z),
-        "fx_n" => F(r.force_n.x),
-        "fy_n" => F(r.force_n.y),
-        "fz_n" => F(r.force_n.z),
-        "tx_cmd_nm" => F(r.torque_cmd_nm.x),
-        "ty_cmd_nm" => F(r.torque_cmd_nm.y),
-        "tz_cmd_nm" => F(r.torque_cmd_nm.z),
-        "tx_nm" => F(r.torque_nm.x),
-        "ty_nm" => F(r.torque_nm.y),
-        "tz_nm" => F(r.torque_nm.z),
-        "xd_m" => F(r.ref_position_m.x),
-        "yd_m" => F(r.ref_position_m.y),
-        "zd_m" => F(r.ref_position_m.z),
-        "vxd_mps" => F(r.ref_velocity_mps.x),
-        "vyd_mps" => F(r.ref_velocity_mps.y),
-        "vzd_mps" => F(r.ref_velocity_mps.z),
-        "pos_err_m" => F(r.pos_err_m),
-        "vel_err_mps" => F(r.vel_err_mps),
-        "att_err_rad" => F(r.att_err_rad),
-        "angvel_err_radps" => F(r.angvel_err_radps),
-        "holding_radius_m" => F(r.holding_radius_m),
-        "mpc_status" => S(r.mpc_status.as_str()),
-        "max_slack" => F(r.max_slack),
-        "qp_iterations" => I(i64::from(r.qp_iterations)),
-        "solve_us" => F(r.solve_us),
-        "nav_status" => S(r.nav_status.as_str()),
-        "fault" => S(r.fault.as_str()),
-        "drifting_neighbours" => I(r.drifting_neighbours as i64),
-        "max_neighbour_age_s" => F(r.max_neighbour_age_s),
-        _ => return None,
-    })
-}
-
-fn target_cell(name: &str, r: &TargetSample) -> Option<f64> {
-    let q = r.quaternion.quaternion();
-    let o = r.r_oi.quaternion();
-    Some(match name {
-        "t_s" => r.t_s,
-        "phi_x_rad" => r.rotation_vector_rad.x,
-        "phi_y_rad" => r.rotation_vector_rad.y,
-        "phi_z_rad" => r.rotation_vector_rad.z,
-        "qw" => q.w,
-        "qx" => q.i,
-        "qy" => q.j,
-        "qz" => q.k,
-        "wx_radps" => r.angular_velocity_radps.x,
-        "wy_radps" => r.angular_velocity_radps.y,
-        "wz_radps" => r.angular_velocity_radps.z,
-        "r_oi_qw" => o.w,
-        "r_oi_qx" => o.i,
-        "r_oi_qy" => o.j,
-        "r_oi_qz" => o.k,
-        "eci_x_m" => r.position_eci_m.x,
-        "eci_y_m" => r.position_eci_m.y,
-        "eci_z_m" => r.position_eci_m.z,
-        "eci_vx_mps" => r.velocity_eci_mps.x,
-        "eci_vy_mps" => r.velocity_eci_mps.y,
-        "eci_vz_mps" => r.velocity_eci_mps.z,
-        _ => return None,
-    })
-}
-
-fn unknown_column(file: &str, name: &str) -> PyErr {
-    PyRuntimeError::new_err(format!(
-        "{file}: rvdock-py does not know the column {name:?}; the package and the rvdock library it was built with disagree"
-    ))
+/// `name → column` of `rows` (the rows of `file`), in column order: the cells of each row at
+/// full precision ([`row_cells`]); an empty cell (an absent optional number) is NaN.
+fn columns_dict<'py, T: Row>(
+    py: Python<'py>,
+    file: &str,
+    rows: impl ExactSizeIterator<Item = T>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = rows.len();
+    let names = column_names::<T>();
+    let mut cols: Vec<Option<Column>> = names.iter().map(|_| None).collect();
+    for row in rows {
+        let cells = row_cells(&row).map_err(|e| bad_row(file, e))?;
+        if cells.len() != names.len() {
+            return Err(bad_row(
+                file,
+                format!("{} cells for {} columns", cells.len(), names.len()),
+            ));
+        }
+        for (col, (name, cell)) in cols.iter_mut().zip(cells) {
+            let col = col.get_or_insert_with(|| match cell {
+                Cell::Int(_) => Column::Int(Vec::with_capacity(n)),
+                Cell::Text(_) => Column::Str(Vec::with_capacity(n)),
+                Cell::Float(_) | Cell::Empty => Column::Float(Vec::with_capacity(n)),
+            });
+            match (col, cell) {
+                (Column::Float(v), Cell::Float(x)) => v.push(x),
+                (Column::Float(v), Cell::Empty) => v.push(f64::NAN),
+                (Column::Int(v), Cell::Int(x)) => v.push(x),
+                (Column::Str(v), Cell::Text(x)) => v.push(x),
+                _ => return Err(bad_row(file, format!("column {name:?} changes type"))),
+            }
+        }
+    }
+    let d = PyDict::new(py);
+    for (name, col) in names.iter().zip(cols) {
+        let col = col.unwrap_or(Column::Float(Vec::new()));
+        d.set_item(*name, col.into_py(py)?)?;
+    }
+    Ok(d)
 }
 
 /// `name → column` of the servicer samples, in `trajectory.csv` order.
 fn trajectory_dict<'py>(py: Python<'py>, run: &RunResult) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for name in trajectory_columns() {
-        let first = run
-            .samples
-            .first()
-            .map(|r| servicer_cell(name, r).ok_or_else(|| unknown_column("trajectory.csv", name)))
-            .transpose()?;
-        let n = run.samples.len();
-        let mut col = match first {
-            Some(Cell::I(_)) => Column::Int(Vec::with_capacity(n)),
-            Some(Cell::S(_)) => Column::Str(Vec::with_capacity(n)),
-            _ => Column::Float(Vec::with_capacity(n)),
-        };
-        for r in &run.samples {
-            match (&mut col, servicer_cell(name, r)) {
-                (Column::Float(v), Some(Cell::F(x))) => v.push(x),
-                (Column::Int(v), Some(Cell::I(x))) => v.push(x),
-                (Column::Str(v), Some(Cell::S(x))) => v.push(x),
-                _ => return Err(unknown_column("trajectory.csv", name)),
-            }
-        }
-        d.set_item(name, col.into_py(py)?)?;
-    }
-    Ok(d)
+    columns_dict(
+        py,
+        "trajectory.csv",
+        run.samples.iter().map(TrajectoryRow::from),
+    )
 }
 
 /// `name → column` of the target samples, in `target.csv` order.
 fn target_dict<'py>(py: Python<'py>, run: &RunResult) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for name in target_columns() {
-        let v = run
-            .target
-            .iter()
-            .map(|r| target_cell(name, r).ok_or_else(|| unknown_column("target.csv", name)))
-            .collect::<PyResult<Vec<f64>>>()?;
-        d.set_item(name, array(py, &v))?;
-    }
-    Ok(d)
+    columns_dict(py, "target.csv", run.target.iter().map(TargetRow::from))
 }
 
 /// The result of `rvdock.run`.

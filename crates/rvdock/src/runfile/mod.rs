@@ -19,7 +19,7 @@
 //!
 //! Reading looks columns up by header name, so their order does not matter and extra columns
 //! are ignored; a column added after the format's first release may be absent
-//! ([`Row::OPTIONAL_COLUMNS`], read as `None`); a missing column, a ragged row or a cell that does not parse is a
+//! ([`Row::is_optional`], read as `None`); a missing column, a ragged row or a cell that does not parse is a
 //! [`RunFileError`] naming the file, the line and the column.
 
 mod columns;
@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub use columns::column_names;
+pub use columns::{column_names, row_cells, Cell};
 pub(crate) use columns::{exact, exact_opt};
 pub use runs::RunColumns;
 pub(crate) use runs::{read_runs_csv, runs_csv};
@@ -77,6 +77,16 @@ pub trait Row: Serialize + DeserializeOwned {
     /// Columns that files written before they existed lack: such a file reads them as `None`
     /// (their fields are `Option`s). Every other column is required.
     const OPTIONAL_COLUMNS: &'static [&'static str] = &[];
+    /// As [`Row::OPTIONAL_COLUMNS`], every column whose name starts with one of these.
+    const OPTIONAL_PREFIXES: &'static [&'static str] = &[];
+
+    /// Whether a file may lack `column` ([`Row::OPTIONAL_COLUMNS`], [`Row::OPTIONAL_PREFIXES`]).
+    fn is_optional(column: &str) -> bool {
+        Self::OPTIONAL_COLUMNS.contains(&column)
+            || Self::OPTIONAL_PREFIXES
+                .iter()
+                .any(|p| column.starts_with(p))
+    }
 }
 
 /// The rows of a run directory's `trajectory.csv` and `target.csv`.
@@ -206,7 +216,7 @@ pub fn read_csv<T: Row>(path: &Path) -> Result<Vec<T>, RunFileError> {
     let required = column_names::<T>()
         .iter()
         .copied()
-        .filter(|c| !T::OPTIONAL_COLUMNS.contains(c));
+        .filter(|c| !T::is_optional(c));
     require_columns(path, &headers, required)?;
     let mut rows = Vec::new();
     for rec in r.records() {

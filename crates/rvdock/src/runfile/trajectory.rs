@@ -5,14 +5,18 @@ use std::borrow::Cow;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::columns::{fixed2, fixed3, fixed6, sci3, sci9};
+use super::columns::{fixed2, fixed3, fixed6, sci3, sci9, sci9_opt};
 use super::Row;
-use crate::sim::ServicerSample;
+use crate::sim::{NavAxes, ServicerSample};
 
 /// One row of `trajectory.csv`: servicer `id` at MPC step `t_s`. The field names are the
 /// columns. Frames: LVLH for positions and velocities, the servicer body for rates, forces and
 /// torques; the rotation vector is that of body → ECI.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// The `est_*` and `sig_*` columns are the navigation estimate the controller used and its
+/// 1-σ ([`ServicerSample::estimate`], [`ServicerSample::sigma`], `docs/outputs.md`);
+/// an empty cell is `None`, and a file written before they existed reads them as `None`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryRow {
     /// Time (s).
     #[serde(serialize_with = "fixed6")]
@@ -144,9 +148,170 @@ pub struct TrajectoryRow {
     /// The oldest neighbour state its MPC used (s).
     #[serde(serialize_with = "fixed3")]
     pub max_neighbour_age_s: f64,
+    /// Estimated `r̂`, LVLH x (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_x_m: Option<f64>,
+    /// Estimated `r̂`, LVLH y (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_y_m: Option<f64>,
+    /// Estimated `r̂`, LVLH z (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_z_m: Option<f64>,
+    /// Estimated `ṙ̂`, LVLH x (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_vx_mps: Option<f64>,
+    /// Estimated `ṙ̂`, LVLH y (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_vy_mps: Option<f64>,
+    /// Estimated `ṙ̂`, LVLH z (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_vz_mps: Option<f64>,
+    /// Rotation vector of the estimated `R̂` (body → ECI), x (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_phi_x_rad: Option<f64>,
+    /// Rotation vector of the estimated `R̂` (body → ECI), y (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_phi_y_rad: Option<f64>,
+    /// Rotation vector of the estimated `R̂` (body → ECI), z (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_phi_z_rad: Option<f64>,
+    /// Estimated `ω̂`, body x (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_wx_radps: Option<f64>,
+    /// Estimated `ω̂`, body y (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_wy_radps: Option<f64>,
+    /// Estimated `ω̂`, body z (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_wz_radps: Option<f64>,
+    /// Rotation vector of the estimated target attitude `R̂_d` (target body → ECI), x (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_phi_x_rad: Option<f64>,
+    /// Rotation vector of the estimated target attitude `R̂_d` (target body → ECI), y (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_phi_y_rad: Option<f64>,
+    /// Rotation vector of the estimated target attitude `R̂_d` (target body → ECI), z (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_phi_z_rad: Option<f64>,
+    /// Estimated `ω̂_d`, target body x (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_wx_radps: Option<f64>,
+    /// Estimated `ω̂_d`, target body y (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_wy_radps: Option<f64>,
+    /// Estimated `ω̂_d`, target body z (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_target_wz_radps: Option<f64>,
+    /// Estimated acceleration bias (delivered − commanded `f/m`), body x (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_accel_bias_x_mps2: Option<f64>,
+    /// Estimated acceleration bias (delivered − commanded `f/m`), body y (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_accel_bias_y_mps2: Option<f64>,
+    /// Estimated acceleration bias (delivered − commanded `f/m`), body z (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_accel_bias_z_mps2: Option<f64>,
+    /// Estimated angular-acceleration bias, body x (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_ang_accel_bias_x_radps2: Option<f64>,
+    /// Estimated angular-acceleration bias, body y (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_ang_accel_bias_y_radps2: Option<f64>,
+    /// Estimated angular-acceleration bias, body z (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub est_ang_accel_bias_z_radps2: Option<f64>,
+    /// 1-σ of `r̂`, LVLH x (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_x_m: Option<f64>,
+    /// 1-σ of `r̂`, LVLH y (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_y_m: Option<f64>,
+    /// 1-σ of `r̂`, LVLH z (m).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_z_m: Option<f64>,
+    /// 1-σ of `ṙ̂`, LVLH x (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_vx_mps: Option<f64>,
+    /// 1-σ of `ṙ̂`, LVLH y (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_vy_mps: Option<f64>,
+    /// 1-σ of `ṙ̂`, LVLH z (m/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_vz_mps: Option<f64>,
+    /// 1-σ of the own-attitude error angle `δθ` (`R = R̂ exp(δθ^×)`), body x (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_att_x_rad: Option<f64>,
+    /// 1-σ of the own-attitude error angle `δθ` (`R = R̂ exp(δθ^×)`), body y (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_att_y_rad: Option<f64>,
+    /// 1-σ of the own-attitude error angle `δθ` (`R = R̂ exp(δθ^×)`), body z (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_att_z_rad: Option<f64>,
+    /// 1-σ of `ω̂`, body x (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_wx_radps: Option<f64>,
+    /// 1-σ of `ω̂`, body y (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_wy_radps: Option<f64>,
+    /// 1-σ of `ω̂`, body z (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_wz_radps: Option<f64>,
+    /// 1-σ of the target-attitude error angle (`R_d = R̂_d exp(δθ^×)`), target body x (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_att_x_rad: Option<f64>,
+    /// 1-σ of the target-attitude error angle (`R_d = R̂_d exp(δθ^×)`), target body y (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_att_y_rad: Option<f64>,
+    /// 1-σ of the target-attitude error angle (`R_d = R̂_d exp(δθ^×)`), target body z (rad).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_att_z_rad: Option<f64>,
+    /// 1-σ of `ω̂_d`, target body x (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_wx_radps: Option<f64>,
+    /// 1-σ of `ω̂_d`, target body y (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_wy_radps: Option<f64>,
+    /// 1-σ of `ω̂_d`, target body z (rad/s).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_target_wz_radps: Option<f64>,
+    /// 1-σ of the acceleration bias, body x (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_accel_bias_x_mps2: Option<f64>,
+    /// 1-σ of the acceleration bias, body y (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_accel_bias_y_mps2: Option<f64>,
+    /// 1-σ of the acceleration bias, body z (m/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_accel_bias_z_mps2: Option<f64>,
+    /// 1-σ of the angular-acceleration bias, body x (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_ang_accel_bias_x_radps2: Option<f64>,
+    /// 1-σ of the angular-acceleration bias, body y (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_ang_accel_bias_y_radps2: Option<f64>,
+    /// 1-σ of the angular-acceleration bias, body z (rad/s²).
+    #[serde(default, serialize_with = "sci9_opt")]
+    pub sig_ang_accel_bias_z_radps2: Option<f64>,
 }
 
-impl Row for TrajectoryRow {}
+impl Row for TrajectoryRow {
+    /// The navigation columns came after the format's first release.
+    const OPTIONAL_PREFIXES: &'static [&'static str] = &["est_", "sig_"];
+}
+
+/// The 24 cells of `a` in column order (position, velocity, attitude, rate, target attitude,
+/// target rate, acceleration bias, angular-acceleration bias; x, y, z each), empty for `None`.
+fn axes_cells(a: Option<&NavAxes>) -> [Option<f64>; 24] {
+    let mut out = [None; 24];
+    if let Some(a) = a {
+        for (k, v) in a.as_array().iter().enumerate() {
+            for j in 0..3 {
+                out[3 * k + j] = Some(v[j]);
+            }
+        }
+    }
+    out
+}
 
 impl From<&ServicerSample> for TrajectoryRow {
     fn from(s: &ServicerSample) -> Self {
@@ -160,6 +325,8 @@ impl From<&ServicerSample> for TrajectoryRow {
         let [tx_nm, ty_nm, tz_nm] = s.torque_nm.into();
         let [xd_m, yd_m, zd_m] = s.ref_position_m.into();
         let [vxd_mps, vyd_mps, vzd_mps] = s.ref_velocity_mps.into();
+        let est = axes_cells(s.estimate.as_ref());
+        let sig = axes_cells(s.sigma.as_ref());
         Self {
             t_s: s.t_s,
             id: s.id,
@@ -206,6 +373,54 @@ impl From<&ServicerSample> for TrajectoryRow {
             fault: Cow::Borrowed(s.fault.as_str()),
             drifting_neighbours: s.drifting_neighbours,
             max_neighbour_age_s: s.max_neighbour_age_s,
+            est_x_m: est[0],
+            est_y_m: est[1],
+            est_z_m: est[2],
+            est_vx_mps: est[3],
+            est_vy_mps: est[4],
+            est_vz_mps: est[5],
+            est_phi_x_rad: est[6],
+            est_phi_y_rad: est[7],
+            est_phi_z_rad: est[8],
+            est_wx_radps: est[9],
+            est_wy_radps: est[10],
+            est_wz_radps: est[11],
+            est_target_phi_x_rad: est[12],
+            est_target_phi_y_rad: est[13],
+            est_target_phi_z_rad: est[14],
+            est_target_wx_radps: est[15],
+            est_target_wy_radps: est[16],
+            est_target_wz_radps: est[17],
+            est_accel_bias_x_mps2: est[18],
+            est_accel_bias_y_mps2: est[19],
+            est_accel_bias_z_mps2: est[20],
+            est_ang_accel_bias_x_radps2: est[21],
+            est_ang_accel_bias_y_radps2: est[22],
+            est_ang_accel_bias_z_radps2: est[23],
+            sig_x_m: sig[0],
+            sig_y_m: sig[1],
+            sig_z_m: sig[2],
+            sig_vx_mps: sig[3],
+            sig_vy_mps: sig[4],
+            sig_vz_mps: sig[5],
+            sig_att_x_rad: sig[6],
+            sig_att_y_rad: sig[7],
+            sig_att_z_rad: sig[8],
+            sig_wx_radps: sig[9],
+            sig_wy_radps: sig[10],
+            sig_wz_radps: sig[11],
+            sig_target_att_x_rad: sig[12],
+            sig_target_att_y_rad: sig[13],
+            sig_target_att_z_rad: sig[14],
+            sig_target_wx_radps: sig[15],
+            sig_target_wy_radps: sig[16],
+            sig_target_wz_radps: sig[17],
+            sig_accel_bias_x_mps2: sig[18],
+            sig_accel_bias_y_mps2: sig[19],
+            sig_accel_bias_z_mps2: sig[20],
+            sig_ang_accel_bias_x_radps2: sig[21],
+            sig_ang_accel_bias_y_radps2: sig[22],
+            sig_ang_accel_bias_z_radps2: sig[23],
         }
     }
 }
@@ -259,5 +474,68 @@ impl TrajectoryRow {
     /// `ṙ_d` (m/s, LVLH).
     pub fn ref_velocity_mps(&self) -> Vector3<f64> {
         Vector3::new(self.vxd_mps, self.vyd_mps, self.vzd_mps)
+    }
+    /// The navigation estimate of this row ([`ServicerSample::estimate`]): `None` when a
+    /// cell of it is empty (navigation lost, or a file written before these columns).
+    pub fn estimate(&self) -> Option<NavAxes> {
+        let v = |x: Option<f64>, y: Option<f64>, z: Option<f64>| Some(Vector3::new(x?, y?, z?));
+        Some(NavAxes {
+            position_m: v(self.est_x_m, self.est_y_m, self.est_z_m)?,
+            velocity_mps: v(self.est_vx_mps, self.est_vy_mps, self.est_vz_mps)?,
+            attitude_rad: v(self.est_phi_x_rad, self.est_phi_y_rad, self.est_phi_z_rad)?,
+            angular_velocity_radps: v(self.est_wx_radps, self.est_wy_radps, self.est_wz_radps)?,
+            target_attitude_rad: v(
+                self.est_target_phi_x_rad,
+                self.est_target_phi_y_rad,
+                self.est_target_phi_z_rad,
+            )?,
+            target_angular_velocity_radps: v(
+                self.est_target_wx_radps,
+                self.est_target_wy_radps,
+                self.est_target_wz_radps,
+            )?,
+            accel_bias_mps2: v(
+                self.est_accel_bias_x_mps2,
+                self.est_accel_bias_y_mps2,
+                self.est_accel_bias_z_mps2,
+            )?,
+            angular_accel_bias_radps2: v(
+                self.est_ang_accel_bias_x_radps2,
+                self.est_ang_accel_bias_y_radps2,
+                self.est_ang_accel_bias_z_radps2,
+            )?,
+        })
+    }
+
+    /// The 1-σ of this row's estimate ([`ServicerSample::sigma`]): `None` when a cell of it
+    /// is empty (`filter = "none"`, no filter state yet, or an older file).
+    pub fn sigma(&self) -> Option<NavAxes> {
+        let v = |x: Option<f64>, y: Option<f64>, z: Option<f64>| Some(Vector3::new(x?, y?, z?));
+        Some(NavAxes {
+            position_m: v(self.sig_x_m, self.sig_y_m, self.sig_z_m)?,
+            velocity_mps: v(self.sig_vx_mps, self.sig_vy_mps, self.sig_vz_mps)?,
+            attitude_rad: v(self.sig_att_x_rad, self.sig_att_y_rad, self.sig_att_z_rad)?,
+            angular_velocity_radps: v(self.sig_wx_radps, self.sig_wy_radps, self.sig_wz_radps)?,
+            target_attitude_rad: v(
+                self.sig_target_att_x_rad,
+                self.sig_target_att_y_rad,
+                self.sig_target_att_z_rad,
+            )?,
+            target_angular_velocity_radps: v(
+                self.sig_target_wx_radps,
+                self.sig_target_wy_radps,
+                self.sig_target_wz_radps,
+            )?,
+            accel_bias_mps2: v(
+                self.sig_accel_bias_x_mps2,
+                self.sig_accel_bias_y_mps2,
+                self.sig_accel_bias_z_mps2,
+            )?,
+            angular_accel_bias_radps2: v(
+                self.sig_ang_accel_bias_x_radps2,
+                self.sig_ang_accel_bias_y_radps2,
+                self.sig_ang_accel_bias_z_radps2,
+            )?,
+        })
     }
 }

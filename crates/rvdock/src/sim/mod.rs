@@ -40,7 +40,7 @@ pub use events::{
     EventKind, EventLog, FaultEvent, FaultReport, MessageStats, NavStats, MAX_EVENTS,
 };
 pub use fleet::{Agents, ControlMode, Fleet, FleetTick};
-pub use monitor::{Metrics, Monitor, Recorder, ServicerSample, TargetSample};
+pub use monitor::{Metrics, Monitor, NavAxes, Recorder, ServicerSample, TargetSample};
 pub use outdir::{
     prepare_output_dir, prepare_output_dir_for, DirOp, OutputDirError, RUN_DIRS,
     RUN_DIR_EXTENSIONS, RUN_FILES,

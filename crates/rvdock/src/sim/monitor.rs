@@ -7,7 +7,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{FaultLabel, Simulation, Violations};
-use crate::agent::{MpcState, NavStatus};
+use crate::agent::{Agent, MpcState, NavFilter, NavStatus};
 use crate::control::inner::tracking_error;
 use crate::control::{Corridor, MpcOutcome, MpcStatus};
 use crate::math::so3;
@@ -121,6 +121,95 @@ pub struct ServicerSample {
     pub max_neighbour_age_s: f64,
     /// Wall time of the whole plan (µs, 0 when idle; [`crate::agent::MpcReport::plan_us`]).
     pub plan_us: f64,
+    /// The navigation estimate the controller used at this step ([`NavAxes::of_agent`];
+    /// `None` while navigation is lost, or when the agent runs in another process).
+    pub estimate: Option<NavAxes>,
+    /// The 1-σ of that estimate per component, from the Kalman filter's covariance
+    /// ([`NavAxes::sigma_of`]; `None` with `filter = "none"` and before every filter has a
+    /// state).
+    pub sigma: Option<NavAxes>,
+}
+
+/// A servicer's navigation quantities at one MPC step, each a 3-vector: either the estimate
+/// the controller uses ([`NavAxes::of_agent`]) or the 1-σ of its errors ([`NavAxes::sigma_of`]).
+///
+/// The errors are those the filter is defined in (`docs/design.md`, § Navigation filter):
+/// `r`, `ṙ` additive in LVLH; the own attitude `R = R̂ exp(δθ^×)`, `δθ` in the body frame;
+/// `ω` and the biases additive in the body frame; the target `R_d = R̂_d exp(δθ_d^×)` and
+/// `ω_d` in the target body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavAxes {
+    /// `r̂` in LVLH (m).
+    pub position_m: Vector3<f64>,
+    /// `ṙ̂` in LVLH (m/s).
+    pub velocity_mps: Vector3<f64>,
+    /// The estimate: the rotation vector of `R̂` (body → ECI); the σ: of `δθ` (body) (rad).
+    pub attitude_rad: Vector3<f64>,
+    /// `ω̂` (rad/s, body).
+    pub angular_velocity_radps: Vector3<f64>,
+    /// The estimate: the rotation vector of `R̂_d` (target body → ECI); the σ: of `δθ_d`
+    /// (target body) (rad).
+    pub target_attitude_rad: Vector3<f64>,
+    /// `ω̂_d` (rad/s, target body).
+    pub target_angular_velocity_radps: Vector3<f64>,
+    /// The acceleration bias, delivered minus commanded `f/m` (m/s², body; 0 with the guard).
+    pub accel_bias_mps2: Vector3<f64>,
+    /// The angular-acceleration bias (rad/s², body; 0 with the guard).
+    pub angular_accel_bias_radps2: Vector3<f64>,
+}
+
+impl NavAxes {
+    /// The eight vectors in column order.
+    pub fn as_array(&self) -> [Vector3<f64>; 8] {
+        [
+            self.position_m,
+            self.velocity_mps,
+            self.attitude_rad,
+            self.angular_velocity_radps,
+            self.target_attitude_rad,
+            self.target_angular_velocity_radps,
+            self.accel_bias_mps2,
+            self.angular_accel_bias_radps2,
+        ]
+    }
+
+    /// The estimate `agent` controls with now ([`Agent::estimate`] and its bias estimates,
+    /// [`Agent::nav_quality`]); `None` while its navigation is lost.
+    pub fn of_agent(agent: &Agent) -> Option<Self> {
+        let (own, target) = agent.estimate()?;
+        let q = agent.nav_quality();
+        Some(Self {
+            position_m: own.position_m,
+            velocity_mps: own.velocity_mps,
+            attitude_rad: so3::log(&own.attitude),
+            angular_velocity_radps: own.angular_velocity_radps,
+            target_attitude_rad: so3::log(&target.attitude),
+            target_angular_velocity_radps: target.angular_velocity_radps,
+            accel_bias_mps2: q.accel_bias_body_mps2,
+            angular_accel_bias_radps2: q.angular_accel_bias_body_radps2,
+        })
+    }
+
+    /// The 1-σ of `f`'s estimate per component: the square roots of its covariance
+    /// diagonals (`None` until each of its three filters has a state).
+    pub fn sigma_of(f: &NavFilter) -> Option<Self> {
+        let (tr, at, tg) = (f.translation()?, f.attitude()?, f.target()?);
+        let d = |p: &dyn Fn(usize) -> f64, off: usize| {
+            Vector3::new(p(off).sqrt(), p(off + 1).sqrt(), p(off + 2).sqrt())
+        };
+        let ab = f.acceleration_bias_covariance()?;
+        let wb = f.angular_acceleration_bias_covariance()?;
+        Some(Self {
+            position_m: d(&|k| tr.p[(k, k)], 0),
+            velocity_mps: d(&|k| tr.p[(k, k)], 3),
+            attitude_rad: d(&|k| at.p[(k, k)], 0),
+            angular_velocity_radps: d(&|k| at.p[(k, k)], 3),
+            target_attitude_rad: d(&|k| tg.p[(k, k)], 0),
+            target_angular_velocity_radps: d(&|k| tg.p[(k, k)], 3),
+            accel_bias_mps2: d(&|k| ab[(k, k)], 0),
+            angular_accel_bias_radps2: d(&|k| wb[(k, k)], 0),
+        })
+    }
 }
 
 /// The target at one MPC step.
@@ -174,6 +263,7 @@ impl Monitor for Recorder {
             let own = exact_own_state(truth, i);
             let a = sim.actuation(i);
             let rep = sim.report(i);
+            let agent = sim.agent(i);
             let rf = view.docking_reference(&sim.docking_port_m(i));
             let x = tracking_error(&own, &view, &rf);
             let out = rep.outcome;
@@ -208,6 +298,10 @@ impl Monitor for Recorder {
                 drifting_neighbours: rep.drifting_neighbours,
                 max_neighbour_age_s: rep.max_neighbour_age_s,
                 plan_us: rep.plan_us,
+                estimate: agent.and_then(NavAxes::of_agent),
+                sigma: agent
+                    .and_then(Agent::nav_filter)
+                    .and_then(NavAxes::sigma_of),
             });
         }
         let rd = truth.target.state.r;

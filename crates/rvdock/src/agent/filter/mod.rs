@@ -454,6 +454,19 @@ impl NavFilter {
             .map_or_else(Vector3::zeros, |a| self.attitude.model.total_bias_radps2(a))
     }
 
+    /// The covariance of [`NavFilter::acceleration_bias_mps2`] ((m/s²)², body; `None`
+    /// before the first fix).
+    pub fn acceleration_bias_covariance(&self) -> Option<Matrix3<f64>> {
+        self.translation().map(TranslationState::bias_covariance)
+    }
+
+    /// The covariance of [`NavFilter::angular_acceleration_bias_radps2`] ((rad/s²)², body;
+    /// `None` before the first fix).
+    pub fn angular_acceleration_bias_covariance(&self) -> Option<Matrix3<f64>> {
+        self.attitude()
+            .map(|a| self.attitude.model.total_bias_covariance(a))
+    }
+
     /// The 1-σ of the estimate (infinite for a filter that has no state yet).
     pub fn sigmas(&self) -> NavSigmas {
         let blk = |p: &dyn Fn(usize, usize) -> f64, off: usize| {
