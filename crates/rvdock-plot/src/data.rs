@@ -8,6 +8,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rvdock::runfile::{RunFiles, TargetRow, TrajectoryRow};
+use rvdock::sim::NavAxes;
 
 use super::PlotError;
 
@@ -36,11 +37,20 @@ pub(crate) struct ServicerSeries {
     /// Docking reference r_d, ṙ_d in LVLH.
     pub rd: Vec<[f64; 3]>,
     pub vd: Vec<[f64; 3]>,
+    /// The navigation estimate per sample (`est_*` columns; `None`: empty cells).
+    pub est: Vec<Option<NavAxes>>,
+    /// Its 1-σ per sample (`sig_*` columns; `None` without a Kalman filter).
+    pub sig: Vec<Option<NavAxes>>,
 }
 
 impl ServicerSeries {
     pub(crate) fn len(&self) -> usize {
         self.t.len()
+    }
+
+    /// Whether the run recorded a navigation filter's covariance for this servicer.
+    pub(crate) fn has_filter(&self) -> bool {
+        self.sig.iter().any(Option::is_some)
     }
 }
 
@@ -279,6 +289,8 @@ fn servicer_series(rows: &[TrajectoryRow]) -> Vec<ServicerSeries> {
                 status: rows.iter().map(|r| r.mpc_status.to_string()).collect(),
                 rd: col3(TrajectoryRow::ref_position_m),
                 vd: col3(TrajectoryRow::ref_velocity_mps),
+                est: rows.iter().map(|r| r.estimate()).collect(),
+                sig: rows.iter().map(|r| r.sigma()).collect(),
             }
         })
         .collect()

@@ -17,6 +17,7 @@
 //! | `figures/errors.{png,svg}` | error norms of all servicers, log scale, with the success tolerances; values below the axis floor are drawn on it, and the figure says so (Fig. 6) |
 //! | `figures/separations.{png,svg}` | servicer–servicer distances with r_CAS, servicer–obstacle distances with ρ_o (Fig. 7), and every keep-out's clearance (distance − radius, of the closest servicer) in mm on a log scale |
 //! | `figures/view3d.{png,svg}` | the trajectories in LVLH: a 3D view in a cube with equal scale on the three axes, and the three orthographic projections |
+//! | `figures/estimation_s{id}.{png,svg}` | only when the run recorded a Kalman filter's 1-σ (`sig_*` columns): the estimation errors (estimate − truth) per axis with the ±3σ envelope |
 //! | `animation.gif` | the docking in LVLH, target and servicers with their attitudes |
 //!
 //! A campaign's files are listed in [`render_campaign`].
@@ -32,6 +33,7 @@ mod animation;
 mod backend;
 mod campaign;
 mod data;
+mod estimation;
 mod raster;
 mod scene;
 pub(crate) mod style;
@@ -226,6 +228,10 @@ pub fn render_run(
         files.extend(emit(&fig_dir, &format!("tracking_s{}", s.id), &fig)?);
         let fig = timeseries::Inputs::new(&run, s, ctx);
         files.extend(emit(&fig_dir, &format!("inputs_s{}", s.id), &fig)?);
+        if s.has_filter() {
+            let fig = estimation::Estimation::new(&run, s, ctx);
+            files.extend(emit(&fig_dir, &format!("estimation_s{}", s.id), &fig)?);
+        }
     }
     files.extend(emit(
         &fig_dir,

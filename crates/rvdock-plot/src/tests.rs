@@ -217,6 +217,7 @@ fn synthetic_run(cfg: Synth) -> (Vec<TrajectoryRow>, Vec<TargetRow>) {
                 fault: Cow::Borrowed("none"),
                 drifting_neighbours: 0,
                 max_neighbour_age_s: 0.0,
+                ..Default::default()
             });
         }
     }

@@ -482,7 +482,14 @@ pub fn run_report_html(dir: &Path, run: &RunView) -> Result<String, ReportError>
     let figs = figures(
         dir,
         "",
-        &["errors", "separations", "view3d", "tracking_s", "inputs_s"],
+        &[
+            "errors",
+            "separations",
+            "view3d",
+            "tracking_s",
+            "inputs_s",
+            "estimation_s",
+        ],
     )?;
     b.push_str(&figures_html(
         &figs,
