@@ -6,7 +6,7 @@
 //! ```
 //!
 //! `--corridor` adds an approach corridor to servicer ID (apex and axis in the target body
-//! frame), for runs whose scenario defines none.
+//! frame, drawn as the cone alone), for runs whose scenario defines none.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,6 +52,7 @@ fn corridor(s: &str) -> Result<(usize, Corridor), String> {
             start_distance_m: start
                 .parse::<f64>()
                 .map_err(|_| format!("--corridor {s}: `{start}` is not a distance"))?,
+            pyramid_edges: Vec::new(),
         },
     ))
 }

@@ -257,3 +257,102 @@ impl Figure for Estimation {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    use super::*;
+    use crate::data::TargetSeries;
+
+    /// A servicer whose estimate is the truth moved by known errors: position and rate by
+    /// vectors, the own attitude by a body-frame rotation `δ` (`R̂ = R exp(δ^×)`), the target's
+    /// by `δ_d`. The figure's errors are those, and its envelope 3σ.
+    #[test]
+    fn the_errors_are_estimate_minus_truth_in_the_filter_frames() {
+        let so3 = |v: Vector3<f64>| rvdock::math::so3::exp(&v);
+        let log = |r: &nalgebra::Rotation3<f64>| rvdock::math::so3::log(r);
+        let (dr, dw) = (
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(1e-5, 0.0, -3e-5),
+        );
+        let (d_att, d_tatt) = (
+            Vector3::new(2e-4, -1e-4, 3e-4),
+            Vector3::new(-5e-4, 1e-4, 0.0),
+        );
+        let n = 5;
+        let mut s = ServicerSeries {
+            id: 1,
+            ..Default::default()
+        };
+        let mut tg = TargetSeries::default();
+        for k in 0..n {
+            let t = 0.1 * k as f64;
+            let phi = Vector3::new(2.0 + t, -1.0, 0.5 * t);
+            let r_d = so3(Vector3::new(0.3 * t, 2.9, -0.2));
+            let (r, v, w, w_d) = (
+                [1.0 + t, 2.0, 3.0],
+                [0.1, -0.2, t],
+                [0.01, 0.02 * t, 0.0],
+                [0.4, 0.3, 0.2],
+            );
+            s.t.push(t);
+            s.r.push(r);
+            s.v.push(v);
+            s.phi.push([phi.x, phi.y, phi.z]);
+            s.w.push(w);
+            s.est.push(Some(NavAxes {
+                position_m: Vector3::from(r) + dr,
+                velocity_mps: Vector3::from(v),
+                attitude_rad: log(&(so3(phi) * so3(d_att))),
+                angular_velocity_radps: Vector3::from(w) + dw,
+                target_attitude_rad: log(&(r_d * so3(d_tatt))),
+                target_angular_velocity_radps: Vector3::from(w_d),
+                accel_bias_mps2: Vector3::zeros(),
+                angular_accel_bias_radps2: Vector3::zeros(),
+            }));
+            let sig = Vector3::new(1.0, 2.0, 3.0) * (k + 1) as f64;
+            s.sig.push(Some(NavAxes {
+                position_m: sig,
+                velocity_mps: sig,
+                attitude_rad: sig,
+                angular_velocity_radps: sig,
+                target_attitude_rad: sig,
+                target_angular_velocity_radps: sig,
+                accel_bias_mps2: sig,
+                angular_accel_bias_radps2: sig,
+            }));
+            tg.t.push(t);
+            tg.q.push(UnitQuaternion::from_rotation_matrix(&r_d));
+            tg.w.push(w_d);
+        }
+        let run = RunData {
+            servicers: vec![s.clone()],
+            target: tg,
+        };
+        let e = errors(&run, &s);
+        let want = [dr, Vector3::zeros(), d_att, dw, d_tatt, Vector3::zeros()];
+        for (q, wq) in want.iter().enumerate() {
+            for i in 0..3 {
+                for k in 0..n {
+                    assert!(
+                        (e[q][i][k] - wq[i]).abs() < 1e-9,
+                        "q {q} axis {i}: {}",
+                        e[q][i][k]
+                    );
+                }
+            }
+        }
+        let s3 = three_sigma(&s);
+        assert_eq!(s3[2][1][4], 3.0 * 2.0 * 5.0);
+        assert_eq!(
+            inside(&[0.5, -2.0, f64::NAN, 1.0], &[1.0, 1.0, 1.0, 1.0]),
+            (2.0 / 3.0, 3)
+        );
+        assert!(s.has_filter());
+        // The figure draws (PNG raster) without error.
+        let fig = Estimation::new(&run, &s, &crate::tests::paper_context());
+        crate::register_fonts().unwrap();
+        crate::rasterize(&fig).unwrap();
+    }
+}

@@ -184,6 +184,9 @@
         new THREE.LineBasicMaterial({ color: servicerColor(s.id) }));
       target.add(inLayer('ports', boom));
       if (s.corridor) {
+        // The cone from its apex (behind the port) to its mouth, and the MPC's inscribed
+        // pyramid: its edges from the apex and its mouth polygon. Built along −y, then
+        // turned onto the axis; a child of the target, so it tumbles with it.
         const c = s.corridor;
         const length = c.start_distance_m;
         const radius = length * Math.tan(c.half_angle_rad);
@@ -191,7 +194,6 @@
         cone.translate(0, -length / 2, 0); // apex at the origin, opening along −y
         const mesh = new THREE.Mesh(cone, new THREE.MeshBasicMaterial({ color: servicerColor(s.id),
           transparent: true, opacity: 0.14, side: THREE.DoubleSide, depthWrite: false }));
-        // Outline: the rim where the corridor starts and four generators from the apex.
         const rim = [];
         for (let k = 0; k <= 64; k++) {
           const a = (k / 64) * Math.PI * 2;
@@ -199,10 +201,26 @@
         }
         const lineMat = new THREE.LineBasicMaterial({ color: servicerColor(s.id), transparent: true, opacity: 0.7 });
         mesh.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(rim), lineMat));
+        const toAxis = new THREE.Quaternion().setFromUnitVectors(new THREE.Vector3(0, -1, 0),
+          new THREE.Vector3(...c.axis).normalize());
         const gen = [];
-        for (let k = 0; k < 4; k++) gen.push(new THREE.Vector3(), rim[k * 16]);
-        mesh.add(new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(gen), lineMat));
-        mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, -1, 0), new THREE.Vector3(...c.axis).normalize());
+        const edges = c.pyramid_edges || [];
+        if (edges.length >= 3) {
+          // Edge directions are in the target body frame: into the cone's own frame, and out
+          // to the mouth (axial distance `length`).
+          const back = toAxis.clone().invert();
+          const axis = new THREE.Vector3(...c.axis).normalize();
+          const ends = edges.map((e) => {
+            const d = new THREE.Vector3(...e);
+            return d.multiplyScalar(length / d.dot(axis)).applyQuaternion(back);
+          });
+          ends.forEach((p, k) => gen.push(new THREE.Vector3(), p, p, ends[(k + 1) % ends.length]));
+        } else {
+          for (let k = 0; k < 4; k++) gen.push(new THREE.Vector3(), rim[k * 16]);
+        }
+        mesh.add(new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(gen),
+          new THREE.LineBasicMaterial({ color: servicerColor(s.id) })));
+        mesh.quaternion.copy(toAxis);
         mesh.position.set(...c.apex_m);
         mesh.userData.corridor = s.id;
         target.add(inLayer('corridors', mesh));

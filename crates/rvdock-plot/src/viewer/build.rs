@@ -3,8 +3,8 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
-    KeepOut, ObstacleShape, ServicerTrack, TargetTrack, ViewerData, ViewerError, ViewerEvent,
-    ViewerOptions, FORMAT,
+    Corridor, KeepOut, ObstacleShape, ServicerTrack, TargetTrack, ViewerData, ViewerError,
+    ViewerEvent, ViewerOptions, FORMAT,
 };
 use crate::rundir::RunView;
 
@@ -121,7 +121,9 @@ pub(super) fn build(run: &RunView, opts: &ViewerOptions) -> Result<ViewerData, V
             id: s.id,
             docking_port_m: port,
             half_extents_m: [half; 3],
-            corridor: None,
+            corridor: sc.corridor.map(|c| {
+                Corridor::of(&rvdock::control::Corridor::new(cfg.docking_port_m, None, c))
+            }),
             docked: figures.is_some_and(|f| f.docked),
             t_dock_s: figures.and_then(|f| f.t_dock_s()),
             position_m: idx.iter().map(|&j| s.position_m[j]).collect(),

@@ -16,8 +16,9 @@
 //! each servicer is a smaller box with its body axes and its trail, turning with
 //! `R_OI R_i`. Keep-out volumes: each servicer's holding sphere `r_hold(t)` around the target,
 //! a sphere of radius `r_CAS / 2` around each servicer (two such spheres touch exactly when
-//! the pair is at `r_CAS`), the obstacles, and an approach corridor per servicer when the data
-//! carry one ([`Corridor`]; no scenario defines corridors yet).
+//! the pair is at `r_CAS`), the obstacles, and with a `[corridor]` section each port's
+//! approach corridor ([`Corridor`]: the cone and the MPC's pyramid, in the target body frame,
+//! turning with it; layer `corridors`).
 //!
 //! The page exposes its state as `window.rvdockViewer` for tests and scripting:
 //! `setTime(t_s)`, `time()`, `bodies()` (name, kind, LVLH position and attitude of every body
@@ -86,18 +87,47 @@ fn ser_arrays<S: Serializer, const N: usize>(v: &[[f64; N]], s: S) -> Result<S::
     s.collect_seq(v.iter().map(|a| Rounded(a)))
 }
 
-/// An approach corridor: a cone fixed in the target body frame that a servicer's approach
-/// must stay inside once it is within `start_distance_m` of the apex.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// An approach corridor (`docs/design.md`; [`rvdock::control::Corridor`]): a cone fixed in
+/// the target body frame, from its apex (behind the port, inside the target) to its mouth,
+/// and the inscribed pyramid the MPC constrains the approach with.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Corridor {
-    /// Apex (m, target body frame), usually the port.
+    /// Apex `a = p − d_a n̂` (m, target body frame).
     pub apex_m: [f64; 3],
-    /// Unit axis from the apex into the cone (target body frame).
+    /// Unit axis `n̂` from the apex into the cone (target body frame).
     pub axis: [f64; 3],
-    /// Half-angle (rad), in (0, π/2).
+    /// Half-angle `α` (rad), in (0, π/2).
     pub half_angle_rad: f64,
-    /// Distance from the apex along the axis where the corridor starts (m), > 0.
+    /// Axial distance from the apex to the corridor's mouth, `d_a + L` (m), > 0.
     pub start_distance_m: f64,
+    /// Unit directions of the pyramid's edges from the apex (target body frame; they lie on
+    /// the cone); empty: the cone alone is drawn.
+    #[serde(serialize_with = "ser_arrays")]
+    pub pyramid_edges: Vec<[f64; 3]>,
+}
+
+impl Corridor {
+    /// The corridor of one port as the controller builds it.
+    pub fn of(c: &rvdock::control::Corridor) -> Self {
+        let m = c.face_normals.len();
+        let v3 = |v: nalgebra::Vector3<f64>| [v.x, v.y, v.z];
+        // Edge k is shared by faces k − 1 and k: along the cross product of their normals,
+        // oriented into the cone.
+        let pyramid_edges = (0..m)
+            .map(|k| {
+                let e = c.face_normals[(k + m - 1) % m].cross(&c.face_normals[k]);
+                let e = e / e.norm().max(f64::MIN_POSITIVE);
+                v3(if e.dot(&c.axis) < 0.0 { -e } else { e })
+            })
+            .collect();
+        Self {
+            apex_m: v3(c.apex_m),
+            axis: v3(c.axis),
+            half_angle_rad: c.settings.half_angle_rad,
+            start_distance_m: c.settings.apex_offset_m + c.settings.length_m,
+            pyramid_edges,
+        }
+    }
 }
 
 /// The target.
@@ -343,6 +373,15 @@ impl ViewerData {
                     return bad(
                         f("corridor.half_angle_rad"),
                         format!("{} is not in (0, π/2)", c.half_angle_rad),
+                    );
+                }
+                if let Some(k) = c.pyramid_edges.iter().position(|e| {
+                    let n = e.iter().map(|a| a * a).sum::<f64>().sqrt();
+                    !finite(e) || (n - 1.0).abs() > 1e-6
+                }) {
+                    return bad(
+                        format!("{}[{k}]", f("corridor.pyramid_edges")),
+                        "must be a unit vector".into(),
                     );
                 }
                 if !(c.start_distance_m > 0.0 && c.start_distance_m.is_finite()) {

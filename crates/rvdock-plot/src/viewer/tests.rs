@@ -256,6 +256,7 @@ fn validation_names_the_field() {
         axis: [0.0, 0.0, 1.0],
         half_angle_rad: 2.0,
         start_distance_m: 3.0,
+        pyramid_edges: Vec::new(),
     });
     assert!(
         err(&d).contains("servicers[2].corridor.half_angle_rad"),
@@ -281,6 +282,57 @@ pub(crate) fn embedded_json(html: &str) -> serde_json::Value {
     serde_json::from_str(&html[a..b]).unwrap()
 }
 
+/// With `[corridor]`, every port's corridor is in the data, in the target body frame: the
+/// apex `d_a` behind the port on its axis, the mouth `d_a + L` from the apex, and the
+/// pyramid's edges on the cone (at `α` from the axis) and on two adjacent faces each.
+#[test]
+fn the_corridors_come_from_the_scenario() {
+    let text = format!(
+        "{}\n[corridor]\nhalf_angle_deg = 20.0\nlength_m = 0.6\napex_offset_m = 0.1\nfaces = 6\n",
+        rvdock::scenario::PAPER_TOML.replace("duration_s = 40.0", "duration_s = 1.0")
+    );
+    let sc = Scenario::from_toml_str(&text, std::path::Path::new("corridor.toml")).unwrap();
+    let run = rvdock::sim::run(&sc).unwrap();
+    let d = ViewerData::from_run(&sc, &run, &ViewerOptions::default()).unwrap();
+    d.validate().unwrap();
+    for (s, cfg) in d.servicers.iter().zip(&sc.servicers) {
+        let c = s.corridor.as_ref().expect("a corridor per port");
+        let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
+        let (p, n) = (cfg.docking_port_m, v(c.axis));
+        assert!(
+            (v(c.apex_m) + 0.1 * n - p).norm() < 1e-12,
+            "apex {:?}",
+            c.apex_m
+        );
+        assert!((n - p.normalize()).norm() < 1e-12);
+        assert!((c.start_distance_m - 0.7).abs() < 1e-12);
+        assert!((c.half_angle_rad - 20f64.to_radians()).abs() < 1e-12);
+        let ctl = rvdock::control::Corridor::new(p, None, sc.corridor.unwrap());
+        assert_eq!(c.pyramid_edges.len(), 6);
+        for (k, e) in c.pyramid_edges.iter().enumerate() {
+            let e = v(*e);
+            assert!(
+                (e.dot(&n).acos() - c.half_angle_rad).abs() < 1e-9,
+                "edge {k}"
+            );
+            let on = ctl
+                .face_normals
+                .iter()
+                .filter(|f| f.dot(&e).abs() < 1e-9)
+                .count();
+            assert_eq!(on, 2, "edge {k} lies on {on} faces");
+        }
+    }
+    // Without the section, none.
+    let d = ViewerData::from_run(
+        &short_paper(1.0),
+        &rvdock::sim::run(&short_paper(1.0)).unwrap(),
+        &ViewerOptions::default(),
+    )
+    .unwrap();
+    assert!(d.servicers.iter().all(|s| s.corridor.is_none()));
+}
+
 #[test]
 fn the_page_embeds_everything_and_the_data_round_trip() {
     let sc = short_paper(2.0);
@@ -292,6 +344,7 @@ fn the_page_embeds_everything_and_the_data_round_trip() {
         axis: [0.0, 0.0, 1.0],
         half_angle_rad: 0.3,
         start_distance_m: 4.0,
+        pyramid_edges: Vec::new(),
     });
     let html = viewer_html(&d).unwrap();
     assert!(
