@@ -57,9 +57,10 @@ def test_tables_equal_the_cli_files(paper, cli_paper_run, table, file):
         elif col.dtype.kind == "i":
             assert col.tolist() == [int(x) for x in cells], name
         else:
-            # The full-precision value rounds to what the CSV printed.
+            # The full-precision value rounds to what the CSV printed; an empty cell (a
+            # navigation sigma without a filter) is NaN.
             for k, (x, cell) in enumerate(zip(col, cells)):
-                want = float(cell)
+                want = float(cell) if cell else float("nan")
                 if np.isnan(want):
                     assert np.isnan(x), (name, k)
                 else:
