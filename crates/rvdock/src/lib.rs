@@ -3,7 +3,7 @@
 //! Decentralized guidance and control for rendezvous and docking of several servicer
 //! spacecraft with one tumbling target, after Jönsson et al., "Decentralized Guidance and
 //! Control for Rendezvous and Docking with a Tumbling Target using Multiple Servicers" (the
-//! *paper*), as the project's SPEC fixes it.
+//! *paper*), as docs/design.md states it.
 //!
 //! ## The problem
 //!
@@ -41,9 +41,9 @@
 //! - [`control`]: inner loop, error model, docking reference, MPC.
 //! - [`qp`]: the QP-solver seam; rvdock's dual active-set backend and Clarabel.
 //! - [`agent`]: one servicer's controller behind its observation boundary.
-//! - [`scenario`]: the TOML schema (SPEC §4) and its validation.
+//! - [`scenario`]: the TOML schema (docs/scenarios.md) and its validation.
 //! - [`sim`]: the closed loop, the measurement interface, the summary and the output files
-//!   (SPEC §5).
+//!   (docs/outputs.md).
 //! - [`mc`]: Monte Carlo campaigns: dispersions, the seeded parallel runner, statistics.
 //! - [`runfile`]: the rows of `trajectory.csv`, `target.csv` and `runs.csv`, written and read.
 //! - [`time`]: the scenario epoch in UTC, with leap seconds.

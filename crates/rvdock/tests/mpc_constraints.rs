@@ -1,5 +1,5 @@
-//! Every constraint of the SPEC §3 table, checked on the MPC's predicted trajectory from the
-//! physical formulas, independently of the QP rows.
+//! Every constraint of docs/design.md, § Constraint rows, checked on the MPC's predicted
+//! trajectory from the physical formulas, independently of the QP rows.
 //!
 //! After a solve at a mid-approach step of the closed loop, the plan `U_0 … U_{N−1}`
 //! (`last_solution`), the predicted errors `X_0 … X_N` (`predicted_errors`, `X_{k+1} = A_d X_k +
@@ -8,7 +8,7 @@
 //!
 //! | quantity | formula | k | limit (true) | MPC's limit |
 //! |---|---|---|---|---|
-//! | body force | `InnerLoop::force_body` = SPEC formula, at `(X_k, U_k)` | 0…N−1 (hard), end of hold `(X_{k+1}, U_k)` (soft) | `f_max` | `(1 − c) f_max` |
+//! | body force | `InnerLoop::force_body` (the inner force law), at `(X_k, U_k)` | 0…N−1 (hard), end of hold `(X_{k+1}, U_k)` (soft) | `f_max` | `(1 − c) f_max` |
 //! | body torque | `InnerLoop::torque_body` with `ω = R_dᵀΔω + ω_d` | as force | `τ_max` | `(1 − c) τ_max` |
 //! | LVLH velocity | `Δṙ_k + ṙ_d,k` | 1…N | `v_max` | `(1 − c) v_max` |
 //! | body rate | `R_d,kᵀ Δω_k + ω_d,k` | 1…N | `ω_max` | `(1 − c) ω_max` |
@@ -178,7 +178,8 @@ fn check(s: &Step) -> Report {
         let da = s.u[ku].fixed_rows::<3>(0).into_owned();
         inner.force_body(&own, &views[ks], &s.x[ks], &refs[ks], &da)
     };
-    // The torque does not depend on the attitude (SPEC §3: exactly affine in the error state).
+    // The torque does not depend on the attitude: it is exactly affine in the error state
+    // (docs/design.md, § Constraint rows).
     let torque = |ks: usize, ku: usize| -> Vector3<f64> {
         let own = own_at(ks, attitude_lin(ks));
         let db = s.u[ku].fixed_rows::<3>(3).into_owned();

@@ -1,6 +1,6 @@
-//! Oracle tests of the truth model (SPEC §2): every check compares against an independent
-//! route — a closed form, a matrix exponential, a Kepler solver, a conservation law, or a
-//! separately coded integration.
+//! Oracle tests of the truth model (docs/design.md, § Truth model): every check compares
+//! against an independent route — a closed form, a matrix exponential, a Kepler solver, a
+//! conservation law, or a separately coded integration.
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3, Vector6};
 use rvdock::dynamics::{

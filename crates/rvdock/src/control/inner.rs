@@ -1,5 +1,5 @@
 //! The inner loop: the stabilizing force (paper eq. 16) and torque (eq. 18) with the MPC
-//! corrections added, as SPEC §3 fixes them.
+//! corrections added (docs/design.md, § Inner loop).
 //!
 //! ```text
 //!   f = m R_CO [ r̈_d − A_r r_d − A_v ṙ_d − (A_r + K_p) Δr − (A_v + K_v) Δṙ + Δα ]
@@ -8,8 +8,8 @@
 //!
 //! On the CW plant (eq. 1) these give exactly `Δr̈ = −K_p Δr − K_v Δṙ + Δα` and, on the attitude
 //! plant (eq. 2), `Δω̇ = −K_c Δφ − K_w Δω + Δβ`, with `Δφ̇ ≈ Δω` for small `Δφ`: the LTI model of
-//! [`super::model`]. The errors are (SPEC §3) `Δr = r − r_d`, `Δṙ = ṙ − ṙ_d`,
-//! `Δφ = log(R R_dᵀ)`, `Δω = R_d (ω − ω_d)`.
+//! [`super::model`]. The errors are (docs/design.md, § Tracking errors) `Δr = r − r_d`,
+//! `Δṙ = ṙ − ṙ_d`, `Δφ = log(R R_dᵀ)`, `Δω = R_d (ω − ω_d)`.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 

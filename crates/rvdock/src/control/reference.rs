@@ -1,6 +1,6 @@
 //! The docking reference and its prediction along the horizon.
 //!
-//! For a port `p` fixed in the target body frame `T` (SPEC §3):
+//! For a port `p` fixed in the target body frame `T` (docs/design.md, § Docking reference):
 //!
 //! ```text
 //!   r_d = R_OT p,                  R_OT = R_OI R_d

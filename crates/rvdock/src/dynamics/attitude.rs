@@ -1,5 +1,5 @@
-//! Servicer attitude truth (paper eq. 2–3, SPEC §2) and the Lie-group RK4 it shares with the
-//! target.
+//! Servicer attitude truth (paper eq. 2–3; docs/design.md, § Servicer attitude) and the
+//! Lie-group RK4 it shares with the target.
 //!
 //! ```text
 //! Ṙ = R ω^×,        ω̇ = J⁻¹ (τ − ω × L)
@@ -77,12 +77,12 @@ pub(crate) fn rkmk4_step(
     }
 }
 
-/// Servicer attitude truth (paper eq. 2–3 / SPEC §2): `Ṙ = R ω^×`, `ω̇ = J⁻¹(τ − ω × L)`, `L`
-/// the constant vector of the paper (body coordinates, N·m·s), `τ` (body, N·m) held over the
-/// step; one RKMK4 step on SO(3) (module docs).
+/// Servicer attitude truth (paper eq. 2–3; docs/design.md, § Servicer attitude):
+/// `Ṙ = R ω^×`, `ω̇ = J⁻¹(τ − ω × L)`, `L` the constant vector of the paper (body coordinates,
+/// N·m·s), `τ` (body, N·m) held over the step; one RKMK4 step on SO(3) (module docs).
 ///
 /// `inertia_inv` is `J⁻¹` (1/(kg·m²)) and is what the model uses. `inertia_kgm2` (`J`) does not
-/// enter the SPEC's model — the paper's `L` is the constant total momentum that absorbs the
+/// enter the model — the paper's `L` is the constant total momentum that absorbs the
 /// gyroscopic term — and is accepted so that callers hold `J` and `J⁻¹` together; it is not
 /// read.
 pub fn step_servicer_attitude(

@@ -1,7 +1,7 @@
 //! Fixed-step explicit integration.
 //!
-//! The truth model uses the classical fourth-order Runge–Kutta scheme (SPEC §2, "fixed-step
-//! RK4 (or better)"):
+//! The truth model uses the classical fourth-order Runge–Kutta scheme (docs/design.md,
+//! § Integration):
 //!
 //! ```text
 //! k₁ = f(t, x)

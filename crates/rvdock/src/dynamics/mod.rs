@@ -1,12 +1,12 @@
-//! The truth model (the plant) of SPEC §2: translation of target and servicers, servicer
-//! attitude, target attitude, and the fixed-step integrator they share.
+//! The truth model (the plant; docs/design.md, § Truth model): translation of target and
+//! servicers, servicer attitude, target attitude, and the fixed-step integrator they share.
 //!
 //! # Models
 //!
 //! **Translation** ([`TranslationModel`], [`TargetOrbit`], [`RelativeState`],
 //! [`step_translation`]).
 //!
-//! * `Nonlinear { j2 }` (SPEC default): the target's ECI state obeys `r̈_t = g(r_t)` and each
+//! * `Nonlinear { j2 }` (the default): the target's ECI state obeys `r̈_t = g(r_t)` and each
 //!   servicer's ECI offset `δr = r_i − r_t` obeys
 //!   `δr̈ = g(r_t + δr) − g(r_t) + a_i`, with `g = g₀ (+ g_J2)`,
 //!   `g₀(r) = −μ r/|r|³` and the J2 zonal term ([`j2_accel_mps2`]). The point-mass difference is

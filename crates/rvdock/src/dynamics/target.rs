@@ -1,4 +1,4 @@
-//! Target attitude truth (SPEC §2 `[target] motion`).
+//! Target attitude truth (`[target] motion`; docs/design.md, § Target attitude).
 //!
 //! * `Prescribed`: the paper's target, `ω_d(t) = ω_d0 + ω̇_d t` with a given constant `ω̇_d`
 //!   (body), `Ṙ_d = R_d ω_d^×`. With `ω̇_d = 0` each step is the exact `R_d ← R_d exp(h ω_d^×)`;

@@ -1,5 +1,5 @@
 //! Translational truth: the target's orbit (the LVLH origin) and the servicers' motion
-//! relative to it (SPEC §2).
+//! relative to it (docs/design.md, § Relative translation).
 //!
 //! Two models, [`TranslationModel`]:
 //!
@@ -29,7 +29,8 @@ use super::integrator::rk4_step;
 use crate::math::orbit::{J2_EARTH, R_EARTH_M};
 use crate::math::{KeplerElements, LvlhFrame, MU_EARTH_M3PS2};
 
-/// Which translational truth model drives the servicers (SPEC §2 `truth`).
+/// Which translational truth model drives the servicers (`[sim] truth`; docs/design.md,
+/// § Relative translation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TranslationModel {
     /// Nonlinear two-body motion of target and servicers, optionally with the J2 zonal term on

@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-/// Earth's gravitational parameter μ (m³/s²), as SPEC §2 fixes it.
+/// Earth's gravitational parameter μ (m³/s²) (docs/design.md, § Frames and conventions).
 pub const MU_EARTH_M3PS2: f64 = 3.986004418e14;
 /// Earth's equatorial radius (m), for J2 and perigee checks (EGM96/WGS-84).
 pub const R_EARTH_M: f64 = 6_378_137.0;

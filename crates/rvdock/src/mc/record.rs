@@ -51,7 +51,7 @@ impl RunStatus {
 /// after the prefix `s{i}_` ([`crate::runfile`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ServicerRecord {
-    /// Docked (SPEC §5).
+    /// Docked (docs/outputs.md, § Convergence and docking).
     pub docked: bool,
     /// Docking time: the latest of the four convergence times, if docked (s).
     #[serde(serialize_with = "crate::runfile::exact_opt")]
@@ -287,7 +287,7 @@ impl RunRecord {
         v.servicer + v.obstacle + v.target > 0
     }
 
-    /// Any violation of SPEC §5.
+    /// Any violation of a limit or keep-out (docs/outputs.md, § Violation counts).
     pub fn violated(&self) -> bool {
         self.violations.total() > 0
     }

@@ -32,7 +32,7 @@ pub struct RunColumns {
     pub status: RunStatus,
     /// Rejected initial-condition draws before this one.
     pub redraws: u32,
-    /// Every servicer docked (SPEC §5).
+    /// Every servicer docked (docs/outputs.md, § Convergence and docking).
     pub docked_all: bool,
     /// Every servicer was captured (the `[capture]` envelope held for its dwell time).
     pub captured_all: bool,
@@ -54,7 +54,7 @@ pub struct RunColumns {
     /// The smallest of separation − `r_CAS` and the two clearances (m).
     #[serde(serialize_with = "exact")]
     pub min_safety_margin_m: f64,
-    /// Violation count of the force limit (SPEC §5).
+    /// Violation count of the force limit (docs/outputs.md, § Violation counts).
     pub viol_force: u64,
     /// Violation count of the torque limit.
     pub viol_torque: u64,

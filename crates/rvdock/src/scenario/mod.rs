@@ -1,4 +1,5 @@
-//! Scenarios: the TOML schema of SPEC §4, its validation, and the resolved runtime form.
+//! Scenarios: the TOML schema of docs/scenarios.md, its validation, and the resolved runtime
+//! form.
 //!
 //! [`Scenario::from_toml_str`] parses with serde (unknown fields rejected, the paper's values as
 //! defaults), then [`validate`](Scenario::from_file) turns the file into a [`Scenario`] whose
@@ -38,7 +39,8 @@ use crate::math::KeplerElements;
 use crate::qp::{ActiveSetSettings, SolverKind};
 use crate::time::UtcEpoch;
 
-/// The paper scenario of SPEC §4, as shipped in `scenarios/paper.toml`.
+/// The paper scenario (docs/scenarios.md, § The paper scenario), as shipped in
+/// `scenarios/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
 
 /// Simulation settings.
@@ -102,7 +104,8 @@ pub struct ServicerConfig {
     pub docking_port_m: Vector3<f64>,
 }
 
-/// Controller settings shared by every servicer (SPEC §3).
+/// Controller settings shared by every servicer (`[controller]`; docs/scenarios.md, docs/design.md
+/// § Controller of one servicer).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerConfig {
     /// `N_p`.
@@ -153,7 +156,7 @@ pub struct ControllerConfig {
     pub nav_sigma_margin: f64,
 }
 
-/// Docking tolerances (SPEC §5).
+/// Docking tolerances (`[success]`; docs/outputs.md, § Convergence and docking).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuccessConfig {
     /// ‖Δr‖ (m).

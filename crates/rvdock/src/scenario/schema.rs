@@ -1,4 +1,4 @@
-//! The scenario file as written (SPEC §4): plain serde data with the paper's defaults.
+//! The scenario file as written (docs/scenarios.md): plain serde data with the paper's defaults.
 //!
 //! Every table rejects unknown fields. Every scalar and table has the paper's value as its
 //! default; `[[servicers]]` is required and `[[obstacles]]` defaults to none. The resolved,
@@ -16,7 +16,7 @@ pub use super::faults::{
 pub use super::guidance::{CaptureSection, CorridorSection};
 pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
-/// Truth model of the relative translation (SPEC §2).
+/// Truth model of the relative translation (docs/design.md, § Relative translation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TruthKind {
@@ -31,7 +31,7 @@ pub enum TruthKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControlKind {
-    /// The dual-loop MPC of SPEC §3.
+    /// The dual-loop MPC (docs/design.md, § Controller of one servicer).
     #[default]
     Mpc,
     /// Zero force and torque: free drift.
@@ -383,7 +383,7 @@ pub struct ObstacleEntry {
     pub radius_m: f64,
 }
 
-/// `[success]`: the docking tolerances of SPEC §5.
+/// `[success]`: the docking tolerances (docs/outputs.md, § Convergence and docking).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SuccessSection {

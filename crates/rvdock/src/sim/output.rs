@@ -1,6 +1,7 @@
-//! Writing a run to disk (SPEC §5): `summary.json`, `trajectory.csv`, `target.csv` (rows of
-//! [`crate::runfile`]), and the resolved `scenario.toml`. Each file is written to a temporary
-//! name in the same directory and renamed into place, so a reader never sees half a file.
+//! Writing a run to disk (docs/outputs.md, § A run directory): `summary.json`,
+//! `trajectory.csv`, `target.csv` (rows of [`crate::runfile`]), and the resolved
+//! `scenario.toml`. Each file is written to a temporary name in the same directory and renamed
+//! into place, so a reader never sees half a file.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! `summary.json` (SPEC §5).
+//! `summary.json` (docs/outputs.md, § `summary.json`).
 
 use serde::Serialize;
 

@@ -1,4 +1,4 @@
-//! The outer-loop MPC of one servicer (paper §IV-C, eq. 22–26; SPEC §3).
+//! The outer-loop MPC of one servicer (paper §IV-C, eq. 22–26; docs/design.md, § Condensed QP).
 //!
 //! # The condensed QP
 //!
@@ -8,8 +8,8 @@
 //! `Σ_{k<N} |X_k|²_Q + |U_k|²_R + |X_N|²_P` becomes `½ Uᵀ H U + fᵀ U` with the constant
 //! `H = 2 (Γᵀ Q̄ Γ + R̄)`, `Q̄ = diag(Q, …, Q, P)`, and `f = 2 Γᵀ Q̄ Φ X_0`.
 //!
-//! Every constraint of the SPEC §3 table is one affine row `lb ≤ cᵀ X_k + dᵀ U_k + e ≤ ub` in
-//! the error state, and so, through `Γ`, a row of the QP:
+//! Every constraint (docs/design.md, § Constraint rows) is one affine row
+//! `lb ≤ cᵀ X_k + dᵀ U_k + e ≤ ub` in the error state, and so, through `Γ`, a row of the QP:
 //!
 //! | rows | k | kind |
 //! |---|---|---|
@@ -254,8 +254,8 @@ pub struct Mpc {
     pow: Vec<Mat12>,
     /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
     markov: Vec<f64>,
-    /// When every Markov block is `[α_d I; β_d I]` per subsystem (scalar gains, SPEC §3):
-    /// `α[s][d]`, `β[s][d]` for s = translation, rotation.
+    /// When every Markov block is `[α_d I; β_d I]` per subsystem (scalar gains; docs/design.md,
+    /// § Error model): `α[s][d]`, `β[s][d]` for s = translation, rotation.
     scalar_markov: Option<ScalarMarkov>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
