@@ -10,7 +10,7 @@ Each solver's *own reported* time is used (not Python's wall time around the cal
   Ax)` and `solve()` for each following QP, as an MPC loop would use it. Reported time:
   `setup_time + solve_time (+ polish_time)` on the first QP, `update_time + solve_time
   (+ polish_time)` after it (the update refactors the KKT matrix since `A` changed). Two
-  settings: eps_abs = eps_rel = 1e-3 (the issue's "about 190 µs" row) and a tight one
+  settings: eps_abs = eps_rel = 1e-3 (OSQP's defaults) and a tight one
   (1e-6, polishing on, up to 20 000 iterations; tighter settings mostly hit the cap).
 - DAQP: `daqp.solve` per QP, cold (DAQP's `setup_time + solve_time`); and a warm variant with
   `dual_start` = the multipliers of the previous QP of the same servicer (same rows, same

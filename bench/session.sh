@@ -1,5 +1,5 @@
 #!/bin/bash
-# The measurement session behind bench/RESULTS.md: one machine, one sitting, one nice level.
+# The measurement behind bench/RESULTS.md: one machine, one sitting, one nice level.
 #
 #   cargo build --release
 #   python3 -m venv /tmp/pyenv-bench && /tmp/pyenv-bench/bin/pip install -r bench/requirements.txt

@@ -1,4 +1,4 @@
-//! Monte Carlo campaigns (issue 5): determinism for any thread count and sharding, the
+//! Monte Carlo campaigns (docs/monte-carlo.md): determinism for any thread count and sharding, the
 //! all-zero campaign is the nominal run, the statistics of the draws, the Wilson interval
 //! against its defining equation and published values, the runs.csv round trip, merging.
 //!
@@ -53,8 +53,9 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// `scenarios/paper-mc.toml` holds the 1-σ dispersions that docs/monte-carlo.md lists.
 #[test]
-fn paper_mc_has_the_issue_dispersions() {
+fn paper_mc_has_the_documented_dispersions() {
     let sc = Scenario::from_toml_str(PAPER_MC, Path::new("paper-mc.toml")).expect("valid");
     let d = sc.dispersion();
     assert_eq!(d.initial_position_m, 0.5);
@@ -636,8 +637,8 @@ fn actuator_errors_apply_to_the_saturated_command() {
     assert_eq!(dr.scenario.servicers, sc.servicers);
 }
 
-/// The realistic campaign of issue 5 over the full paper duration, 100 runs (the README
-/// reports 1000). Slow in a debug build:
+/// The realistic campaign of `scenarios/paper-mc.toml` over the full paper duration, 100 runs
+/// (the README reports 1000). Slow in a debug build:
 /// `cargo test --release -p rvdock --test monte_carlo -- --ignored`.
 #[test]
 #[ignore]

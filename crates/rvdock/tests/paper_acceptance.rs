@@ -1,4 +1,4 @@
-//! The paper scenario's acceptance figures (issue: core), on both truth models. Run these in
+//! The paper scenario's acceptance figures, on both truth models. Run these in
 //! release mode (`cargo test --release`): each is one full 40 s, 3-servicer closed loop.
 
 use rvdock::scenario::{Scenario, TruthKind};

@@ -1,4 +1,5 @@
-//! Monte Carlo robustness campaigns (issue 5): dispersions, seeded parallel runs, statistics.
+//! Monte Carlo robustness campaigns (docs/monte-carlo.md): dispersions, seeded parallel runs,
+//! statistics.
 //!
 //! The paper closes by naming its missing validation: Monte Carlo simulations over initial
 //! conditions and disturbances, and uncertainty in the servicers' inertia. A campaign is a base

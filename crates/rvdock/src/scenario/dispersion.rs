@@ -1,4 +1,5 @@
-//! `[dispersion]`: the uncertainties a Monte Carlo campaign draws from (issue 5).
+//! `[dispersion]`: the uncertainties a Monte Carlo campaign draws from (docs/monte-carlo.md,
+//! docs/scenarios.md).
 //!
 //! Every entry is optional with a default of 0 (no dispersion), and every entry is the 1-σ of
 //! a normal distribution per axis, except [`DispersionSection::actuator_misalignment_rad`],
