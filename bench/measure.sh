@@ -3,7 +3,7 @@
 #
 #   cargo build --release
 #   python3 -m venv /tmp/pyenv-bench && /tmp/pyenv-bench/bin/pip install -r bench/requirements.txt
-#   PY=/tmp/pyenv-bench/bin/python bash bench/session.sh [OUT]
+#   PY=/tmp/pyenv-bench/bin/python bash bench/measure.sh [OUT]
 #
 # Every step runs at nice -10 (as root): the machine is shared with other jobs, and a higher
 # priority shortens, without removing, their preemption of the timed code.
