@@ -3,8 +3,8 @@
 
 The Python counterpart of ``crates/rvdock/examples/embed_agent.rs``. The plant is the
 Clohessy–Wiltshire relative translation of one servicer about a target on a circular orbit
-(paper eq. 1, RK4 with the thrust held in LVLH over a step), the servicer's attitude
-``Ṙ = R ω^×``, ``J ω̇ = τ − ω × L`` (eq. 2–3, RK4 on ω and the midpoint rate on SO(3)), and the
+(paper eq. (1), RK4 with the thrust held in LVLH over a step), the servicer's attitude
+``Ṙ = R ω^×``, ``J ω̇ = τ − ω × L`` (eq. (3)–(4), RK4 on ω and the midpoint rate on SO(3)), and the
 target tumbling at a constant body rate. The agent is servicer 1 of the paper scenario, alone.
 Every 10 ms the loop hands it its measurements; every 100 ms it also runs its MPC; its command
 is saturated at the thrusters' rating and applied.
@@ -66,7 +66,7 @@ def quat_to_matrix(w, x, y, z):
 
 
 class CwPlant:
-    """One servicer about a target on a circular orbit: CW translation (paper eq. 1), the paper's
+    """One servicer about a target on a circular orbit: CW translation (paper eq. (1)), the paper's
     attitude J ω̇ = τ − ω × L, a target at a constant body rate. RK4, force held in LVLH."""
 
     def __init__(self, sc):

@@ -2,7 +2,7 @@
 //!
 //! The caller's simulator here is written by hand, with nothing from rvdock's own plant: the
 //! Clohessy–Wiltshire relative translation of one servicer about a target on a circular orbit
-//! (paper eq. 1), the servicer's attitude `Ṙ = R ω^×`, `J ω̇ = τ − ω × L` (eq. 2–3), and the
+//! (paper eq. (1)), the servicer's attitude `Ṙ = R ω^×`, `J ω̇ = τ − ω × L` (eq. (3)–(4)), and the
 //! target tumbling at a constant body rate. The agent is servicer 1 of the paper scenario,
 //! alone (no neighbours, no obstacles). Every 10 ms the loop hands it its measurements; every
 //! 100 ms it also runs its MPC; its command is saturated at the thrusters' rating and applied.

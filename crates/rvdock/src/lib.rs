@@ -9,7 +9,7 @@
 //!
 //! Servicer `i` of `S = {1 … N_s}` moves relative to the target in the target's LVLH frame `O`
 //! (x radial, y along-track, z orbit normal). The controller's model is the CW equation (paper
-//! eq. 1) and rigid-body attitude with a constant momentum term (eq. 2–3):
+//! eq. (1)) and rigid-body attitude with a constant momentum term (eq. (3)–(4)):
 //!
 //! ```text
 //!   r̈ = A_v ṙ + A_r r + R_OC f / m,      Ṙ = R ω^×,      ω̇ = J⁻¹ (τ − ω × L)
@@ -17,9 +17,9 @@
 //!
 //! Its docking port `p_i`, fixed in the tumbling target's body frame, defines the reference
 //! `r_d = R_OT p_i` and the errors `Δr = r − r_d`, `Δṙ = ṙ − ṙ_d`, `Δφ = log(R R_dᵀ)`,
-//! `Δω = R_d (ω − ω_d)`. An inner loop ([`control::inner`], eq. 16 and 18) turns them into the
+//! `Δω = R_d (ω − ω_d)`. An inner loop ([`control::inner`], eq. (17) and (21)) turns them into the
 //! LTI system `Ẋ = A X + B U` with `X = [Δr, Δṙ, Δφ, Δω]`, `U = [Δα, Δβ]`
-//! ([`control::model`], eq. 19–21). Every `Δt` an MPC ([`control::mpc`], eq. 22–26) solves
+//! ([`control::model`], eq. (22)–(27)). Every `Δt` an MPC ([`control::mpc`], eq. (29)–(34)) solves
 //!
 //! ```text
 //!   min_U  Σ_{k<N_p} |X_k|²_Q + |U_k|²_R + |X_{N_p}|²_P

@@ -1,8 +1,8 @@
-//! The inner loop turns the plant into the LTI error model (paper eq. 19–21). The model assumes a
-//! continuous inner loop; rvdock's runs digitally at the integrator rate `h`, holding each
-//! command over one step. So on the CW truth the closed-loop error after one MPC period equals
-//! `A_d X_0 + B_d U` up to the hold, an O(h) term: the oracle is that the mismatch vanishes at
-//! first order as `h → 0`.
+//! The inner loop turns the plant into the LTI error model (paper eq. (22)–(27)). The model
+//! assumes a continuous inner loop; rvdock's runs digitally at the integrator rate `h`, holding
+//! each command over one step. So on the CW truth the closed-loop error after one MPC period
+//! equals `A_d X_0 + B_d U` up to the hold, an O(h) term: the oracle is that the mismatch
+//! vanishes at first order as `h → 0`.
 
 use nalgebra::Vector3;
 use rvdock::agent::Agent;

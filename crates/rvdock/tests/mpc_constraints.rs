@@ -13,7 +13,7 @@
 //! | LVLH velocity | `Δṙ_k + ṙ_d,k` | 1…N | `v_max` | `(1 − c) v_max` |
 //! | body rate | `R_d,kᵀ Δω_k + ω_d,k` | 1…N | `ω_max` | `(1 − c) ω_max` |
 //! | target keep-out | `n̂_kᵀ r_k ≥ r_hold`, `n̂_k = r̄_k/‖r̄_k‖`; and `‖r_k‖ ≥ r_hold` | 1…N | `r_hold` | `r_hold + d` |
-//! | servicer keep-out | eq. 13 linearized at `r̄_k`; and `‖r_k − r_j,k‖ ≥ r_CAS` | 1…N | `r_CAS` | `r_CAS + d` |
+//! | servicer keep-out | eq. (14) linearized at `r̄_k`; and `‖r_k − r_j,k‖ ≥ r_CAS` | 1…N | `r_CAS` | `r_CAS + d` |
 //! | obstacle | the same with `c_o`, `ρ_o` | 1…N | `ρ_o` | `ρ_o + d` |
 //!
 //! (`c` = `constraint_margin`, `d` = `keep_out_margin_m`.)

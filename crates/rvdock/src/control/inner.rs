@@ -1,4 +1,4 @@
-//! The inner loop: the stabilizing force (paper eq. 16) and torque (eq. 18) with the MPC
+//! The inner loop: the stabilizing force (paper eq. (17)) and torque (eq. (21)) with the MPC
 //! corrections added (docs/design.md, § Inner loop).
 //!
 //! ```text
@@ -6,10 +6,10 @@
 //!   τ = ω × L + J (ω̇_d − ω_d × ω) − J R_dᵀ (K_c Δφ + K_w Δω) + J R_dᵀ Δβ
 //! ```
 //!
-//! On the CW plant (eq. 1) these give exactly `Δr̈ = −K_p Δr − K_v Δṙ + Δα` and, on the attitude
-//! plant (eq. 2), `Δω̇ = −K_c Δφ − K_w Δω + Δβ`, with `Δφ̇ ≈ Δω` for small `Δφ`: the LTI model of
-//! [`super::model`]. The errors are (docs/design.md, § Tracking errors) `Δr = r − r_d`,
-//! `Δṙ = ṙ − ṙ_d`, `Δφ = log(R R_dᵀ)`, `Δω = R_d (ω − ω_d)`.
+//! On the CW plant (eq. (1)) these give exactly `Δr̈ = −K_p Δr − K_v Δṙ + Δα` and, on the
+//! attitude plant (eq. (3)–(4)), `Δω̇ = −K_c Δφ − K_w Δω + Δβ`, with `Δφ̇ ≈ Δω` for small `Δφ`:
+//! the LTI model of [`super::model`]. The errors are (docs/design.md, § Tracking errors)
+//! `Δr = r − r_d`, `Δṙ = ṙ − ṙ_d`, `Δφ = log(R R_dᵀ)`, `Δω = R_d (ω − ω_d)`.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -71,7 +71,7 @@ pub fn tracking_error(own: &OwnState, view: &TargetView, rf: &DockingReference) 
 }
 
 impl InnerLoop {
-    /// The LVLH acceleration the force law asks for, `f = m R_CO a` (eq. 16 plus `Δα`).
+    /// The LVLH acceleration the force law asks for, `f = m R_CO a` (eq. (17) plus `Δα`).
     pub fn commanded_acceleration_lvlh(
         &self,
         x: &State12,
@@ -102,7 +102,7 @@ impl InnerLoop {
         r_co * (self.mass_kg * self.commanded_acceleration_lvlh(x, rf, d_alpha))
     }
 
-    /// Body-frame torque (N m), eq. (18) plus `J R_dᵀ Δβ`.
+    /// Body-frame torque (N m), eq. (21) plus `J R_dᵀ Δβ`.
     pub fn torque_body(
         &self,
         own: &OwnState,

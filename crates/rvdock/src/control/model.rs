@@ -1,4 +1,4 @@
-//! The LTI error model of the inner loop (paper eq. 19–21) and its discretization.
+//! The LTI error model of the inner loop (paper eq. (22)–(27)) and its discretization.
 //!
 //! With the stabilizing laws of [`super::inner`], the error `X = [Δr, Δṙ, Δφ, Δω]` obeys
 //!
@@ -7,7 +7,8 @@
 //!                    B = diag(B_p, B_a),  B_p = B_a = [0; I],       U = [Δα, Δβ]
 //! ```
 //!
-//! (eq. 21), discretized by zero-order hold: `exp([[A, B], [0, 0]] Δt) = [[A_d, B_d], [0, I]]`.
+//! (eq. (24)–(27)), discretized by zero-order hold (eq. (28)):
+//! `exp([[A, B], [0, 0]] Δt) = [[A_d, B_d], [0, I]]`.
 //! The terminal weight `P` solves the discrete algebraic Riccati equation
 //! `P = Q + A_dᵀ P A_d − A_dᵀ P B_d (R + B_dᵀ P B_d)⁻¹ B_dᵀ P A_d`, computed by the structured
 //! doubling algorithm (quadratic convergence; Chu, Fan & Lin 2005).
@@ -36,7 +37,7 @@ pub enum ModelError {
     },
 }
 
-/// The MPC's cost weights (paper eq. 22): `Q = diag(q_r I, q_v I, q_φ I, q_ω I)` on
+/// The MPC's cost weights (paper eq. (29)): `Q = diag(q_r I, q_v I, q_φ I, q_ω I)` on
 /// `[Δr, Δṙ, Δφ, Δω]` and `R = diag(r_α I, r_β I)` on `[Δα, Δβ]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostWeights {
@@ -49,7 +50,7 @@ pub struct CostWeights {
 /// The prediction model of one servicer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorModel {
-    /// Continuous `A` (eq. 21).
+    /// Continuous `A` (eq. (26)–(27)).
     pub a: Mat12,
     /// Continuous `B`.
     pub b: Mat12x6,
@@ -99,7 +100,7 @@ impl ErrorModel {
     }
 }
 
-/// `A`, `B` of eq. (21) for `K_p = k_p I`, `K_v = k_v I`, `K_c = k_c I`, `K_w = k_w I`.
+/// `A`, `B` of eq. (26)–(27) for `K_p = k_p I`, `K_v = k_v I`, `K_c = k_c I`, `K_w = k_w I`.
 pub fn continuous(kp: f64, kv: f64, kc: f64, kw: f64) -> (Mat12, Mat12x6) {
     let mut a = Mat12::zeros();
     let mut b = Mat12x6::zeros();

@@ -1,4 +1,4 @@
-//! Servicer attitude truth (paper eq. 2–3; docs/design.md, § Servicer attitude) and the
+//! Servicer attitude truth (paper eq. (3)–(4); docs/design.md, § Servicer attitude) and the
 //! Lie-group RK4 it shares with the target.
 //!
 //! ```text
@@ -77,7 +77,7 @@ pub(crate) fn rkmk4_step(
     }
 }
 
-/// Servicer attitude truth (paper eq. 2–3; docs/design.md, § Servicer attitude):
+/// Servicer attitude truth (paper eq. (3)–(4); docs/design.md, § Servicer attitude):
 /// `Ṙ = R ω^×`, `ω̇ = J⁻¹(τ − ω × L)`, `L` the constant vector of the paper (body coordinates,
 /// N·m·s), `τ` (body, N·m) held over the step; one RKMK4 step on SO(3) (module docs).
 ///

@@ -20,7 +20,7 @@
 //!   `A_v = [[0, 2n, 0], [−2n, 0, 0], [0, 0, 0]]`, `A_r = diag(3n², 0, −n²)`,
 //!   `n = sqrt(μ/a³)`; its LVLH frame rotates uniformly at `n` about `ẑ_O`.
 //!
-//! **Servicer attitude** ([`AttitudeState`], [`step_servicer_attitude`]), paper eq. (2)–(3):
+//! **Servicer attitude** ([`AttitudeState`], [`step_servicer_attitude`]), paper eq. (3)–(4):
 //! `Ṙ_i = R_i ω_i^×`, `ω̇_i = J⁻¹(τ_i − ω_i × L)`, `L` constant (body).
 //!
 //! **Target attitude** ([`TargetAttitude`], [`TargetMotion`]): prescribed `ω̇_d` (the paper's

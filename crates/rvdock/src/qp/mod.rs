@@ -1,6 +1,6 @@
 //! The QP-solver seam.
 //!
-//! Every MPC step of [`crate::control::mpc`] condenses the paper's problem (eq. 22–26) into one
+//! Every MPC step of [`crate::control::mpc`] condenses the paper's problem (eq. (29)–(34)) into one
 //! dense, strictly convex QP with box-bounded affine rows, some of them soft:
 //!
 //! ```text

@@ -5,7 +5,7 @@
 //! parameter vectors: an angular-acceleration bias `b` (rad/s²), per-axis inertia scale
 //! factors `s_J`, torque scale factors `s_τ` and a torque misalignment `θ_τ` (rad). The error
 //! state is `δx = [δθ, δω, δb, δs_J, δs_τ, δθ_τ]` (18) with `R = R̂ exp(δθ^×)` (a body-frame
-//! attitude error). The model is the nominal vehicle's Euler equation (paper eq. 2–3) with
+//! attitude error). The model is the nominal vehicle's Euler equation (paper eq. (3)–(4)) with
 //! the applied torque `τ` (saturated, as reported) through the actuator errors:
 //!
 //! ```text

@@ -3,7 +3,7 @@
 //! State `x = [r, ṙ, b, s, θ]` (15): the LVLH position and rotating-frame velocity; and, in
 //! the body frame, an acceleration bias `b` (m/s²), per-axis scale factors `s` (1) and a
 //! misalignment rotation vector `θ` (rad). The model is the controller's CW equation (paper
-//! eq. 1) driven by the delivered acceleration `a_b`, a function of the commanded
+//! eq. (1)) driven by the delivered acceleration `a_b`, a function of the commanded
 //! acceleration `u = f/m` (the saturated body force the actuators report, over the nominal
 //! mass):
 //!

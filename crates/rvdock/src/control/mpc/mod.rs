@@ -1,4 +1,5 @@
-//! The outer-loop MPC of one servicer (paper §IV-C, eq. 22–26; docs/design.md, § Condensed QP).
+//! The outer-loop MPC of one servicer (paper §III-C, eq. (29)–(34); docs/design.md,
+//! § Condensed QP).
 //!
 //! # The condensed QP
 //!
@@ -17,8 +18,8 @@
 //! | body torque `τ_k`, 3 per step: `−L^×ω_d + Jω̇_d + G_ω Δω − k_c J R_dᵀ Δφ + J R_dᵀ Δβ`, `G_ω = −(L^× + J ω_d^× + k_w J) R_dᵀ` | 0…N−1 | hard |
 //! | LVLH velocity `Δṙ_k + ṙ_d,k` | 1…N | soft |
 //! | body rate `R_d,kᵀ Δω_k + ω_d,k` | 1…N | soft |
-//! | target keep-out `n̂_kᵀ(Δr_k + r_d,k) ≥ r_hold` (eq. 11) | 1…N | soft |
-//! | servicer keep-out, per neighbour j: `n̂ᵀ(r_k − r_j,k) ≥ (r_CAS² + ‖r̄‖²)/(2‖r̄‖)`, `n̂ = r̄/‖r̄‖` (eq. 13 divided by `2‖r̄‖`) | 1…N | soft |
+//! | target keep-out `n̂_kᵀ(Δr_k + r_d,k) ≥ r_hold` (eq. (12)) | 1…N | soft |
+//! | servicer keep-out, per neighbour j: `n̂ᵀ(r_k − r_j,k) ≥ (r_CAS² + ‖r̄‖²)/(2‖r̄‖)`, `n̂ = r̄/‖r̄‖` (eq. (14) divided by `2‖r̄‖`) | 1…N | soft |
 //! | obstacle o: the same with `c_o`, `ρ_o` | 1…N | soft |
 //!
 //! The keep-out rows are scaled to metres so that one penalty weight fits all of them. The
