@@ -86,7 +86,7 @@ pub struct RunColumns {
     pub mpc_failures: u64,
     /// Solves with a slack above 1e-6.
     pub soft_slack_events: u64,
-    /// Largest slack.
+    /// Largest slack, in its row's unit (N, N m, m/s, rad/s or m).
     #[serde(serialize_with = "exact")]
     pub max_slack: f64,
     /// Integrator steps with a clipped command.

@@ -126,7 +126,8 @@ pub struct TrajectoryRow {
     /// `ṙ_d`, LVLH z (m/s).
     #[serde(serialize_with = "sci9")]
     pub vzd_mps: f64,
-    /// Largest soft-constraint slack of the solve (NaN if none).
+    /// Largest soft-constraint slack of the solve, in its row's unit (N, N m, m/s, rad/s or m;
+    /// NaN if none).
     #[serde(serialize_with = "sci3")]
     pub max_slack: f64,
     /// QP iterations.

@@ -322,7 +322,7 @@ pub struct ControllerSection {
     /// falling back to the previous plan. Default true.
     pub reference_fallback: bool,
     /// Exact (L1) penalty weight `ρ₁` on soft-constraint slack, per unit of the row's own
-    /// unit (m, m/s, rad/s). Default 1e5.
+    /// unit (N, N m, m/s, rad/s, m). Default 1e5.
     pub soft_penalty_l1: f64,
     /// Quadratic penalty weight `ρ₂` on soft-constraint slack. Default 1e3.
     pub soft_penalty_l2: f64,

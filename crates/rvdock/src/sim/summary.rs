@@ -126,7 +126,7 @@ pub struct MpcStats {
     pub iterations_median: f64,
     /// Solves whose solution needed a soft-constraint slack above 1e-6.
     pub soft_slack_events: u64,
-    /// The largest slack any solution needed.
+    /// The largest slack any solution needed, in its row's unit (N, N m, m/s, rad/s or m).
     pub max_slack: f64,
     /// The backend.
     pub solver: &'static str,

@@ -16,13 +16,17 @@
 //! |---|---|---|
 //! | body force `f_k`, 3 per step: `m c_aᵀ(r̈_d − A_r r_d − A_v ṙ_d − (A_r+K_p)Δr − (A_v+K_v)Δṙ + Δα)`, `c_aᵀ` row `a` of `R_CO,k` | 0…N−1 | hard |
 //! | body torque `τ_k`, 3 per step: `−L^×ω_d + Jω̇_d + G_ω Δω − k_c J R_dᵀ Δφ + J R_dᵀ Δβ`, `G_ω = −(L^× + J ω_d^× + k_w J) R_dᵀ` | 0…N−1 | hard |
-//! | LVLH velocity `Δṙ_k + ṙ_d,k` | 1…N | soft |
-//! | body rate `R_d,kᵀ Δω_k + ω_d,k` | 1…N | soft |
-//! | target keep-out `n̂_kᵀ(Δr_k + r_d,k) ≥ r_hold` (eq. (12)) | 1…N | soft |
-//! | servicer keep-out, per neighbour j: `n̂ᵀ(r_k − r_j,k) ≥ (r_CAS² + ‖r̄‖²)/(2‖r̄‖)`, `n̂ = r̄/‖r̄‖` (eq. (14) divided by `2‖r̄‖`) | 1…N | soft |
-//! | obstacle o: the same with `c_o`, `ρ_o` | 1…N | soft |
+//! | body force and torque at the end of hold interval k, the same at `(X_{k+1}, U_k)` | 0…N−1 | soft (N, N m) |
+//! | LVLH velocity `Δṙ_k + ṙ_d,k` | 1…N | soft (m/s) |
+//! | body rate `R_d,kᵀ Δω_k + ω_d,k` | 1…N | soft (rad/s) |
+//! | target keep-out `n̂_kᵀ(Δr_k + r_d,k) ≥ r_hold` (eq. (12)) | 1…N | soft (m) |
+//! | servicer keep-out, per neighbour j: `n̂ᵀ(r_k − r_j,k) ≥ (r_CAS² + ‖r̄‖²)/(2‖r̄‖)`, `n̂ = r̄/‖r̄‖` (eq. (14) divided by `2‖r̄‖`) | 1…N | soft (m) |
+//! | obstacle o: the same with `c_o`, `ρ_o` | 1…N | soft (m) |
+//! | approach corridor, per face (with a corridor) | 1…N | soft (m) |
+//! | braking at `k = N`, per neighbour and obstacle (with `braking_deceleration_mps2`) | N | soft (m) |
 //!
-//! The keep-out rows are scaled to metres so that one penalty weight fits all of them. The
+//! A soft row's slack is in the row's own unit. The keep-out rows are scaled to metres so that
+//! one penalty weight fits all of them. The
 //! linearization points `r̄_k` and the predicted attitudes `exp(Δφ̄_k) R_d,k` behind `R_CO,k` are
 //! those of the previous solution shifted by one step (the free response `U = 0` on the first
 //! solve and after a fallback that left no plan). A neighbour's `r_j,k` is its current error,
@@ -239,7 +243,9 @@ pub struct MpcOutcome {
     pub qp: QpOutcome,
     /// The correction `U_0 = [Δα, Δβ]` to hold until the next step.
     pub correction: Input6,
-    /// Largest slack any soft row needed in the solution (its own unit: m, m/s, rad/s).
+    /// Largest slack any soft row needed in the solution, in that row's own unit: N and N m
+    /// (end-of-hold force and torque rows), m/s (velocity), rad/s (body rate), m (keep-out,
+    /// corridor and braking rows).
     pub max_slack: f64,
     /// Time spent assembling the QP (µs).
     pub assembly_us: f64,
