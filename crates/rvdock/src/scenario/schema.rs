@@ -106,7 +106,7 @@ pub struct OrbitSection {
     pub arg_periapsis_deg: f64,
     /// `ν₀` (deg). Default 0.
     pub true_anomaly_deg: f64,
-    /// J2 on the truth orbit (nonlinear truth only). Default false.
+    /// J2 on the truth orbit (nonlinear truth only; refused with `truth = "cw"`). Default false.
     pub j2: bool,
     /// The instant of `t = 0` and of the elements, UTC (`"YYYY-MM-DDThh:mm:ss[.f…]Z"`, or a
     /// TOML offset date-time in UTC). It labels the run's times in the CCSDS exports and never

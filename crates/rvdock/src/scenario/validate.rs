@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::schema::{
     ControllerSection, InertiaSpec, MotionKind, ObstacleEntry, OrbitSection, ScenarioFile,
-    SimSection, SuccessSection, TargetSection,
+    SimSection, SuccessSection, TargetSection, TruthKind,
 };
 use super::{
     ControllerConfig, Obstacle, Scenario, ScenarioError, ServicerConfig, SimConfig, SuccessConfig,
@@ -207,6 +207,7 @@ pub(super) fn resolve(file: ScenarioFile, source: &Path) -> Result<Scenario, Sce
     check_name(&c, &file.name)?;
     let sim = sim_section(&c, &file.sim)?;
     let orbit = orbit_section(&c, &file.orbit)?;
+    check_j2(&c, &sim, &file.orbit)?;
     let controller = controller_section(&c, &file.controller, sim.integrator_dt_s)?;
     let target = target_section(&c, &file.target, &controller, &sim)?;
     let obstacles = obstacle_entries(&c, &file.obstacles)?;
@@ -291,6 +292,20 @@ fn sim_section(c: &Checker, s: &SimSection) -> Result<SimConfig, ScenarioError> 
         truth: s.truth,
         control: s.control,
     })
+}
+
+/// `[orbit] j2` acts on the nonlinear truth only: the CW truth has no gravity field to add it
+/// to, so a file asking for both would silently run without J2.
+fn check_j2(c: &Checker, sim: &SimConfig, o: &OrbitSection) -> Result<(), ScenarioError> {
+    if o.j2 && sim.truth == TruthKind::Cw {
+        return Err(c.err(
+            "orbit.j2",
+            o.j2,
+            "J2 acts only on the nonlinear truth, not on sim.truth = \"cw\"; \
+             set orbit.j2 = false or sim.truth = \"nonlinear\"",
+        ));
+    }
+    Ok(())
 }
 
 /// `[orbit]`, in radians.
