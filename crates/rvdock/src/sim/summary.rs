@@ -8,22 +8,28 @@ use crate::control::{MpcOutcome, MpcStatus};
 use crate::math::quantile;
 use crate::scenario::{CaptureSection, Scenario};
 
-/// Samples beyond a limit by more than 1e-6 (relative), per constraint.
+/// Samples beyond a limit by more than 1e-6 (relative), per constraint (docs/outputs.md,
+/// § Violation counts). An input sample is one servicer at one integrator step; a state sample
+/// is the true state at `t = 0` and after each integrator step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct Violations {
-    /// Commanded body force beyond `f_max` (integrator steps).
+    /// Integrator steps of a servicer whose commanded body force (before saturation) has a
+    /// component beyond `f_max`.
     pub force: u64,
-    /// Commanded body torque beyond `τ_max` (integrator steps).
+    /// Integrator steps of a servicer whose commanded body torque has a component beyond
+    /// `τ_max`.
     pub torque: u64,
-    /// LVLH velocity component beyond `v_max`.
+    /// State samples of a servicer with an LVLH velocity component beyond `v_max`.
     pub velocity: u64,
-    /// Body rate component beyond `ω_max`.
+    /// State samples of a servicer with a body-rate component beyond `ω_max`.
     pub angular_velocity: u64,
-    /// Inside the current holding radius.
+    /// State samples of a servicer inside its current holding radius (outside its corridor).
     pub target: u64,
-    /// A pair closer than `r_CAS` (counted once per pair).
+    /// State samples of a pair of servicers closer than `r_CAS`: in the run's counts one per
+    /// pair and sample; in a servicer's counts, the samples of the pairs it belongs to (a pair
+    /// counts for both its servicers, so the servicers' counts sum to twice the run's).
     pub servicer: u64,
-    /// Inside an obstacle.
+    /// State samples of a servicer inside an obstacle, one per obstacle it is inside.
     pub obstacle: u64,
 }
 
