@@ -172,7 +172,10 @@ impl Probe<'_> {
         }
         let last = k == self.last_k;
         for i in 0..sim.servicers() {
-            let f = sim.agent(i).and_then(|a| a.nav_filter()).expect("a Kalman filter");
+            let f = sim
+                .agent(i)
+                .and_then(|a| a.nav_filter())
+                .expect("a Kalman filter");
             let (Some(tr), Some(at), Some(tg)) = (f.translation(), f.attitude(), f.target()) else {
                 continue;
             };

@@ -187,7 +187,11 @@ mode = "nan"
         .all(|(t, v)| v[2] != NavStatus::Lost || *t < 0.1 - 1e-9));
     // Every servicer is back on track: the estimate of servicer 1 after its loss is within
     // millimetres of the truth.
-    let f = sim.agent(0).expect("agent 0").nav_filter().expect("a filter");
+    let f = sim
+        .agent(0)
+        .expect("agent 0")
+        .nav_filter()
+        .expect("a filter");
     let err = (f.translation().unwrap().position_m()
         - exact_own_state(sim.plant().truth(), 0).position_m)
         .norm();

@@ -26,8 +26,7 @@ pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
     ActuatorFault, ActuatorKind, Axis, CaptureSection, CommsFault, ControlKind, CorridorSection,
     DispersionSection, FaultsSection, FdirSection, FilterKind, MotionKind, NavFaultMode,
-    NavigationFault, NavigationSection,
-    ScenarioFile, StopControlFault, TruthKind,
+    NavigationFault, NavigationSection, ScenarioFile, StopControlFault, TruthKind,
 };
 
 use nalgebra::{Matrix3, Vector3};
