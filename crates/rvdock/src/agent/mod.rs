@@ -253,6 +253,9 @@ pub struct Agent {
     /// The tracker events of the last plan: (slot, event).
     events: Vec<(usize, TrackerEvent)>,
     fdir: FdirSettings,
+    /// An MPC tick has passed without a plan since the last one (controller stopped, or no
+    /// navigation): the MPC's plan and linearization belong to a state the servicer has left.
+    idle_since_plan: bool,
 }
 
 impl Agent {
@@ -299,6 +302,7 @@ impl Agent {
             known: vec![None; nb],
             events: Vec::with_capacity(2 * nb),
             fdir: cfg.fdir,
+            idle_since_plan: false,
         }
     }
 
@@ -347,12 +351,20 @@ impl Agent {
     /// One MPC tick at `t_s` (s) with the neighbour messages that arrived (`inbox`, one slot
     /// per other servicer in id order, `None`: nothing arrived): update `r_hold`, the neighbour
     /// trackers, solve, and hold the new correction. Without a navigation estimate the MPC
-    /// stays idle and holds no correction.
+    /// stays idle and holds no correction. The first plan after idle ticks (this one's, or
+    /// [`Agent::idle`]'s) starts the MPC afresh ([`Mpc::reset`]): no plan from before the
+    /// outage to fall back on, and the linearization about the free response of the current
+    /// state, as on the first solve of a run.
     pub fn plan(&mut self, t_s: f64, inbox: &[Option<NeighbourState>]) -> MpcReport {
         let Some((own, target)) = self.estimate else {
             self.correction = Input6::zeros();
+            self.idle_since_plan = true;
             return self.report(MpcState::NavLost, None, 0.0);
         };
+        if self.idle_since_plan {
+            self.mpc.reset();
+            self.idle_since_plan = false;
+        }
         let t0 = Instant::now();
         self.holding.update(own.position_m.norm());
         self.aim_m = self.aim();
@@ -420,9 +432,11 @@ impl Agent {
     }
 
     /// An MPC tick at which the agent does not plan (control off, or its controller
-    /// stopped): it holds no correction, and reports `state`.
+    /// stopped): it holds no correction, and reports `state`. The next [`Agent::plan`] starts
+    /// the MPC afresh.
     pub fn idle(&mut self, state: MpcState) -> MpcReport {
         self.correction = Input6::zeros();
+        self.idle_since_plan = true;
         self.report(state, None, 0.0)
     }
 
