@@ -3,13 +3,13 @@
 //! Decentralized guidance and control for rendezvous and docking of several servicer
 //! spacecraft with one tumbling target, after Jönsson et al., "Decentralized Guidance and
 //! Control for Rendezvous and Docking with a Tumbling Target using Multiple Servicers" (the
-//! *paper*), as the project's SPEC fixes it.
+//! *paper*), as docs/design.md states it.
 //!
 //! ## The problem
 //!
 //! Servicer `i` of `S = {1 … N_s}` moves relative to the target in the target's LVLH frame `O`
 //! (x radial, y along-track, z orbit normal). The controller's model is the CW equation (paper
-//! eq. 1) and rigid-body attitude with a constant momentum term (eq. 2–3):
+//! eq. (1)) and rigid-body attitude with a constant momentum term (eq. (3)–(4)):
 //!
 //! ```text
 //!   r̈ = A_v ṙ + A_r r + R_OC f / m,      Ṙ = R ω^×,      ω̇ = J⁻¹ (τ − ω × L)
@@ -17,9 +17,9 @@
 //!
 //! Its docking port `p_i`, fixed in the tumbling target's body frame, defines the reference
 //! `r_d = R_OT p_i` and the errors `Δr = r − r_d`, `Δṙ = ṙ − ṙ_d`, `Δφ = log(R R_dᵀ)`,
-//! `Δω = R_d (ω − ω_d)`. An inner loop ([`control::inner`], eq. 16 and 18) turns them into the
+//! `Δω = R_d (ω − ω_d)`. An inner loop ([`control::inner`], eq. (17) and (21)) turns them into the
 //! LTI system `Ẋ = A X + B U` with `X = [Δr, Δṙ, Δφ, Δω]`, `U = [Δα, Δβ]`
-//! ([`control::model`], eq. 19–21). Every `Δt` an MPC ([`control::mpc`], eq. 22–26) solves
+//! ([`control::model`], eq. (22)–(27)). Every `Δt` an MPC ([`control::mpc`], eq. (29)–(34)) solves
 //!
 //! ```text
 //!   min_U  Σ_{k<N_p} |X_k|²_Q + |U_k|²_R + |X_{N_p}|²_P
@@ -41,9 +41,9 @@
 //! - [`control`]: inner loop, error model, docking reference, MPC.
 //! - [`qp`]: the QP-solver seam; rvdock's dual active-set backend and Clarabel.
 //! - [`agent`]: one servicer's controller behind its observation boundary.
-//! - [`scenario`]: the TOML schema (SPEC §4) and its validation.
+//! - [`scenario`]: the TOML schema (docs/scenarios.md) and its validation.
 //! - [`sim`]: the closed loop, the measurement interface, the summary and the output files
-//!   (SPEC §5).
+//!   (docs/outputs.md).
 //! - [`mc`]: Monte Carlo campaigns: dispersions, the seeded parallel runner, statistics.
 //! - [`runfile`]: the rows of `trajectory.csv`, `target.csv` and `runs.csv`, written and read.
 //! - [`time`]: the scenario epoch in UTC, with leap seconds.

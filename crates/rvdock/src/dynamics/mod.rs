@@ -1,12 +1,12 @@
-//! The truth model (the plant) of SPEC §2: translation of target and servicers, servicer
-//! attitude, target attitude, and the fixed-step integrator they share.
+//! The truth model (the plant; docs/design.md, § Truth model): translation of target and
+//! servicers, servicer attitude, target attitude, and the fixed-step integrator they share.
 //!
 //! # Models
 //!
 //! **Translation** ([`TranslationModel`], [`TargetOrbit`], [`RelativeState`],
 //! [`step_translation`]).
 //!
-//! * `Nonlinear { j2 }` (SPEC default): the target's ECI state obeys `r̈_t = g(r_t)` and each
+//! * `Nonlinear { j2 }` (the default): the target's ECI state obeys `r̈_t = g(r_t)` and each
 //!   servicer's ECI offset `δr = r_i − r_t` obeys
 //!   `δr̈ = g(r_t + δr) − g(r_t) + a_i`, with `g = g₀ (+ g_J2)`,
 //!   `g₀(r) = −μ r/|r|³` and the J2 zonal term ([`j2_accel_mps2`]). The point-mass difference is
@@ -20,7 +20,7 @@
 //!   `A_v = [[0, 2n, 0], [−2n, 0, 0], [0, 0, 0]]`, `A_r = diag(3n², 0, −n²)`,
 //!   `n = sqrt(μ/a³)`; its LVLH frame rotates uniformly at `n` about `ẑ_O`.
 //!
-//! **Servicer attitude** ([`AttitudeState`], [`step_servicer_attitude`]), paper eq. (2)–(3):
+//! **Servicer attitude** ([`AttitudeState`], [`step_servicer_attitude`]), paper eq. (3)–(4):
 //! `Ṙ_i = R_i ω_i^×`, `ω̇_i = J⁻¹(τ_i − ω_i × L)`, `L` constant (body).
 //!
 //! **Target attitude** ([`TargetAttitude`], [`TargetMotion`]): prescribed `ω̇_d` (the paper's

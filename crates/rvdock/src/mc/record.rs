@@ -51,7 +51,7 @@ impl RunStatus {
 /// after the prefix `s{i}_` ([`crate::runfile`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ServicerRecord {
-    /// Docked (SPEC §5).
+    /// Docked (docs/outputs.md, § Convergence and docking).
     pub docked: bool,
     /// Docking time: the latest of the four convergence times, if docked (s).
     #[serde(serialize_with = "crate::runfile::exact_opt")]
@@ -127,7 +127,7 @@ pub struct RunRecord {
     pub mpc_failures: u64,
     /// Solves with a slack above 1e-6.
     pub soft_slack_events: u64,
-    /// Largest slack.
+    /// Largest slack, in its row's unit (N, N m, m/s, rad/s or m).
     pub max_slack: f64,
     /// Integrator steps with a clipped command.
     pub saturated_steps: u64,
@@ -287,7 +287,7 @@ impl RunRecord {
         v.servicer + v.obstacle + v.target > 0
     }
 
-    /// Any violation of SPEC §5.
+    /// Any violation of a limit or keep-out (docs/outputs.md, § Violation counts).
     pub fn violated(&self) -> bool {
         self.violations.total() > 0
     }

@@ -1,4 +1,4 @@
-//! The scenario file as written (SPEC §4): plain serde data with the paper's defaults.
+//! The scenario file as written (docs/scenarios.md): plain serde data with the paper's defaults.
 //!
 //! Every table rejects unknown fields. Every scalar and table has the paper's value as its
 //! default; `[[servicers]]` is required and `[[obstacles]]` defaults to none. The resolved,
@@ -18,7 +18,7 @@ pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
 pub use crate::control::mpc::NeighbourPredictionKind;
 
-/// Truth model of the relative translation (SPEC §2).
+/// Truth model of the relative translation (docs/design.md, § Relative translation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TruthKind {
@@ -33,7 +33,7 @@ pub enum TruthKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControlKind {
-    /// The dual-loop MPC of SPEC §3.
+    /// The dual-loop MPC (docs/design.md, § Controller of one servicer).
     #[default]
     Mpc,
     /// Zero force and torque: free drift.
@@ -108,7 +108,7 @@ pub struct OrbitSection {
     pub arg_periapsis_deg: f64,
     /// `ν₀` (deg). Default 0.
     pub true_anomaly_deg: f64,
-    /// J2 on the truth orbit (nonlinear truth only). Default false.
+    /// J2 on the truth orbit (nonlinear truth only; refused with `truth = "cw"`). Default false.
     pub j2: bool,
     /// The instant of `t = 0` and of the elements, UTC (`"YYYY-MM-DDThh:mm:ss[.f…]Z"`, or a
     /// TOML offset date-time in UTC). It labels the run's times in the CCSDS exports and never
@@ -324,7 +324,7 @@ pub struct ControllerSection {
     /// falling back to the previous plan. Default true.
     pub reference_fallback: bool,
     /// Exact (L1) penalty weight `ρ₁` on soft-constraint slack, per unit of the row's own
-    /// unit (m, m/s, rad/s). Default 1e5.
+    /// unit (N, N m, m/s, rad/s, m). Default 1e5.
     pub soft_penalty_l1: f64,
     /// Quadratic penalty weight `ρ₂` on soft-constraint slack. Default 1e3.
     pub soft_penalty_l2: f64,
@@ -392,7 +392,7 @@ pub struct ObstacleEntry {
     pub radius_m: f64,
 }
 
-/// `[success]`: the docking tolerances of SPEC §5.
+/// `[success]`: the docking tolerances (docs/outputs.md, § Convergence and docking).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SuccessSection {

@@ -1,9 +1,9 @@
 #!/bin/bash
-# The measurement session behind bench/RESULTS.md: one machine, one sitting, one nice level.
+# The measurement behind bench/RESULTS.md: one machine, one sitting, one nice level.
 #
 #   cargo build --release
 #   python3 -m venv /tmp/pyenv-bench && /tmp/pyenv-bench/bin/pip install -r bench/requirements.txt
-#   PY=/tmp/pyenv-bench/bin/python bash bench/session.sh [OUT]
+#   PY=/tmp/pyenv-bench/bin/python bash bench/measure.sh [OUT]
 #
 # Every step runs at nice -10 (as root): the machine is shared with other jobs, and a higher
 # priority shortens, without removing, their preemption of the timed code.
