@@ -84,7 +84,7 @@ pub struct PlotContext {
     pub obstacles: Vec<([f64; 3], f64)>,
     /// Docking port of each servicer (index = id − 1), target body frame, m.
     pub docking_ports_m: Vec<[f64; 3]>,
-    /// Success tolerances (SPEC `[success]`).
+    /// Success tolerances (`[success]`, docs/scenarios.md).
     pub position_tol_m: f64,
     /// m/s
     pub velocity_tol_mps: f64,
