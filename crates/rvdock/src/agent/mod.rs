@@ -454,12 +454,12 @@ impl Agent {
         keep_branch(&mut x, &self.phi_at_plan);
         let d_alpha = self.correction.fixed_rows::<3>(0).into_owned();
         let d_beta = self.correction.fixed_rows::<3>(3).into_owned();
-        let q = self.nav_quality();
+        // The biases only: the 1-σ of [`Agent::nav_quality`] (eigenvalues) are the MPC's.
         Command {
             force_body_n: self.inner.force_body(own, target, &x, &rf, &d_alpha)
-                - self.inner.mass_kg * q.accel_bias_body_mps2,
+                - self.inner.mass_kg * self.acceleration_bias_body_mps2(),
             torque_body_nm: self.inner.torque_body(own, target, &x, &d_beta)
-                - self.inner.inertia_kgm2 * q.angular_accel_bias_body_radps2,
+                - self.inner.inertia_kgm2 * self.angular_acceleration_bias_radps2(),
             error: x,
         }
     }

@@ -49,7 +49,8 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    exp_phi1, joseph_update, kinematic_q, propagate_blocks, renormalized, symmetrize,
+    exp_phi1, joseph_update, kinematic_q, propagate_blocks, renormalized, reset_leading_block,
+    symmetrize,
 };
 use crate::dynamics::rkmk4_step;
 use crate::math::so3;
@@ -254,10 +255,7 @@ impl AttitudeModel {
         st.attitude = renormalized(&(st.attitude * so3::exp(&dth)));
         st.angular_velocity_radps += dx.fixed_rows::<3>(3);
         st.params += dx.fixed_rows::<12>(6);
-        let mut g = Mat18::identity();
-        g.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::identity() - 0.5 * so3::hat(&dth)));
-        st.p = g * st.p * g.transpose();
+        reset_leading_block(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
         symmetrize(&mut st.p);
     }
 }
@@ -305,11 +303,8 @@ impl Model for AttitudeModel {
                 self.tuning.rate_sigma_radps,
             ),
         };
-        let mut h = SMatrix::<f64, 3, N>::zeros();
-        h.fixed_view_mut::<3, 3>(0, off)
-            .copy_from(&Matrix3::identity());
         let r = Matrix3::identity() * sigma * sigma;
-        let nis = joseph_update(&mut dx, &mut st.p, &h, &y, &r)?;
+        let nis = joseph_update(&mut dx, &mut st.p, off, &y, &r)?;
         Self::inject(st, &dx);
         Some((nis, 3))
     }

@@ -102,6 +102,25 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
     symmetrize(p);
 }
 
+/// `P ← G P Gᵀ` for `G = [[G₃, 0], [0, I]]` (the reset Jacobian of a multiplicative attitude
+/// error, `G₃ = I − ½ δθ^×`): only the first three rows and columns change, at `6 N · 3`
+/// operations instead of the `2 N³` of the dense product, each entry the dense product's sum
+/// in the same order without its zero terms (bit for bit the same).
+pub(crate) fn reset_leading_block<const N: usize>(p: &mut SMatrix<f64, N, N>, g3: &Matrix3<f64>) {
+    let mut a = *p;
+    for i in 0..3 {
+        for j in 0..N {
+            a[(i, j)] = g3[(i, 0)] * p[(0, j)] + g3[(i, 1)] * p[(1, j)] + g3[(i, 2)] * p[(2, j)];
+        }
+    }
+    *p = a;
+    for j in 0..3 {
+        for i in 0..N {
+            p[(i, j)] = a[(i, 0)] * g3[(j, 0)] + a[(i, 1)] * g3[(j, 1)] + a[(i, 2)] * g3[(j, 2)];
+        }
+    }
+}
+
 /// Make `p` exactly symmetric.
 pub(crate) fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
     for i in 0..N {
@@ -121,7 +140,8 @@ pub(crate) const GATE: [f64; 6] = [
 ];
 
 /// The Kalman update of the error `δx` (zero before the update) and covariance `P` with the
-/// innovation `y = z − h(x̂)`, Jacobian `H` and measurement covariance `R`, in Joseph form:
+/// innovation `y = z − h(x̂)` of a measurement of the `M` states `off .. off + M` (the
+/// Jacobian `H = [0 I 0]` selects them) and measurement covariance `R`, in Joseph form:
 ///
 /// ```text
 ///   S = H P Hᵀ + R,   K = P Hᵀ S⁻¹,   δx ← δx + K y,   P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ
@@ -135,26 +155,79 @@ pub(crate) const GATE: [f64; 6] = [
 /// `NIS/m`, so that the estimate follows the measurement instead of a prediction it can no
 /// longer trust, and so that the parameters (biases, scale factors) can move again. The NIS
 /// returned is the one before the inflation.
+///
+/// **Cost.** `H` is a selection, so `P Hᵀ` is `M` columns of `P` and a row `i` of `I − K H`
+/// has at most `M + 1` non-zero entries (`i` and the selected columns): both products of the
+/// Joseph form cost `N² (M + 1)` instead of `N³`. Each entry is the same sum, in the same
+/// order, as the dense product's without its zero terms, so the result is the dense
+/// formula's bit for bit ([`joseph_update_dense`] in the tests).
 pub(crate) fn joseph_update<const N: usize, const M: usize>(
     dx: &mut SVector<f64, N>,
     p: &mut SMatrix<f64, N, N>,
-    h: &SMatrix<f64, M, N>,
+    off: usize,
     y: &SVector<f64, M>,
     r: &SMatrix<f64, M, M>,
 ) -> Option<f64> {
-    let mut pht = *p * h.transpose();
-    let mut chol = (h * pht + r).cholesky()?;
+    debug_assert!(off + M <= N);
+    let mut pht: SMatrix<f64, N, M> = p.fixed_columns::<M>(off).into_owned();
+    let mut chol = (pht.fixed_rows::<M>(off) + r).cholesky()?;
     let nis = y.dot(&chol.solve(y));
     if M <= GATE.len() && nis > GATE[M - 1] {
         *p *= nis / M as f64;
-        pht = *p * h.transpose();
-        chol = (h * pht + r).cholesky()?;
+        pht = p.fixed_columns::<M>(off).into_owned();
+        chol = (pht.fixed_rows::<M>(off) + r).cholesky()?;
     }
     // K = P Hᵀ S⁻¹, i.e. Kᵀ = S⁻¹ H P (S and P symmetric).
     let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
     *dx += k * y;
-    let ikh = SMatrix::<f64, N, N>::identity() - k * h;
-    *p = ikh * *p * ikh.transpose() + k * r * k.transpose();
+    // I − K H, and for each row the columns of its non-zero entries in ascending order.
+    let mut ikh = SMatrix::<f64, N, N>::identity();
+    for c in 0..M {
+        for i in 0..N {
+            ikh[(i, off + c)] -= k[(i, c)];
+        }
+    }
+    let cols = |i: usize| {
+        let mut c = [0usize; N];
+        let mut n = 0;
+        if i < off {
+            c[0] = i;
+            n = 1;
+        }
+        for j in off..off + M {
+            c[n] = j;
+            n += 1;
+        }
+        if i >= off + M {
+            c[n] = i;
+            n += 1;
+        }
+        (c, n)
+    };
+    // A = (I − K H) P.
+    let mut a = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        let (c, n) = cols(i);
+        for j in 0..N {
+            let mut acc = ikh[(i, c[0])] * p[(c[0], j)];
+            for &l in &c[1..n] {
+                acc += ikh[(i, l)] * p[(l, j)];
+            }
+            a[(i, j)] = acc;
+        }
+    }
+    // A (I − K H)ᵀ + K R Kᵀ.
+    let krk = k * r * k.transpose();
+    for j in 0..N {
+        let (c, n) = cols(j);
+        for i in 0..N {
+            let mut acc = a[(i, c[0])] * ikh[(j, c[0])];
+            for &l in &c[1..n] {
+                acc += a[(i, l)] * ikh[(j, l)];
+            }
+            p[(i, j)] = acc + krk[(i, j)];
+        }
+    }
     symmetrize(p);
     Some(nis)
 }
@@ -180,7 +253,7 @@ pub(crate) fn kinematic_q(q: f64, dt: f64) -> (f64, f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix4, Vector2};
+    use nalgebra::{Matrix4, Vector2, Vector3};
 
     /// The series agrees with nalgebra's Padé exponential, for small and for large arguments.
     #[test]
@@ -248,15 +321,102 @@ mod tests {
         assert!((p - want).norm() < 1e-13 * want.norm());
     }
 
+    /// The Joseph update as written, with dense products and a general `H`: the reference
+    /// of the structured one.
+    fn joseph_update_dense<const N: usize, const M: usize>(
+        dx: &mut SVector<f64, N>,
+        p: &mut SMatrix<f64, N, N>,
+        h: &SMatrix<f64, M, N>,
+        y: &SVector<f64, M>,
+        r: &SMatrix<f64, M, M>,
+    ) -> Option<f64> {
+        let mut pht = *p * h.transpose();
+        let mut chol = (h * pht + r).cholesky()?;
+        let nis = y.dot(&chol.solve(y));
+        if M <= GATE.len() && nis > GATE[M - 1] {
+            *p *= nis / M as f64;
+            pht = *p * h.transpose();
+            chol = (h * pht + r).cholesky()?;
+        }
+        let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
+        *dx += k * y;
+        let ikh = SMatrix::<f64, N, N>::identity() - k * h;
+        *p = ikh * *p * ikh.transpose() + k * r * k.transpose();
+        symmetrize(p);
+        Some(nis)
+    }
+
+    /// The structured update is the dense one bit for bit, for every position of the
+    /// selected rows, with and without the gate, on random covariances.
+    #[test]
+    fn structured_joseph_update_is_the_dense_one_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..40 {
+            let l = SMatrix::<f64, 9, 9>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose() + SMatrix::<f64, 9, 9>::identity() * 1e-3;
+            let scale = if trial % 2 == 0 { 0.1 } else { 100.0 };
+            let y = SVector::<f64, 3>::from_fn(|_, _| rnd() * scale);
+            let r = SMatrix::<f64, 3, 3>::from_diagonal_element(0.04 + rnd().abs());
+            for off in 0..=6 {
+                let mut h = SMatrix::<f64, 3, 9>::zeros();
+                h.fixed_view_mut::<3, 3>(0, off)
+                    .copy_from(&Matrix3::identity());
+                let (mut dx1, mut p1) = (SVector::<f64, 9>::zeros(), p0);
+                let (mut dx2, mut p2) = (SVector::<f64, 9>::zeros(), p0);
+                let n1 = joseph_update(&mut dx1, &mut p1, off, &y, &r).unwrap();
+                let n2 = joseph_update_dense(&mut dx2, &mut p2, &h, &y, &r).unwrap();
+                assert_eq!(n1.to_bits(), n2.to_bits());
+                assert!(dx1
+                    .iter()
+                    .zip(dx2.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+                assert!(
+                    p1.iter().zip(p2.iter()).all(|(a, b)| a == b),
+                    "trial {trial} off {off}: {:e}",
+                    (p1 - p2).amax()
+                );
+            }
+        }
+    }
+
+    /// The structured reset is the dense `G P Gᵀ` bit for bit.
+    #[test]
+    fn leading_block_reset_is_the_dense_product_bit_for_bit() {
+        let l = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
+            if j <= i {
+                ((i * 5 + 3 * j) % 11) as f64 * 0.137 - 0.4
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        let g3 = Matrix3::identity() - 0.5 * crate::math::so3::hat(&Vector3::new(0.03, -0.2, 0.11));
+        let mut g = SMatrix::<f64, 9, 9>::identity();
+        g.fixed_view_mut::<3, 3>(0, 0).copy_from(&g3);
+        let want = g * p0 * g.transpose();
+        let mut p = p0;
+        reset_leading_block(&mut p, &g3);
+        assert!(
+            p.iter().zip(want.iter()).all(|(a, b)| a == b),
+            "{:e}",
+            (p - want).amax()
+        );
+    }
+
     /// A scalar update against its closed form: `K = P/(P + R)`, `P⁺ = P R/(P + R)`.
     #[test]
     fn joseph_update_is_the_scalar_kalman_update() {
         let mut dx = Vector2::zeros();
         let mut p = SMatrix::<f64, 2, 2>::new(4.0, 1.0, 1.0, 3.0);
-        let h = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
         let y = SVector::<f64, 1>::new(2.0);
         let r = SMatrix::<f64, 1, 1>::new(1.0);
-        let nis = joseph_update(&mut dx, &mut p, &h, &y, &r).unwrap();
+        let nis = joseph_update(&mut dx, &mut p, 0, &y, &r).unwrap();
         assert!((nis - 4.0 / 5.0).abs() < 1e-15);
         assert!((dx[0] - 2.0 * 4.0 / 5.0).abs() < 1e-15);
         assert!((dx[1] - 2.0 * 1.0 / 5.0).abs() < 1e-15);
@@ -270,17 +430,16 @@ mod tests {
     /// NIS 32) the update is the plain one, `δx = 4`.
     #[test]
     fn a_gross_innovation_inflates_the_covariance() {
-        let h = SMatrix::<f64, 1, 1>::new(1.0);
         let r = SMatrix::<f64, 1, 1>::new(1.0);
         let mut dx = SVector::<f64, 1>::zeros();
         let mut p = SMatrix::<f64, 1, 1>::new(1.0);
-        let nis = joseph_update(&mut dx, &mut p, &h, &SVector::<f64, 1>::new(10.0), &r).unwrap();
+        let nis = joseph_update(&mut dx, &mut p, 0, &SVector::<f64, 1>::new(10.0), &r).unwrap();
         assert!((nis - 50.0).abs() < 1e-12);
         assert!((dx[0] - 10.0 * 50.0 / 51.0).abs() < 1e-12);
         assert!((p[(0, 0)] - 50.0 / 51.0).abs() < 1e-12);
         let mut dx = SVector::<f64, 1>::zeros();
         let mut p = SMatrix::<f64, 1, 1>::new(1.0);
-        let nis = joseph_update(&mut dx, &mut p, &h, &SVector::<f64, 1>::new(8.0), &r).unwrap();
+        let nis = joseph_update(&mut dx, &mut p, 0, &SVector::<f64, 1>::new(8.0), &r).unwrap();
         assert!((nis - 32.0).abs() < 1e-12 && (dx[0] - 4.0).abs() < 1e-12);
     }
 

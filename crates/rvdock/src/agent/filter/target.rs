@@ -37,7 +37,9 @@
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
-use super::linalg::{expm, joseph_update, kinematic_q, renormalized, symmetrize};
+use super::linalg::{
+    expm, joseph_update, kinematic_q, renormalized, reset_leading_block, symmetrize,
+};
 use crate::math::so3;
 
 type Mat9 = SMatrix<f64, 9, 9>;
@@ -146,20 +148,14 @@ impl Model for TargetModel {
 
     fn update(&self, st: &mut TargetState, m: &Rotation3<f64>) -> Option<(f64, usize)> {
         let y = so3::log(&(st.attitude.inverse() * m));
-        let mut h = SMatrix::<f64, 3, 9>::zeros();
-        h.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&Matrix3::identity());
         let s2 = self.tuning.attitude_sigma_rad.powi(2);
         let mut dx = SVector::<f64, 9>::zeros();
-        let nis = joseph_update(&mut dx, &mut st.p, &h, &y, &(Matrix3::identity() * s2))?;
+        let nis = joseph_update(&mut dx, &mut st.p, 0, &y, &(Matrix3::identity() * s2))?;
         let dth = dx.fixed_rows::<3>(0).into_owned();
         st.attitude = renormalized(&(st.attitude * so3::exp(&dth)));
         st.angular_velocity_radps += dx.fixed_rows::<3>(3);
         st.angular_acceleration_radps2 += dx.fixed_rows::<3>(6);
-        let mut g = Mat9::identity();
-        g.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::identity() - 0.5 * so3::hat(&dth)));
-        st.p = g * st.p * g.transpose();
+        reset_leading_block(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
         symmetrize(&mut st.p);
         Some((nis, 3))
     }

@@ -277,9 +277,6 @@ impl Model for TranslationModel {
         let (r_hat, v_hat) = (st.position_m(), st.velocity_mps());
         let nis = match (m.position_m, m.velocity_mps) {
             (Some(r), Some(v)) => {
-                let mut h = SMatrix::<f64, 6, N>::zeros();
-                h.fixed_view_mut::<6, 6>(0, 0)
-                    .copy_from(&SMatrix::<f64, 6, 6>::identity());
                 let mut y = SVector::<f64, 6>::zeros();
                 y.fixed_rows_mut::<3>(0).copy_from(&(r - r_hat));
                 y.fixed_rows_mut::<3>(3).copy_from(&(v - v_hat));
@@ -288,7 +285,7 @@ impl Model for TranslationModel {
                     rm[(k, k)] = t.position_sigma_m.powi(2);
                     rm[(3 + k, 3 + k)] = t.velocity_sigma_mps.powi(2);
                 }
-                (joseph_update(&mut dx, &mut st.p, &h, &y, &rm)?, 6)
+                (joseph_update(&mut dx, &mut st.p, 0, &y, &rm)?, 6)
             }
             (Some(r), None) => (
                 update3(&mut dx, &mut st.p, 0, &(r - r_hat), t.position_sigma_m)?,
@@ -337,11 +334,8 @@ fn update3(
     y: &Vector3<f64>,
     sigma: f64,
 ) -> Option<f64> {
-    let mut h = SMatrix::<f64, 3, N>::zeros();
-    h.fixed_view_mut::<3, 3>(0, off)
-        .copy_from(&Matrix3::identity());
     let r = Matrix3::identity() * sigma * sigma;
-    joseph_update(dx, p, &h, y, &r)
+    joseph_update(dx, p, off, y, &r)
 }
 
 #[cfg(test)]
