@@ -286,6 +286,11 @@ pub struct Mpc {
     nb_pred: Vec<NeighbourPrediction>,
     /// The navigation quality of the step being assembled.
     nav: NavQuality,
+    /// Per row of `A`: every coefficient is zero (an inactive row, [`Mpc::off_row`]), so
+    /// that switching a row off again only sets its bounds.
+    row_off: Vec<bool>,
+    /// The coefficients of the velocity rows (`Δṙ_k`, scenario-only) are in `A`.
+    velocity_rows_written: bool,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -410,6 +415,8 @@ impl Mpc {
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
             nav: NavQuality::default(),
+            row_off: vec![true; rows],
+            velocity_rows_written: false,
             setup,
         }
     }
@@ -527,9 +534,14 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            self.ax_buf.gemv(1.0, &self.qp.a, &self.u, 0.0);
+            // The soft rows are `force_end ..`: `A x` on them only.
+            let r0 = self.layout.force_end;
+            let nr = self.layout.rows - r0;
+            self.ax_buf
+                .rows_mut(r0, nr)
+                .gemv(1.0, &self.qp.a.rows(r0, nr), &self.u, 0.0);
             let mut worst: f64 = 0.0;
-            for r in 0..self.layout.rows {
+            for r in r0..self.layout.rows {
                 if self.qp.soft[r] {
                     let ax = self.ax_buf[r];
                     worst = worst.max(self.qp.lb[r] - ax).max(ax - self.qp.ub[r]);
@@ -639,16 +651,15 @@ impl Mpc {
             let v = self.views[k];
             let rf = self.refs[k];
             let kk = k - 1;
-            // Velocity and body-rate rows.
+            // Velocity and body-rate rows. The velocity rows' coefficients (on `Δṙ_k`) are
+            // the scenario's: after the first step only their bounds change.
             for a in 0..3 {
-                self.state_row(
-                    lay.velocity + 3 * kk + a,
-                    k,
-                    &[(3 + a, 1.0)],
-                    rf.velocity_mps[a],
-                    -v_max,
-                    v_max,
-                );
+                let row = lay.velocity + 3 * kk + a;
+                if self.velocity_rows_written {
+                    self.state_bounds(row, k, &[(3 + a, 1.0)], rf.velocity_mps[a], -v_max, v_max);
+                } else {
+                    self.state_row(row, k, &[(3 + a, 1.0)], rf.velocity_mps[a], -v_max, v_max);
+                }
                 let rd_t = v.attitude.inverse();
                 let m = rd_t.matrix();
                 let coeffs = [(9, m[(a, 0)]), (10, m[(a, 1)]), (11, m[(a, 2)])];
@@ -710,6 +721,7 @@ impl Mpc {
         if let Some(a) = self.setup.braking_deceleration_mps2 {
             self.braking_rows(a, r_cas, d_keep);
         }
+        self.velocity_rows_written = true;
     }
 
     /// The braking rows at the end of the horizon: with `n̂` the unit vector from the keep-out's
@@ -976,8 +988,11 @@ impl Mpc {
     }
 
     fn off_row(&mut self, row: usize) {
-        for c in 0..self.qp.n() {
-            self.qp.a[(row, c)] = 0.0;
+        if !self.row_off[row] {
+            for c in 0..self.qp.n() {
+                self.qp.a[(row, c)] = 0.0;
+            }
+            self.row_off[row] = true;
         }
         self.qp.lb[row] = f64::NEG_INFINITY;
         self.qp.ub[row] = f64::INFINITY;
@@ -993,11 +1008,9 @@ impl Mpc {
         lb: f64,
         ub: f64,
     ) {
+        self.state_bounds(row, k, coeffs, e, lb, ub);
+        self.row_off[row] = false;
         let nu = self.qp.n();
-        let mut constant = e;
-        for &(i, c) in coeffs {
-            constant += c * self.free[k][i];
-        }
         // Row of Γ_k combined: block j < k is cᵀ A^{k−1−j} B, read from the Markov parameters.
         // The error model is block-diagonal, so translational rows touch only the Δα columns
         // and rotational rows only the Δβ columns; the other half of every block stays zero.
@@ -1039,6 +1052,23 @@ impl Mpc {
             for col in 0..6 {
                 a[(6 * k + col) * m + row] = 0.0;
             }
+        }
+    }
+
+    /// The bounds of the row `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` of [`Mpc::state_row`], whose
+    /// coefficients are already in `A`: `lb − c`, `ub − c` with `c = e + Σ cᵢ (A^k X_0)[i]`.
+    fn state_bounds(
+        &mut self,
+        row: usize,
+        k: usize,
+        coeffs: &[(usize, f64)],
+        e: f64,
+        lb: f64,
+        ub: f64,
+    ) {
+        let mut constant = e;
+        for &(i, c) in coeffs {
+            constant += c * self.free[k][i];
         }
         self.qp.lb[row] = lb - constant;
         self.qp.ub[row] = ub - constant;
