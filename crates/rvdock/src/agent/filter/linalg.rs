@@ -92,9 +92,13 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
     let pcc: Matrix6<f64> = p.fixed_view::<6, 6>(0, 0).into_owned();
     let pcp: SMatrix<f64, 6, M> = p.fixed_view::<6, M>(0, 6).into_owned();
     let ppp: SMatrix<f64, M, M> = p.fixed_view::<M, M>(6, 6).into_owned();
-    let cp = e * pcp + b * ppp;
-    let epcp_bt = (e * pcp) * b.transpose();
-    let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + b * ppp * b.transpose();
+    // `E P_cp` and `B P_pp` once each (the same products, so the same bits, as when
+    // written out in every term).
+    let epcp = e * pcp;
+    let bppp = b * ppp;
+    let cp = epcp + bppp;
+    let epcp_bt = epcp * b.transpose();
+    let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + bppp * b.transpose();
     p.fixed_view_mut::<6, 6>(0, 0).copy_from(&cc);
     p.fixed_view_mut::<6, M>(0, 6).copy_from(&cp);
     p.fixed_view_mut::<M, 6>(6, 0).copy_from(&cp.transpose());
