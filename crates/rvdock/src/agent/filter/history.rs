@@ -85,6 +85,9 @@ pub(crate) struct Delayed<M: Model> {
     innovations: [Option<Innovation>; SLOTS],
     /// Measurements dropped because they were older than the ring.
     pub(crate) too_old: u64,
+    /// `current` is the prior of `now` (no resolve since the last advance), so a resolve
+    /// from `now` may update it in place instead of starting from a copy of the ring's.
+    current_is_prior: bool,
 }
 
 impl<M: Model> Delayed<M> {
@@ -105,6 +108,7 @@ impl<M: Model> Delayed<M> {
             dirty: None,
             innovations: [None; SLOTS],
             too_old: 0,
+            current_is_prior: true,
         }
     }
 
@@ -155,32 +159,34 @@ impl<M: Model> Delayed<M> {
             self.posterior = self.current.map(|x| (self.now, x));
             return;
         };
+        if from == self.now && self.current_is_prior {
+            // Every measurement is of now: the updates of this tick, on `current` itself.
+            let i = self.index(from);
+            self.current_is_prior = false;
+            let ring = &mut self.ring[i];
+            Self::apply_tick(
+                &mut self.model,
+                ring,
+                &mut self.innovations,
+                from,
+                &mut self.current,
+            );
+            self.posterior = self.current.map(|x| (self.now, x));
+            return;
+        }
+        self.current_is_prior = false;
         let mut x = self.ring[self.index(from)].prior;
         let mut tick = from;
         loop {
             let i = self.index(tick);
             self.ring[i].prior = x;
-            for s in 0..SLOTS {
-                let Some((m, fresh)) = self.ring[i].meas[s] else {
-                    continue;
-                };
-                match x.as_mut() {
-                    None => x = self.model.init(&m, tick),
-                    Some(state) => {
-                        if let Some((nis, dof)) = self.model.update(state, &m) {
-                            if fresh {
-                                self.innovations[s] = Some(Innovation {
-                                    slot: s,
-                                    sample_tick: tick,
-                                    nis,
-                                    dof,
-                                });
-                            }
-                        }
-                    }
-                }
-                self.ring[i].meas[s] = Some((m, false));
-            }
+            Self::apply_tick(
+                &mut self.model,
+                &mut self.ring[i],
+                &mut self.innovations,
+                tick,
+                &mut x,
+            );
             if tick == self.now {
                 break;
             }
@@ -193,23 +199,52 @@ impl<M: Model> Delayed<M> {
         self.posterior = x.map(|x| (self.now, x));
     }
 
+    /// The updates of `entry` (tick `tick`) on `x`, in sensor order.
+    fn apply_tick(
+        model: &mut M,
+        entry: &mut Entry<M>,
+        innovations: &mut [Option<Innovation>; SLOTS],
+        tick: u64,
+        x: &mut Option<M::State>,
+    ) {
+        for s in 0..SLOTS {
+            let Some((m, fresh)) = entry.meas[s] else {
+                continue;
+            };
+            match x.as_mut() {
+                None => *x = model.init(&m, tick),
+                Some(state) => {
+                    if let Some((nis, dof)) = model.update(state, &m) {
+                        if fresh {
+                            innovations[s] = Some(Innovation {
+                                slot: s,
+                                sample_tick: tick,
+                                nis,
+                                dof,
+                            });
+                        }
+                    }
+                }
+            }
+            entry.meas[s] = Some((m, false));
+        }
+    }
+
     /// Hold `u` over the step from now to the next tick, and advance.
     pub(crate) fn advance(&mut self, u: M::Input) {
         let i = self.index(self.now);
         self.ring[i].input = Some(u);
-        let mut x = self.current;
-        if let Some(state) = x.as_mut() {
+        if let Some(state) = self.current.as_mut() {
             self.model.propagate(state, &u);
         }
         self.now += 1;
         let j = self.index(self.now);
-        self.ring[j] = Entry {
-            tick: self.now,
-            prior: x,
-            input: None,
-            meas: [None; SLOTS],
-        };
-        self.current = x;
+        let e = &mut self.ring[j];
+        e.tick = self.now;
+        e.prior = self.current;
+        e.input = None;
+        e.meas = [None; SLOTS];
+        self.current_is_prior = true;
     }
 }
 
