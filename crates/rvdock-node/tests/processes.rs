@@ -158,12 +158,18 @@ fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-/// `trajectory.csv` without its timing column, as text.
+/// `trajectory.csv` without its timing column and the navigation columns (`est_*`, `sig_*`:
+/// the estimates stay on board the agents, the plant does not record them; docs/nodes.md), as
+/// text.
 fn trajectory(dir: &Path) -> String {
     let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let keep: Vec<usize> = (0..head.len()).filter(|&i| head[i] != "solve_us").collect();
+    let keep: Vec<usize> = (0..head.len())
+        .filter(|&i| {
+            head[i] != "solve_us" && !head[i].starts_with("est_") && !head[i].starts_with("sig_")
+        })
+        .collect();
     std::iter::once(head.join(","))
         .chain(lines.map(|l| {
             let f: Vec<&str> = l.split(',').collect();

@@ -72,11 +72,26 @@ fn paper_mc_has_the_documented_dispersions() {
     assert_eq!(d.actuator_force_scale, 0.02);
     assert_eq!(d.actuator_torque_scale, 0.02);
     assert!((d.actuator_misalignment_rad - 0.5f64.to_radians()).abs() < 1e-15);
-    // Everything but [dispersion] and the name is the paper scenario.
+    // Everything but [dispersion], the name and the robust GNC (docs/robust-gnc.md) is the
+    // paper scenario.
     let paper = Scenario::paper();
     let mut f = sc.file.clone();
     f.dispersion = DispersionSection::default();
     f.name = paper.file.name.clone();
+    assert_eq!(f.navigation.filter, rvdock::scenario::FilterKind::Kalman);
+    assert!(f.corridor.is_some());
+    assert_eq!(f.controller.nav_sigma_margin, 2.0);
+    assert_eq!(f.controller.braking_deceleration_mps2, Some(0.4));
+    assert_eq!(
+        f.controller.neighbour_prediction,
+        rvdock::scenario::schema::NeighbourPredictionKind::Limited
+    );
+    f.navigation = paper.file.navigation.clone();
+    f.corridor = None;
+    f.controller.nav_sigma_margin = 0.0;
+    f.controller.braking_deceleration_mps2 = None;
+    f.controller.neighbour_prediction =
+        rvdock::scenario::schema::NeighbourPredictionKind::Stabilized;
     assert_eq!(f, paper.file);
 }
 
