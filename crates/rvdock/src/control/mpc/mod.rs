@@ -131,12 +131,21 @@ pub enum NeighbourPredictionKind {
     /// The stabilized prediction kept, per LVLH axis, inside the set the neighbour can reach
     /// from its broadcast state under the velocity limit and its thrust.
     Limited,
+    /// The neighbour's inner loop flown with its thrust and velocity limits: from its broadcast
+    /// state, the paper's PD law toward its port, its acceleration saturated at `f_max / m` and
+    /// its velocity at `v_max` per LVLH axis, on the CW model ([`Mpc`], § Neighbours).
+    Saturated,
 }
 
 impl NeighbourPredictionKind {
     /// The paper's prediction.
     pub fn is_stabilized(&self) -> bool {
         *self == Self::Stabilized
+    }
+
+    /// The saturated rollout.
+    pub fn is_saturated(&self) -> bool {
+        *self == Self::Saturated
     }
 }
 
@@ -192,7 +201,16 @@ enum NeighbourPrediction {
     Stabilized(State12, Vector3<f64>, Option<Reach>),
     /// Free drift: its `[r, ṙ]` now (aged), propagated by `Φ_CW^k`.
     Drift(nalgebra::Vector6<f64>),
+    /// Its saturated closed loop, rolled out into the slot's positions of `Mpc::nb_traj`.
+    Rollout,
 }
+
+/// Integration substeps per MPC period of the saturated neighbour rollout.
+const ROLLOUT_SUBSTEPS: usize = 5;
+
+/// The oldest message (in MPC periods) rolled out from its send time; an older one is
+/// predicted by free drift, as a silent neighbour is.
+const ROLLOUT_MAX_AGE_STEPS: usize = 100;
 
 /// A neighbour's broadcast state, from which its reachable set grows.
 #[derive(Debug, Clone, Copy)]
@@ -370,6 +388,8 @@ pub struct Mpc {
     drift: FreeDrift,
     /// Per neighbour slot, this step's prediction.
     nb_pred: Vec<NeighbourPrediction>,
+    /// Per neighbour slot, its rolled-out positions at k = 0 … N (slot `j` at `j (N+1) + k`).
+    nb_traj: Vec<Vector3<f64>>,
     /// The navigation quality of the step being assembled.
     nav: NavQuality,
     /// Per row of `A`: every coefficient is zero (an inactive row, [`Mpc::off_row`]), so
@@ -500,6 +520,7 @@ impl Mpc {
             ax_buf: DVector::zeros(rows),
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
+            nb_traj: vec![Vector3::zeros(); setup.neighbours * (n + 1)],
             nav: NavQuality::default(),
             row_off: vec![true; rows],
             velocity_rows_written: false,
@@ -721,6 +742,9 @@ impl Mpc {
         // Each neighbour's state now, from its (possibly aged) message.
         for jn in 0..self.setup.neighbours {
             self.nb_pred[jn] = match neighbours.get(jn) {
+                Some(Some(nb)) if !nb.drifting && self.setup.neighbour_prediction.is_saturated() => {
+                    self.rollout(jn, nb)
+                }
                 Some(Some(nb)) => self.neighbour_now(nb),
                 _ => NeighbourPrediction::Off,
             };
@@ -980,10 +1004,7 @@ impl Mpc {
     fn neighbour_now(&self, nb: &NeighbourState) -> NeighbourPrediction {
         let steps = self.drift.steps(nb.age_s);
         if nb.drifting {
-            let mut x = nalgebra::Vector6::zeros();
-            x.fixed_rows_mut::<3>(0).copy_from(&nb.position_m);
-            x.fixed_rows_mut::<3>(3).copy_from(&nb.velocity_mps);
-            return NeighbourPrediction::Drift(self.drift.power(steps) * x);
+            return self.drift_now(nb, steps);
         }
         let view = if steps == 0 {
             self.views[0]
@@ -1000,7 +1021,7 @@ impl Mpc {
             xj = mat_pow(&self.setup.model.ad, steps) * xj;
         }
         let reach = match self.setup.neighbour_prediction {
-            NeighbourPredictionKind::Stabilized => None,
+            NeighbourPredictionKind::Stabilized | NeighbourPredictionKind::Saturated => None,
             NeighbourPredictionKind::Limited => Some(Reach {
                 position_m: nb.position_m,
                 velocity_mps: nb.velocity_mps,
@@ -1008,6 +1029,77 @@ impl Mpc {
             }),
         };
         NeighbourPrediction::Stabilized(xj, nb.docking_port_m, reach)
+    }
+
+    /// Free drift of a neighbour's message `steps` periods old.
+    fn drift_now(&self, nb: &NeighbourState, steps: usize) -> NeighbourPrediction {
+        let mut x = nalgebra::Vector6::zeros();
+        x.fixed_rows_mut::<3>(0).copy_from(&nb.position_m);
+        x.fixed_rows_mut::<3>(3).copy_from(&nb.velocity_mps);
+        NeighbourPrediction::Drift(self.drift.power(steps) * x)
+    }
+
+    /// Neighbour slot `jn`'s saturated closed loop from its message, sent `s` whole periods
+    /// ago, into `nb_traj`. From the broadcast `(r, ṙ)` at `t = −s Δt` to `t = N Δt`, in
+    /// [`ROLLOUT_SUBSTEPS`] explicit steps of `h` per period, with the reference `r_d, ṙ_d, r̈_d`
+    /// of its port taken from the target view at the start of each period and carried by its
+    /// acceleration:
+    ///
+    /// ```text
+    ///   a   = sat_{f_max/m}( r̈_d − A_r r − A_v ṙ − K_p Δr − K_v Δṙ )     (eq. (17) per unit mass)
+    ///   ṙ  ← clamp_{v_max}( ṙ + h (A_r r + A_v ṙ + a) ),   r ← r + h ṙ    (CW, eq. (1))
+    /// ```
+    ///
+    /// `sat` scales the vector onto the ball; the velocity clamp is per LVLH axis, as the
+    /// neighbour's own velocity rows hold it, and never cuts a component that is already
+    /// faster than `v_max`. Unsaturated, this is the paper's stabilized prediction; saturated,
+    /// it flies toward the port as fast as the neighbour can, not faster. The neighbour's
+    /// mass, gains and limits are taken to be this servicer's.
+    fn rollout(&mut self, jn: usize, nb: &NeighbourState) -> NeighbourPrediction {
+        let back = self.drift.steps(nb.age_s);
+        if back > ROLLOUT_MAX_AGE_STEPS {
+            return self.drift_now(nb, back);
+        }
+        let n = self.setup.horizon;
+        let dt = self.setup.model.dt_s;
+        let h = dt / ROLLOUT_SUBSTEPS as f64;
+        let inner = &self.setup.inner;
+        let [kp, kv, _, _] = inner.gains;
+        let a_max = self.setup.max_force_n / inner.mass_kg;
+        let v_max = self.setup.max_velocity_mps;
+        let port = nb.docking_port_m;
+        let base = jn * (n + 1);
+        let (mut r, mut v) = (nb.position_m, nb.velocity_mps);
+        for m in -(back as i64)..n as i64 {
+            let rf = if m >= 0 {
+                self.views[m as usize].docking_reference(&port)
+            } else {
+                self.views[0].predict(m as f64 * dt).docking_reference(&port)
+            };
+            if m >= 0 {
+                self.nb_traj[base + m as usize] = r;
+            }
+            for sub in 0..ROLLOUT_SUBSTEPS {
+                let tau = sub as f64 * h;
+                let vd = rf.velocity_mps + tau * rf.acceleration_mps2;
+                let rd = rf.position_m + tau * rf.velocity_mps + 0.5 * tau * tau * rf.acceleration_mps2;
+                let mut a = rf.acceleration_mps2 - inner.a_r * r - inner.a_v * v
+                    - kp * (r - rd)
+                    - kv * (v - vd);
+                let a_norm = a.norm();
+                if a_norm > a_max {
+                    a *= a_max / a_norm;
+                }
+                let acc = inner.a_r * r + inner.a_v * v + a;
+                for i in 0..3 {
+                    let lim = v_max.max(v[i].abs());
+                    v[i] = (v[i] + h * acc[i]).clamp(-lim, lim);
+                }
+                r += h * v;
+            }
+        }
+        self.nb_traj[base + n] = r;
+        NeighbourPrediction::Rollout
     }
 
     /// A neighbour's stabilized prediction at step `k`, `(r, ṙ)`, limited to its reachable
@@ -1050,6 +1142,7 @@ impl Mpc {
             NeighbourPrediction::Drift(x) => {
                 Some((self.drift.power(k) * x).fixed_rows::<3>(0).into_owned())
             }
+            NeighbourPrediction::Rollout => Some(self.nb_traj[jn * (self.setup.horizon + 1) + k]),
         }
     }
 
