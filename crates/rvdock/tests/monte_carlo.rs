@@ -84,7 +84,7 @@ fn paper_mc_has_the_documented_dispersions() {
     assert_eq!(f.controller.braking_deceleration_mps2, Some(0.4));
     assert_eq!(
         f.controller.neighbour_prediction,
-        rvdock::scenario::schema::NeighbourPredictionKind::Limited
+        rvdock::scenario::schema::NeighbourPredictionKind::Saturated
     );
     f.navigation = paper.file.navigation.clone();
     f.corridor = None;

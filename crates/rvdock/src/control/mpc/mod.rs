@@ -44,7 +44,7 @@
 //! shifted by one step and its next correction applied; once no plan is left, `U = 0`, which
 //! is the stabilizing inner loop alone. Each is reported in [`MpcOutcome::status`].
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 use std::time::Instant;
 
 mod layout;
@@ -56,7 +56,7 @@ pub use neighbours::{DriftDetection, FreeDrift, NeighbourTracker, TrackerEvent, 
 
 use super::corridor::Corridor;
 use super::inner::{InnerLoop, OwnState};
-use super::model::{ErrorModel, Input6, Mat12, State12};
+use super::model::{zoh, ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
 use crate::math::so3;
 use crate::qp::{
@@ -390,6 +390,10 @@ pub struct Mpc {
     nb_pred: Vec<NeighbourPrediction>,
     /// Per neighbour slot, its rolled-out positions at k = 0 … N (slot `j` at `j (N+1) + k`).
     nb_traj: Vec<Vector3<f64>>,
+    /// The translational block of the error model's ZOH over one rollout substep `h`:
+    /// `[Δr, Δṙ]⁺ = Φ_h [Δr, Δṙ] + Γ_h w`.
+    rollout_phi: Matrix6<f64>,
+    rollout_gamma: SMatrix<f64, 6, 3>,
     /// The navigation quality of the step being assembled.
     nav: NavQuality,
     /// Per row of `A`: every coefficient is zero (an inactive row, [`Mpc::off_row`]), so
@@ -458,6 +462,9 @@ impl Mpc {
         }
         let h = 0.5 * (&h + h.transpose());
         let f_of_x0 = 2.0 * gamma.transpose() * &qphi;
+        let (ad_h, bd_h) = zoh(&m.a, &m.b, m.dt_s / ROLLOUT_SUBSTEPS as f64);
+        let rollout_phi: Matrix6<f64> = ad_h.fixed_view::<6, 6>(0, 0).into_owned();
+        let rollout_gamma: SMatrix<f64, 6, 3> = bd_h.fixed_view::<6, 3>(0, 0).into_owned();
         let scalar_markov = scalar_markov(&pow, &m.bd, n);
         let mut markov = vec![0.0; n * 72];
         for d in 0..n {
@@ -521,6 +528,8 @@ impl Mpc {
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
             nb_traj: vec![Vector3::zeros(); setup.neighbours * (n + 1)],
+            rollout_phi,
+            rollout_gamma,
             nav: NavQuality::default(),
             row_off: vec![true; rows],
             velocity_rows_written: false,
@@ -742,7 +751,9 @@ impl Mpc {
         // Each neighbour's state now, from its (possibly aged) message.
         for jn in 0..self.setup.neighbours {
             self.nb_pred[jn] = match neighbours.get(jn) {
-                Some(Some(nb)) if !nb.drifting && self.setup.neighbour_prediction.is_saturated() => {
+                Some(Some(nb))
+                    if !nb.drifting && self.setup.neighbour_prediction.is_saturated() =>
+                {
                     self.rollout(jn, nb)
                 }
                 Some(Some(nb)) => self.neighbour_now(nb),
@@ -1040,21 +1051,31 @@ impl Mpc {
     }
 
     /// Neighbour slot `jn`'s saturated closed loop from its message, sent `s` whole periods
-    /// ago, into `nb_traj`. From the broadcast `(r, ṙ)` at `t = −s Δt` to `t = N Δt`, in
-    /// [`ROLLOUT_SUBSTEPS`] explicit steps of `h` per period, with the reference `r_d, ṙ_d, r̈_d`
-    /// of its port taken from the target view at the start of each period and carried by its
-    /// acceleration:
+    /// ago, into `nb_traj`: from the broadcast `(r, ṙ)` at `t = −s Δt` to `t = N Δt`, in
+    /// [`ROLLOUT_SUBSTEPS`] steps of `h` per period. The neighbour's inner loop (eq. (17), per
+    /// unit mass, with its MPC's correction left out) asks for
     ///
     /// ```text
-    ///   a   = sat_{f_max/m}( r̈_d − A_r r − A_v ṙ − K_p Δr − K_v Δṙ )     (eq. (17) per unit mass)
-    ///   ṙ  ← clamp_{v_max}( ṙ + h (A_r r + A_v ṙ + a) ),   r ← r + h ṙ    (CW, eq. (1))
+    ///   a = r̈_d − A_r r − A_v ṙ − K_p Δr − K_v Δṙ
     /// ```
     ///
-    /// `sat` scales the vector onto the ball; the velocity clamp is per LVLH axis, as the
-    /// neighbour's own velocity rows hold it, and never cuts a component that is already
-    /// faster than `v_max`. Unsaturated, this is the paper's stabilized prediction; saturated,
-    /// it flies toward the port as fast as the neighbour can, not faster. The neighbour's
-    /// mass, gains and limits are taken to be this servicer's.
+    /// and gets `sat(a)`, `a` scaled onto the ball of radius `f_max / m`. On the CW plant
+    /// (eq. (1)) its error then obeys the error model with the input `w = sat(a) − a`:
+    ///
+    /// ```text
+    ///   Δr̈ = −K_p Δr − K_v Δṙ + w,    [Δr, Δṙ]⁺ = Φ_h [Δr, Δṙ] + Γ_h w,
+    /// ```
+    ///
+    /// the translational block of the model's ZOH over `h`, with `w` held over the substep.
+    /// `Δr, Δṙ` are the errors against the port's true reference, whatever its motion; the
+    /// reference's values at the substeps are needed only for `a` and the velocity clamp, and
+    /// come from the target view at both ends of each period with the jerk between them
+    /// constant. After each substep the velocity `ṙ = ṙ_d + Δṙ` is clamped to `±v_max` per LVLH axis,
+    /// as the neighbour's own velocity rows hold it (a component already faster is not cut
+    /// further). Unsaturated (`w = 0`, no
+    /// clamp) the positions at the period ends are those of the paper's stabilized
+    /// prediction, up to round-off; saturated, it flies toward its port as fast as it can
+    /// and no faster. Its mass, gains and limits are taken to be this servicer's.
     fn rollout(&mut self, jn: usize, nb: &NeighbourState) -> NeighbourPrediction {
         let back = self.drift.steps(nb.age_s);
         if back > ROLLOUT_MAX_AGE_STEPS {
@@ -1069,36 +1090,60 @@ impl Mpc {
         let v_max = self.setup.max_velocity_mps;
         let port = nb.docking_port_m;
         let base = jn * (n + 1);
-        let (mut r, mut v) = (nb.position_m, nb.velocity_mps);
-        for m in -(back as i64)..n as i64 {
-            let rf = if m >= 0 {
+        let reference = |m: i64| {
+            if m >= 0 {
                 self.views[m as usize].docking_reference(&port)
             } else {
-                self.views[0].predict(m as f64 * dt).docking_reference(&port)
-            };
-            if m >= 0 {
-                self.nb_traj[base + m as usize] = r;
+                self.views[0]
+                    .predict(m as f64 * dt)
+                    .docking_reference(&port)
             }
+        };
+        let mut rf0 = reference(-(back as i64));
+        let mut e = Vector6::zeros();
+        e.fixed_rows_mut::<3>(0)
+            .copy_from(&(nb.position_m - rf0.position_m));
+        e.fixed_rows_mut::<3>(3)
+            .copy_from(&(nb.velocity_mps - rf0.velocity_mps));
+        for m in -(back as i64)..n as i64 {
+            let rf1 = reference(m + 1);
+            if m >= 0 {
+                self.nb_traj[base + m as usize] =
+                    rf0.position_m + e.fixed_rows::<3>(0).into_owned();
+            }
+            let jerk = (rf1.acceleration_mps2 - rf0.acceleration_mps2) / dt;
+            let at = |tau: f64| {
+                let rd = rf0.position_m
+                    + tau * rf0.velocity_mps
+                    + (tau * tau / 2.0) * rf0.acceleration_mps2
+                    + (tau * tau * tau / 6.0) * jerk;
+                let vd = rf0.velocity_mps + tau * rf0.acceleration_mps2 + (tau * tau / 2.0) * jerk;
+                let ad = rf0.acceleration_mps2 + tau * jerk;
+                (rd, vd, ad)
+            };
             for sub in 0..ROLLOUT_SUBSTEPS {
-                let tau = sub as f64 * h;
-                let vd = rf.velocity_mps + tau * rf.acceleration_mps2;
-                let rd = rf.position_m + tau * rf.velocity_mps + 0.5 * tau * tau * rf.acceleration_mps2;
-                let mut a = rf.acceleration_mps2 - inner.a_r * r - inner.a_v * v
-                    - kp * (r - rd)
-                    - kv * (v - vd);
+                let (rd, vd, ad) = at(sub as f64 * h);
+                let dr = e.fixed_rows::<3>(0).into_owned();
+                let dv = e.fixed_rows::<3>(3).into_owned();
+                let (r, v) = (rd + dr, vd + dv);
+                let a = ad - inner.a_r * r - inner.a_v * v - kp * dr - kv * dv;
                 let a_norm = a.norm();
-                if a_norm > a_max {
-                    a *= a_max / a_norm;
-                }
-                let acc = inner.a_r * r + inner.a_v * v + a;
+                let w = if a_norm > a_max {
+                    a * (a_max / a_norm - 1.0)
+                } else {
+                    Vector3::zeros()
+                };
+                e = self.rollout_phi * e + self.rollout_gamma * w;
+                let (_, vd_next, _) = at((sub + 1) as f64 * h);
                 for i in 0..3 {
                     let lim = v_max.max(v[i].abs());
-                    v[i] = (v[i] + h * acc[i]).clamp(-lim, lim);
+                    let vi = vd_next[i] + e[3 + i];
+                    e[3 + i] = vi.clamp(-lim, lim) - vd_next[i];
                 }
-                r += h * v;
             }
+            rf0 = rf1;
         }
-        self.nb_traj[base + n] = r;
+        self.nb_traj[base + n] = rf0.position_m + e.fixed_rows::<3>(0).into_owned();
         NeighbourPrediction::Rollout
     }
 
