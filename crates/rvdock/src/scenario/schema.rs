@@ -339,9 +339,10 @@ pub struct ControllerSection {
     #[serde(skip_serializing_if = "is_zero")]
     pub nav_sigma_margin: f64,
     /// How a servicer predicts its neighbours along the horizon: `"stabilized"` (the paper's
-    /// stabilized error model toward their ports) or `"limited"` (the same, kept within what
-    /// the velocity limit and the thrust allow from the broadcast state). Default
-    /// `"stabilized"`.
+    /// stabilized error model toward their ports), `"limited"` (the same, kept within what
+    /// the velocity limit and the thrust allow from the broadcast state) or `"saturated"`
+    /// (their inner loop flown from the broadcast state with the thrust and velocity
+    /// limits). Default `"stabilized"`.
     #[serde(skip_serializing_if = "NeighbourPredictionKind::is_stabilized")]
     pub neighbour_prediction: NeighbourPredictionKind,
 }
