@@ -86,7 +86,13 @@ fn paper_mc_has_the_documented_dispersions() {
         f.controller.neighbour_prediction,
         rvdock::scenario::schema::NeighbourPredictionKind::Saturated
     );
+    assert_eq!(f.controller.soft_priority, 10.0);
+    assert_eq!(
+        f.navigation.kalman.target_rate_prior_radps,
+        Some(paper.file.target.angular_velocity_radps)
+    );
     f.navigation = paper.file.navigation.clone();
+    f.controller.soft_priority = 1.0;
     f.corridor = None;
     f.controller.nav_sigma_margin = 0.0;
     f.controller.braking_deceleration_mps2 = None;

@@ -17,10 +17,19 @@
 //! - **Close ports.** `scenarios/close-ports.toml` (four servicers, ports 1.16–1.18 m apart, a
 //!   pair of neighbours that must pass each other at r_CAS) docks and captures every servicer
 //!   with every constraint held.
+//! - **Twelve on an icosahedron.** `scenarios/twelve.toml` (ports 1.05 m apart): with the own-cell
+//!   holding radius every servicer docks and is captured with every constraint held; with the
+//!   paper's schedule (`holding_radius_own_cell = false`) servicers that reach `r_hold,min` over
+//!   a neighbour's port slide along the sphere through docked neighbours and some do not dock
+//!   in the 40 s.
+//! - **Handover prior.** With `target_rate_prior_radps` every servicer plans at its first tick
+//!   (t = 0); without it the target filter needs a second pose fix and the first plan is at
+//!   0.1 s.
 
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
+use rvdock::agent::MpcState;
 use rvdock::plant::Perturbations;
 use rvdock::scenario::{FilterKind, Scenario};
 use rvdock::sim::{run, run_perturbed, RunResult, ServicerSample, TargetSample};
@@ -200,4 +209,56 @@ fn close_ports_dock_with_every_constraint_held() {
     assert!(
         s.min_servicer_separation_m.expect("pairs") >= sc.controller.servicer_safety_distance_m
     );
+}
+
+#[test]
+fn twelve_dock_with_every_constraint_held_over_their_own_cells() {
+    let sc = scenario("twelve.toml");
+    assert!(sc.controller.holding_radius_own_cell);
+    let r = run(&sc).expect("run");
+    let s = &r.summary;
+    assert!(
+        s.docked_all && s.captured_all,
+        "every servicer docks and is captured"
+    );
+    let v = &s.violations;
+    assert_eq!(
+        (v.servicer, v.target, v.velocity, v.angular_velocity),
+        (0, 0, 0, 0)
+    );
+    assert!(
+        s.min_servicer_separation_m.expect("pairs") >= sc.controller.servicer_safety_distance_m
+    );
+    let mut paper = sc.clone();
+    paper.controller.holding_radius_own_cell = false;
+    let p = run(&paper).expect("run");
+    let docked = p.summary.servicers.iter().filter(|s| s.docked).count();
+    assert!(
+        docked < 12,
+        "the paper's schedule jams: {docked} of 12 dock"
+    );
+}
+
+#[test]
+fn a_handover_prior_plans_from_the_first_tick() {
+    let mut sc = scenario("paper-mc.toml");
+    sc.sim.duration_s = 0.3;
+    assert!(sc.navigation.settings.target.rate_prior.is_some());
+    let first_plan = |sc: &Scenario| -> Vec<f64> {
+        let r = run(sc).expect("run");
+        (1..=sc.servicers.len())
+            .map(|id| {
+                rows(&r, id)
+                    .iter()
+                    .find(|s| matches!(s.mpc_status, MpcState::Planned(_)))
+                    .expect("plans")
+                    .t_s
+            })
+            .collect()
+    };
+    assert_eq!(first_plan(&sc), vec![0.0; 3]);
+    let mut without = sc.clone();
+    without.navigation.settings.target.rate_prior = None;
+    let t = first_plan(&without);
+    assert!(t.iter().all(|&t| (t - 0.1).abs() < 1e-9), "{t:?}");
 }

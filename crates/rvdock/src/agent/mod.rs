@@ -108,7 +108,10 @@ impl Command {
 }
 
 /// The holding-radius schedule (paper §II-D): when `‖r‖ − r_hold ≤ η`, `r_hold ←
-/// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve.
+/// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve. With `own_cell`,
+/// `r_hold` comes below `r_cell = r_hold,min + r_CAS` only while the servicer is over its own
+/// cell of the port sphere ([`in_own_cell`]): above `r_cell` it passes over any servicer
+/// docked at `r_hold,min`, below it would slide along the sphere through them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HoldingRadius {
     /// Current `r_hold` (m).
@@ -119,15 +122,42 @@ pub struct HoldingRadius {
     pub scale: f64,
     /// `η` (m).
     pub eval_distance_m: f64,
+    /// Below `cell_radius_m`, shrink only over the own cell of the port sphere.
+    pub own_cell: bool,
+    /// `r_cell` (m).
+    pub cell_radius_m: f64,
 }
 
 impl HoldingRadius {
-    /// Apply the schedule for a servicer at distance `distance_m` from the target centre.
-    pub fn update(&mut self, distance_m: f64) {
+    /// Apply the schedule for a servicer at distance `distance_m` from the target centre,
+    /// `in_own_cell` whether it is over its own cell of the port sphere.
+    pub fn update(&mut self, distance_m: f64, in_own_cell: bool) {
         if distance_m - self.radius_m <= self.eval_distance_m {
-            self.radius_m = (self.scale * self.radius_m).max(self.min_m);
+            let mut r = (self.scale * self.radius_m).max(self.min_m);
+            if self.own_cell && !in_own_cell {
+                r = r.max(self.radius_m.min(self.cell_radius_m));
+            }
+            self.radius_m = r;
         }
     }
+}
+
+/// Whether the servicer at `rho` (target body, m) is over its own cell of the port sphere:
+/// `ρ̂ · p̂_i ≥ ρ̂ · p̂_j` for its port `p_i` and every neighbour port `p_j` (the spherical
+/// Voronoi cell of `p̂_i` among the ports' directions; the ports need not share a radius).
+pub fn in_own_cell<'a>(
+    rho: &Vector3<f64>,
+    port_m: &Vector3<f64>,
+    neighbour_ports_m: impl IntoIterator<Item = &'a Vector3<f64>>,
+) -> bool {
+    let r = rho.norm();
+    if r == 0.0 {
+        return true;
+    }
+    let own = rho.dot(port_m) / port_m.norm();
+    neighbour_ports_m
+        .into_iter()
+        .all(|p| rho.dot(p) / p.norm() <= own)
 }
 
 /// The servicer's own fault handling (the scenario's `[fdir]`).
@@ -366,11 +396,6 @@ impl Agent {
             self.idle_since_plan = false;
         }
         let t0 = Instant::now();
-        self.holding.update(own.position_m.norm());
-        self.aim_m = self.aim();
-        let rf = target.docking_reference(&self.aim_m);
-        let x0 = tracking_error(&own, &target, &rf);
-        self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
         self.events.clear();
         for k in 0..self.trackers.len() {
             let msg = inbox.get(k).and_then(Option::as_ref);
@@ -381,6 +406,17 @@ impl Agent {
                 self.events.push((k, e));
             }
         }
+        // The neighbours' ports, from the messages the trackers hold.
+        let in_cell = !self.holding.own_cell || {
+            let rho = target.r_ot().inverse() * own.position_m;
+            let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
+            in_own_cell(&rho, &self.port_m, ports)
+        };
+        self.holding.update(own.position_m.norm(), in_cell);
+        self.aim_m = self.aim();
+        let rf = target.docking_reference(&self.aim_m);
+        let x0 = tracking_error(&own, &target, &rf);
+        self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
         let out = self.mpc.step(&MpcInput {
             x0: &x0,
             own: &own,
@@ -579,5 +615,109 @@ pub fn keep_branch(x: &mut State12, phi_at_plan: &Vector3<f64>) {
     let other = phi - phi * (2.0 * std::f64::consts::PI / th);
     if (other - phi_at_plan).norm() < (phi - phi_at_plan).norm() {
         x.fixed_rows_mut::<3>(6).copy_from(&other);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The twelve vertices of an icosahedron of circumradius 1 (the ports of
+    /// `scenarios/twelve.toml`, up to a rotation).
+    fn icosahedron() -> Vec<Vector3<f64>> {
+        let g = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut v = Vec::new();
+        for &a in &[-1.0, 1.0] {
+            for &b in &[-g, g] {
+                v.push(Vector3::new(0.0, a, b));
+                v.push(Vector3::new(a, b, 0.0));
+                v.push(Vector3::new(b, 0.0, a));
+            }
+        }
+        v.iter().map(|p| p.normalize()).collect()
+    }
+
+    /// The cell of a port is its spherical Voronoi cell: each port's own direction (at any
+    /// distance) is in its cell and in no other; the midpoint of an edge is on the boundary of
+    /// both cells it separates (ties count as inside); a point tilted past the midpoint toward
+    /// the neighbour has left the cell.
+    #[test]
+    fn own_cell_is_the_spherical_voronoi_cell_of_the_port() {
+        let ports = icosahedron();
+        let others = |i: usize| {
+            ports
+                .iter()
+                .enumerate()
+                .filter(move |(j, _)| *j != i)
+                .map(|(_, p)| p)
+        };
+        for (i, p) in ports.iter().enumerate() {
+            for r in [0.5, 1.0, 2.5] {
+                assert!(in_own_cell(&(p * r), p, others(i)));
+                for (j, q) in ports.iter().enumerate().filter(|(j, _)| *j != i) {
+                    let rest = ports
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| *k != j)
+                        .map(|(_, p)| p);
+                    assert!(!in_own_cell(&(p * r), q, rest), "port {i} in cell {j}");
+                }
+            }
+        }
+        // Adjacent vertices are 63.4° apart: the nearest other vertex to ports[0].
+        let p = ports[0];
+        let (j, q) = ports
+            .iter()
+            .enumerate()
+            .skip(1)
+            .max_by(|a, b| p.dot(a.1).total_cmp(&p.dot(b.1)))
+            .unwrap();
+        assert!((p.dot(q).acos().to_degrees() - 63.435).abs() < 1e-2);
+        let mid = (p + q) * 1.7;
+        assert!(in_own_cell(&mid, &p, others(0)));
+        assert!(in_own_cell(&mid, q, others(j)));
+        let past = (0.49 * p + 0.51 * q) * 1.7;
+        assert!(!in_own_cell(&past, &p, others(0)));
+        assert!(in_own_cell(&past, q, others(j)));
+    }
+
+    /// With `own_cell`, outside its cell the radius shrinks down to `r_cell` and no further,
+    /// over its cell down to `r_hold,min`; without, the paper's schedule regardless.
+    #[test]
+    fn the_radius_comes_below_the_cell_radius_only_over_the_own_cell() {
+        let h = HoldingRadius {
+            radius_m: 3.0,
+            min_m: 1.0,
+            scale: 0.9,
+            eval_distance_m: 0.7,
+            own_cell: true,
+            cell_radius_m: 2.0,
+        };
+        let settle = |mut h: HoldingRadius, in_cell: bool| {
+            for _ in 0..100 {
+                let d = h.radius_m + 0.1;
+                h.update(d, in_cell);
+            }
+            h.radius_m
+        };
+        assert_eq!(settle(h, false), 2.0);
+        assert_eq!(settle(h, true), 1.0);
+        assert_eq!(
+            settle(
+                HoldingRadius {
+                    own_cell: false,
+                    ..h
+                },
+                false
+            ),
+            1.0
+        );
+        // Already below r_cell (it came down over its cell, then was pushed off it): held.
+        let low = HoldingRadius { radius_m: 1.5, ..h };
+        assert_eq!(settle(low, false), 1.5);
+        // Far from the sphere (‖r‖ − r_hold > η) nothing shrinks.
+        let mut far = h;
+        far.update(4.0, true);
+        assert_eq!(far.radius_m, 3.0);
     }
 }

@@ -81,6 +81,7 @@ impl Scenario {
             reference_fallback: c.reference_fallback,
             braking_deceleration_mps2: c.braking_deceleration_mps2,
             nav_sigma_margin: c.nav_sigma_margin,
+            soft_priority: c.soft_priority,
             neighbour_prediction: c.neighbour_prediction,
             corridor: self
                 .corridor
@@ -95,6 +96,8 @@ impl Scenario {
                 min_m: c.holding_radius_min_m,
                 scale: c.holding_radius_scale,
                 eval_distance_m: c.holding_radius_eval_distance_m,
+                own_cell: c.holding_radius_own_cell,
+                cell_radius_m: c.holding_radius_min_m + c.servicer_safety_distance_m,
             },
             fdir: FdirSettings {
                 max_dead_reckon_s: self.fdir.max_dead_reckon_s,

@@ -136,6 +136,8 @@ pub struct ControllerConfig {
     pub holding_radius_scale: f64,
     /// `η` (m).
     pub holding_radius_eval_distance_m: f64,
+    /// Shrink `r_hold` only over the own cell of the port sphere.
+    pub holding_radius_own_cell: bool,
     /// QP backend.
     pub solver: SolverKind,
     /// Settings of the active-set backend.
@@ -154,6 +156,8 @@ pub struct ControllerConfig {
     pub braking_deceleration_mps2: Option<f64>,
     /// `k` of the navigation margins (0: none).
     pub nav_sigma_margin: f64,
+    /// Weight `c` of the servicer's own soft rows against the neighbour rows (1: none).
+    pub soft_priority: f64,
     /// How the neighbours are predicted along the horizon.
     pub neighbour_prediction: NeighbourPredictionKind,
 }

@@ -200,6 +200,16 @@ pub struct KalmanSection {
     /// 0.05 for a `torque_free` one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_angular_accel_prior_radps2: Option<f64>,
+    /// The handover prior of the target's body rate `ω̄_d` (rad/s, target body): what the
+    /// phase before the final approach measured of the tumble. Given, the target filter starts
+    /// at the first pose fix and the servicer plans from its first tick; left out, the filter
+    /// waits for two fixes. Never taken from `[target]` (a Monte Carlo run disperses that).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_rate_prior_radps: Option<[f64; 3]>,
+    /// 1-σ per axis of the handover prior (rad/s). Default:
+    /// `dispersion.target_angular_velocity_radps`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_rate_prior_sigma_radps: Option<f64>,
 }
 
 impl Default for KalmanSection {
@@ -227,6 +237,8 @@ impl Default for KalmanSection {
             target_rate_noise_radps2_per_sqrt_hz: 0.0,
             target_jerk_noise_radps3_per_sqrt_hz: None,
             target_angular_accel_prior_radps2: None,
+            target_rate_prior_radps: None,
+            target_rate_prior_sigma_radps: None,
         }
     }
 }
@@ -465,6 +477,29 @@ pub(super) fn resolve(
         k.target_angular_accel_prior_radps2,
         if free { 0.05 } else { 1e-3 },
     )?;
+    let rate_prior = match k.target_rate_prior_radps {
+        None => None,
+        Some(w) => {
+            if !w.iter().all(|x| x.is_finite()) {
+                return Err(c.err(
+                    "kalman.target_rate_prior_radps",
+                    w,
+                    "must be three finite rates (rad/s, target body)".into(),
+                ));
+            }
+            let sw = k
+                .target_rate_prior_sigma_radps
+                .unwrap_or(d.target_angular_velocity_radps);
+            if !(sw.is_finite() && sw > 0.0) {
+                return Err(c.err(
+                    "kalman.target_rate_prior_sigma_radps",
+                    sw,
+                    "must be a finite 1-σ > 0 (given, or dispersion.target_angular_velocity_radps): a handover prior is never exact".into(),
+                ));
+            }
+            Some((nalgebra::Vector3::from(w), sw))
+        }
+    };
     for (name, v) in k.tuning_entries() {
         if !(v.is_finite() && v >= 0.0) {
             return Err(c.err(
@@ -586,6 +621,7 @@ pub(super) fn resolve(
             // One missed fix is tolerated between the two that initialize the rate.
             max_init_gap_s: 2.0 * steps[3].0 as f64 * h + 0.5 * h,
             dt_s: h,
+            rate_prior,
         },
     };
     Ok(NavigationConfig {
@@ -614,6 +650,7 @@ pub(super) fn resolve(
             misalignment_prior_rad: Some(misalignment),
             target_jerk_noise_radps3_per_sqrt_hz: Some(jerk),
             target_angular_accel_prior_radps2: Some(accel_prior),
+            target_rate_prior_sigma_radps: rate_prior.map(|(_, sw)| sw),
             ..k.clone()
         },
         sensor_steps: steps,

@@ -306,6 +306,15 @@ pub struct ControllerSection {
     pub holding_radius_scale: f64,
     /// `η` (m). Default `sqrt(0.5)`.
     pub holding_radius_eval_distance_m: f64,
+    /// Bring `r_hold` below `r_hold,min + r_CAS` only over the servicer's own cell of the
+    /// port sphere: where its direction from the target centre is at least as close in angle
+    /// to its own port as to every neighbour's (the ports in the neighbours' messages). Above
+    /// that radius a servicer passes over any neighbour docked at `r_hold,min`; one that comes
+    /// down over another's port holds there until it has flown round to its own, instead of
+    /// sliding along the sphere through docked neighbours. Default false (the paper's
+    /// schedule).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub holding_radius_own_cell: bool,
     /// QP backend, `active_set` (rvdock's own) or `clarabel` (the reference). Default
     /// `active_set`.
     pub solver: crate::qp::SolverKind,
@@ -338,6 +347,14 @@ pub struct ControllerSection {
     /// shrink by `k σ_v`, `k σ_ω` (1). Default 0 (the paper's formulation).
     #[serde(skip_serializing_if = "is_zero")]
     pub nav_sigma_margin: f64,
+    /// Weight of the soft rows that are the servicer's own against the neighbour keep-out
+    /// rows: the velocity and body-rate limits, the target keep-out, the corridor, the
+    /// obstacles and the braking rows have their slack penalized `c ρ₁ s + ½ c² ρ₂ s²` (the
+    /// row scaled by `c`); a conflict with a neighbour is shared by two servicers that both
+    /// avoid it, and its prediction is a bound, so it gives way first (1). Default 1 (the
+    /// paper's formulation: one `ρ` for every soft row).
+    #[serde(skip_serializing_if = "is_one")]
+    pub soft_priority: f64,
     /// How a servicer predicts its neighbours along the horizon: `"stabilized"` (the paper's
     /// stabilized error model toward their ports), `"limited"` (the same, kept within what
     /// the velocity limit and the thrust allow from the broadcast state) or `"saturated"`
@@ -368,6 +385,7 @@ impl Default for ControllerSection {
             holding_radius_min_m: 1.0,
             holding_radius_scale: 0.95,
             holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
+            holding_radius_own_cell: false,
             solver: crate::qp::SolverKind::default(),
             active_set: crate::qp::ActiveSetSettings::default(),
             constraint_margin: 2.0e-3,
@@ -377,6 +395,7 @@ impl Default for ControllerSection {
             soft_penalty_l2: 1.0e3,
             braking_deceleration_mps2: None,
             nav_sigma_margin: 0.0,
+            soft_priority: 1.0,
             neighbour_prediction: NeighbourPredictionKind::Stabilized,
         }
     }
@@ -472,6 +491,10 @@ pub struct ScenarioFile {
 
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 fn is_default_active_set(s: &crate::qp::ActiveSetSettings) -> bool {

@@ -468,6 +468,7 @@ fn controller_section(
             0.0,
             MAX_RANGE_M,
         )?,
+        holding_radius_own_cell: k.holding_radius_own_cell,
         solver: k.solver,
         active_set: {
             k.active_set
@@ -520,6 +521,7 @@ fn controller_section(
             0.0,
             10.0,
         )?,
+        soft_priority: c.in_range("controller.soft_priority", k.soft_priority, 1.0, 1e3)?,
         neighbour_prediction: k.neighbour_prediction,
     })
 }

@@ -32,6 +32,12 @@
 //!
 //! with `σ` the pose sensor's 1-σ and `σ_α` the prior on `α_d`.
 //!
+//! **Handover prior.** When the tumble was characterised before the final approach (a
+//! far-range inspection, ground light curves), [`TargetTuning::rate_prior`] gives its rate
+//! `ω̄_d ± σ_ω` per axis, and the filter starts at the *first* fix: `R̂_d = R̃₁`, `ω̂_d =
+//! ω̄_d`, `α̂_d = 0`, `P = diag(σ² I, σ_ω² I, σ_α² I)`. The servicer then plans from its
+//! first tick instead of waiting one pose period for the second fix.
+//!
 //! [`TargetView::predict`]: crate::control::TargetView::predict
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -70,6 +76,9 @@ pub struct TargetTuning {
     pub accel_prior_radps2: f64,
     /// The longest interval between the two fixes that initialize the rate (s).
     pub max_init_gap_s: f64,
+    /// The handover prior of the rate, `(ω̄_d` (rad/s, target body)`, σ_ω` (rad/s, per
+    /// axis)`)`: the filter starts at the first fix. `None`: from the first two fixes.
+    pub rate_prior: Option<(Vector3<f64>, f64)>,
     /// The control step, to turn ticks into seconds (s).
     pub dt_s: f64,
 }
@@ -163,6 +172,25 @@ impl Model for TargetModel {
     fn init(&mut self, m: &Rotation3<f64>, tick: u64) -> Option<TargetState> {
         let t = self.tuning;
         let max_gap = (t.max_init_gap_s / t.dt_s).round() as u64;
+        if let Some((w, sw)) = t.rate_prior {
+            let (s2, w2, a2) = (
+                t.attitude_sigma_rad.powi(2),
+                sw * sw,
+                t.accel_prior_radps2.powi(2),
+            );
+            let mut p = Mat9::zeros();
+            for k in 0..3 {
+                p[(k, k)] = s2;
+                p[(3 + k, 3 + k)] = w2;
+                p[(6 + k, 6 + k)] = a2;
+            }
+            return Some(TargetState {
+                attitude: *m,
+                angular_velocity_radps: w,
+                angular_acceleration_radps2: Vector3::zeros(),
+                p,
+            });
+        }
         match self.first {
             Some((k1, r1)) if tick > k1 && tick - k1 <= max_gap => {
                 let dt = (tick - k1) as f64 * t.dt_s;
@@ -207,7 +235,43 @@ mod tests {
             accel_prior_radps2: 1e-3,
             max_init_gap_s: 0.25,
             dt_s: 0.01,
+            rate_prior: None,
         }
+    }
+
+    /// With a handover prior the filter starts at the first fix; a prior rate off by about
+    /// 1.3 σ_ω is pulled to the truth by the pose fixes alone, and the rate error stays
+    /// inside 3 σ of the filter's own covariance at every fix.
+    #[test]
+    fn handover_prior_starts_at_the_first_fix() {
+        let w_true = Vector3::new(0.4, 0.3, 0.2);
+        let prior = w_true + Vector3::new(0.02, -0.01, 0.015);
+        let mut m = TargetModel::new(TargetTuning {
+            rate_prior: Some((prior, 0.02)),
+            ..tuning()
+        });
+        let r0 = so3::exp(&Vector3::new(2.3, -2.0, 0.0));
+        let truth = |t: f64| r0 * so3::exp(&(w_true * t));
+        let mut st = m.init(&truth(0.0), 0).expect("the first fix initializes");
+        assert_eq!(st.angular_velocity_radps, prior);
+        assert!((st.p[(3, 3)] - 4e-4).abs() < 1e-15 && st.p[(0, 3)] == 0.0);
+        for k in 1..=200u64 {
+            m.propagate(&mut st, &0.01);
+            if k % 10 == 0 {
+                m.update(&mut st, &truth(k as f64 * 0.01)).unwrap();
+                let e = st.angular_velocity_radps - w_true;
+                for a in 0..3 {
+                    let bound = 3.0 * st.p[(3 + a, 3 + a)].sqrt();
+                    assert!(
+                        e[a].abs() <= bound,
+                        "fix {k}: axis {a} error {} > 3σ {bound}",
+                        e[a]
+                    );
+                }
+            }
+        }
+        let ew = (st.angular_velocity_radps - w_true).norm();
+        assert!(ew < 1e-4, "rate error after 2 s: {ew:e}");
     }
 
     /// A prescribed tumble with a constant `ω̇_d` about a fixed axis: propagation alone follows

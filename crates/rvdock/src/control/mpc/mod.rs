@@ -111,6 +111,11 @@ pub struct MpcSetup {
     /// neighbour, whose estimate is as uncertain as one's own), and the velocity and body-rate
     /// limits shrink by `k σ_v`, `k σ_ω`, with the σ's of [`NavQuality`] (0: no margins).
     pub nav_sigma_margin: f64,
+    /// `c`: the velocity, body-rate, target, corridor, obstacle and braking rows are scaled
+    /// by `c` (their slack penalized `c ρ₁`, `c² ρ₂`), the neighbour rows are not: when the
+    /// soft rows conflict, a predicted neighbour conflict gives way first (1: the paper's
+    /// single `ρ`).
+    pub soft_priority: f64,
     /// With `Some(a)`, a braking row at the end of the horizon for every obstacle:
     /// the point where the servicer would stop, decelerating at `a` (m/s²) against its
     /// closing speed, stays out of the keep-out (see [`MpcLayout`]).
@@ -207,6 +212,11 @@ enum NeighbourPrediction {
 
 /// Integration substeps per MPC period of the saturated neighbour rollout.
 const ROLLOUT_SUBSTEPS: usize = 5;
+
+/// The first steps of the horizon whose neighbour keep-out rows carry the priority of the
+/// servicer's own rows ([`MpcSetup::soft_priority`]): a conflict that close is not resolved
+/// by the other's avoidance in time.
+pub const NEAR_NEIGHBOUR_STEPS: usize = 3;
 
 /// The oldest message (in MPC periods) rolled out from its send time; an older one is
 /// predicted by free drift, as a silent neighbour is.
@@ -389,7 +399,10 @@ pub struct Mpc {
     /// Per neighbour slot, this step's prediction.
     nb_pred: Vec<NeighbourPrediction>,
     /// Per neighbour slot, its rolled-out positions at k = 0 … N (slot `j` at `j (N+1) + k`).
-    nb_traj: Vec<Vector3<f64>>,
+    nb_traj: Vec<Vector6<f64>>,
+    /// The own saturated rollout (`r`, `ṙ` at k = 0 … N), the linearization point of a first
+    /// plan with the saturated prediction.
+    own_traj: Vec<Vector6<f64>>,
     /// The translational block of the error model's ZOH over one rollout substep `h`:
     /// `[Δr, Δṙ]⁺ = Φ_h [Δr, Δṙ] + Γ_h w`.
     rollout_phi: Matrix6<f64>,
@@ -399,6 +412,8 @@ pub struct Mpc {
     /// Per row of `A`: every coefficient is zero (an inactive row, [`Mpc::off_row`]), so
     /// that switching a row off again only sets its bounds.
     row_off: Vec<bool>,
+    /// The scale of each row (`soft_priority` on the servicer's own soft rows, else 1).
+    row_scale: Vec<f64>,
     /// The coefficients of the velocity rows (`Δṙ_k`, scenario-only) are in `A`.
     velocity_rows_written: bool,
 }
@@ -489,6 +504,18 @@ impl Mpc {
         for r in force_end..rows {
             qp.soft[r] = true;
         }
+        let mut row_scale = vec![1.0; rows];
+        let own = (layout.velocity..layout.servicer).chain(layout.obstacle..rows);
+        for r in own {
+            row_scale[r] = setup.soft_priority;
+        }
+        // A neighbour conflict in the next steps is as real as an obstacle: both servicers
+        // are too close to resolve it by the other's avoidance.
+        for jn in 0..setup.neighbours {
+            for k in 0..NEAR_NEIGHBOUR_STEPS.min(n) {
+                row_scale[layout.servicer + jn * n + k] = setup.soft_priority;
+            }
+        }
         let zero_view = TargetView {
             attitude: Default::default(),
             angular_velocity_radps: Vector3::zeros(),
@@ -527,11 +554,13 @@ impl Mpc {
             ax_buf: DVector::zeros(rows),
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
-            nb_traj: vec![Vector3::zeros(); setup.neighbours * (n + 1)],
+            nb_traj: vec![Vector6::zeros(); setup.neighbours * (n + 1)],
+            own_traj: vec![Vector6::zeros(); n + 1],
             rollout_phi,
             rollout_gamma,
             nav: NavQuality::default(),
             row_off: vec![true; rows],
+            row_scale,
             velocity_rows_written: false,
             setup,
         }
@@ -656,11 +685,13 @@ impl Mpc {
             self.ax_buf
                 .rows_mut(r0, nr)
                 .gemv(1.0, &self.qp.a.rows(r0, nr), &self.u, 0.0);
+            // Each row's slack in its own unit (a row of priority `c` is scaled by `c`).
             let mut worst: f64 = 0.0;
             for r in r0..self.layout.rows {
                 if self.qp.soft[r] {
                     let ax = self.ax_buf[r];
-                    worst = worst.max(self.qp.lb[r] - ax).max(ax - self.qp.ub[r]);
+                    let v = (self.qp.lb[r] - ax).max(ax - self.qp.ub[r]);
+                    worst = worst.max(v / self.row_scale[r]);
                 }
             }
             worst
@@ -720,13 +751,29 @@ impl Mpc {
         for k in 0..n + 2 {
             self.refs[k] = self.views[k].docking_reference(port_m);
         }
-        // Linearization: the previous prediction shifted by one step, else the free response.
+        // Linearization: the previous prediction shifted by one step, else the free response
+        // (with the saturated prediction, its translation from the own saturated rollout: the
+        // free response of the unsaturated model runs far ahead of a servicer that starts far
+        // from its port).
         for k in 0..n + 1 {
             self.lin[k] = if self.have_pred {
                 self.pred[k + 1]
             } else {
                 self.free[k]
             };
+        }
+        if !self.have_pred && self.setup.neighbour_prediction.is_saturated() {
+            let r = self.refs[0].position_m + x0.fixed_rows::<3>(0);
+            let v = self.refs[0].velocity_mps + x0.fixed_rows::<3>(3);
+            let mut traj = std::mem::take(&mut self.own_traj);
+            self.saturated_rollout(port_m, &r, &v, 0, &mut traj);
+            for k in 0..n + 1 {
+                for i in 0..3 {
+                    self.lin[k][i] = traj[k][i] - self.refs[k].position_m[i];
+                    self.lin[k][3 + i] = traj[k][3 + i] - self.refs[k].velocity_mps[i];
+                }
+            }
+            self.own_traj = traj;
         }
         // Linear cost f = F X_0.
         self.x0_buf.copy_from(x0);
@@ -1082,34 +1129,60 @@ impl Mpc {
             return self.drift_now(nb, back);
         }
         let n = self.setup.horizon;
+        let mut traj = std::mem::take(&mut self.nb_traj);
+        let base = jn * (n + 1);
+        self.saturated_rollout(
+            &nb.docking_port_m,
+            &nb.position_m,
+            &nb.velocity_mps,
+            back,
+            &mut traj[base..base + n + 1],
+        );
+        self.nb_traj = traj;
+        NeighbourPrediction::Rollout
+    }
+
+    /// The saturated closed loop of a servicer tracking `port` (target body), from `(r, ṙ)`
+    /// (LVLH) at `t = −back Δt`: its `(r, ṙ)` at `t = k Δt`, `k = 0 … N`, into `out` (see
+    /// [`Mpc::rollout`] for the model).
+    fn saturated_rollout(
+        &self,
+        port: &Vector3<f64>,
+        r0: &Vector3<f64>,
+        v0: &Vector3<f64>,
+        back: usize,
+        out: &mut [Vector6<f64>],
+    ) {
+        let n = self.setup.horizon;
         let dt = self.setup.model.dt_s;
         let h = dt / ROLLOUT_SUBSTEPS as f64;
         let inner = &self.setup.inner;
         let [kp, kv, _, _] = inner.gains;
         let a_max = self.setup.max_force_n / inner.mass_kg;
         let v_max = self.setup.max_velocity_mps;
-        let port = nb.docking_port_m;
-        let base = jn * (n + 1);
         let reference = |m: i64| {
             if m >= 0 {
-                self.views[m as usize].docking_reference(&port)
+                self.views[m as usize].docking_reference(port)
             } else {
-                self.views[0]
-                    .predict(m as f64 * dt)
-                    .docking_reference(&port)
+                self.views[0].predict(m as f64 * dt).docking_reference(port)
             }
+        };
+        let store = |e: &Vector6<f64>, rf: &crate::control::DockingReference| {
+            let mut x = *e;
+            for i in 0..3 {
+                x[i] += rf.position_m[i];
+                x[3 + i] += rf.velocity_mps[i];
+            }
+            x
         };
         let mut rf0 = reference(-(back as i64));
         let mut e = Vector6::zeros();
-        e.fixed_rows_mut::<3>(0)
-            .copy_from(&(nb.position_m - rf0.position_m));
-        e.fixed_rows_mut::<3>(3)
-            .copy_from(&(nb.velocity_mps - rf0.velocity_mps));
+        e.fixed_rows_mut::<3>(0).copy_from(&(r0 - rf0.position_m));
+        e.fixed_rows_mut::<3>(3).copy_from(&(v0 - rf0.velocity_mps));
         for m in -(back as i64)..n as i64 {
             let rf1 = reference(m + 1);
             if m >= 0 {
-                self.nb_traj[base + m as usize] =
-                    rf0.position_m + e.fixed_rows::<3>(0).into_owned();
+                out[m as usize] = store(&e, &rf0);
             }
             let jerk = (rf1.acceleration_mps2 - rf0.acceleration_mps2) / dt;
             let at = |tau: f64| {
@@ -1143,8 +1216,7 @@ impl Mpc {
             }
             rf0 = rf1;
         }
-        self.nb_traj[base + n] = rf0.position_m + e.fixed_rows::<3>(0).into_owned();
-        NeighbourPrediction::Rollout
+        out[n] = store(&e, &rf0);
     }
 
     /// A neighbour's stabilized prediction at step `k`, `(r, ṙ)`, limited to its reachable
@@ -1187,7 +1259,11 @@ impl Mpc {
             NeighbourPrediction::Drift(x) => {
                 Some((self.drift.power(k) * x).fixed_rows::<3>(0).into_owned())
             }
-            NeighbourPrediction::Rollout => Some(self.nb_traj[jn * (self.setup.horizon + 1) + k]),
+            NeighbourPrediction::Rollout => Some(
+                self.nb_traj[jn * (self.setup.horizon + 1) + k]
+                    .fixed_rows::<3>(0)
+                    .into_owned(),
+            ),
         }
     }
 
@@ -1242,6 +1318,7 @@ impl Mpc {
         // The error model is block-diagonal, so translational rows touch only the Δα columns
         // and rotational rows only the Δβ columns; the other half of every block stays zero.
         let m = self.layout.rows;
+        let s = self.row_scale[row];
         let rotational = coeffs.iter().any(|&(i, _)| i >= 6);
         let a = self.qp.a.as_mut_slice();
         let kk = k.min(nu / 6);
@@ -1257,7 +1334,7 @@ impl Mpc {
                 let d = k - 1 - j;
                 let (al, be) = (alpha[sub][d], beta[sub][d]);
                 for col in 0..3 {
-                    a[(6 * j + off + col) * m + row] = al * pq[col] + be * pq[3 + col];
+                    a[(6 * j + off + col) * m + row] = s * (al * pq[col] + be * pq[3 + col]);
                 }
             }
         } else {
@@ -1270,7 +1347,7 @@ impl Mpc {
                     for &(i, c) in coeffs {
                         v += c * blk[i * 6 + col];
                     }
-                    a[(6 * j + col) * m + row] = v;
+                    a[(6 * j + col) * m + row] = s * v;
                 }
             }
         }
@@ -1297,14 +1374,15 @@ impl Mpc {
         for &(i, c) in coeffs {
             constant += c * self.free[k][i];
         }
-        self.qp.lb[row] = lb - constant;
-        self.qp.ub[row] = ub - constant;
+        let s = self.row_scale[row];
+        self.qp.lb[row] = s * (lb - constant);
+        self.qp.ub[row] = s * (ub - constant);
     }
 
     /// Add `d` on `U_k[offset..offset+3]` to row `row`.
     fn input_coeffs(&mut self, row: usize, k: usize, offset: usize, d: &Vector3<f64>) {
         for i in 0..3 {
-            self.qp.a[(row, 6 * k + offset + i)] += d[i];
+            self.qp.a[(row, 6 * k + offset + i)] += self.row_scale[row] * d[i];
         }
     }
 }
