@@ -71,7 +71,11 @@ fn the_own_rows_and_the_near_neighbour_rows_are_scaled() {
         let s = if scaled(r) { 10.0 } else { 1.0 };
         rows_scaled += usize::from(scaled(r));
         let same = |a: f64, b: f64| {
-            a == b || (s * a - b).abs() <= 1e-12 * (1.0 + b.abs()) || (a.is_infinite() && a == b)
+            if a.is_infinite() {
+                a == b
+            } else {
+                (s * a - b).abs() <= 1e-12 * (1.0 + b.abs())
+            }
         };
         assert!(
             same(q1.lb[r], q10.lb[r]),
