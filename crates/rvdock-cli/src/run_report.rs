@@ -32,28 +32,6 @@ fn docked_phrase(s: &Summary) -> String {
     }
 }
 
-/// The non-zero violation counts (`velocity 12, obstacle 3`), or `none`.
-pub fn violations_phrase(v: &Violations) -> String {
-    let parts: Vec<String> = [
-        ("force", v.force),
-        ("torque", v.torque),
-        ("velocity", v.velocity),
-        ("angular velocity", v.angular_velocity),
-        ("target keep-out", v.target),
-        ("servicer keep-out", v.servicer),
-        ("obstacle", v.obstacle),
-    ]
-    .iter()
-    .filter(|(_, n)| *n > 0)
-    .map(|(name, n)| format!("{name} {n}"))
-    .collect();
-    if parts.is_empty() {
-        "none".to_owned()
-    } else {
-        format!("{} (samples beyond the limit)", parts.join(", "))
-    }
-}
-
 /// The whole report of a finished run written to `dir`.
 pub fn run_report(sc: &Scenario, s: &Summary, dir: &Path) -> String {
     let mut out = format!(
@@ -143,7 +121,7 @@ pub fn run_report(sc: &Scenario, s: &Summary, dir: &Path) -> String {
             mm(s.min_target_clearance_m)
         ),
     ]);
-    facts.row(vec!["violations".into(), violations_phrase(&s.violations)]);
+    facts.row(vec!["violations".into(), s.violations.phrase()]);
     let m = &s.mpc;
     facts.row(vec![
         "MPC".into(),
@@ -197,21 +175,4 @@ pub fn run_report(sc: &Scenario, s: &Summary, dir: &Path) -> String {
         dir.display()
     ));
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn violations_name_only_what_happened() {
-        let mut v = Violations::default();
-        assert_eq!(violations_phrase(&v), "none");
-        v.velocity = 12;
-        v.obstacle = 3;
-        assert_eq!(
-            violations_phrase(&v),
-            "velocity 12, obstacle 3 (samples beyond the limit)"
-        );
-    }
 }

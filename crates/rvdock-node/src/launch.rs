@@ -223,9 +223,12 @@ pub fn launch(o: &LaunchOptions) -> Result<ExitStatus, String> {
         common.push(f.display().to_string());
     }
     crate::say!(
-        "run {} ({:?}): {}{} agents",
+        "run {} ({}): {}{} agents",
         o.run,
-        o.pacing,
+        match o.pacing {
+            crate::wire::Pacing::Lockstep => "lockstep",
+            crate::wire::Pacing::Realtime => "real time",
+        },
         if o.nodes.plant { "plant and " } else { "" },
         o.nodes.agents.len()
     );

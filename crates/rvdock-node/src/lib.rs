@@ -69,13 +69,24 @@ pub fn print_summary(s: &rvdock::sim::Summary, t: &plant_node::TransportReport) 
             v.max_abs_angular_velocity_radps
         );
     }
+    let sep = s
+        .min_servicer_separation_m
+        .map_or("none (one servicer)".to_owned(), |d| format!("{d:.4} m"));
+    let obstacles = if s.min_obstacle_clearance_m.is_empty() {
+        "none".to_owned()
+    } else {
+        let c: Vec<String> = s
+            .min_obstacle_clearance_m
+            .iter()
+            .map(|d| format!("{d:.4}"))
+            .collect();
+        format!("{} m", c.join(", "))
+    };
     say!(
-        "  min separation {:?} m, obstacle clearance {:?} m, target clearance {:.4} m",
-        s.min_servicer_separation_m,
-        s.min_obstacle_clearance_m,
+        "  min separation {sep}, obstacle clearance {obstacles}, target clearance {:.4} m",
         s.min_target_clearance_m
     );
-    say!("  violations {:?}", s.violations);
+    say!("  violations {}", s.violations.phrase());
     for v in &t.servicers {
         let n = &v.node;
         say!(

@@ -44,6 +44,46 @@ impl Violations {
             + self.servicer
             + self.obstacle
     }
+
+    /// The non-zero counts in words (`velocity 12, obstacle 3 (samples beyond the limit)`),
+    /// or `none`: what the CLI's report and the node's console print.
+    pub fn phrase(&self) -> String {
+        let parts: Vec<String> = [
+            ("force", self.force),
+            ("torque", self.torque),
+            ("velocity", self.velocity),
+            ("angular velocity", self.angular_velocity),
+            ("target keep-out", self.target),
+            ("servicer keep-out", self.servicer),
+            ("obstacle", self.obstacle),
+        ]
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
+        if parts.is_empty() {
+            "none".to_owned()
+        } else {
+            format!("{} (samples beyond the limit)", parts.join(", "))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn violations_name_only_what_happened() {
+        let mut v = Violations::default();
+        assert_eq!(v.phrase(), "none");
+        v.velocity = 12;
+        v.obstacle = 3;
+        assert_eq!(
+            v.phrase(),
+            "velocity 12, obstacle 3 (samples beyond the limit)"
+        );
+    }
 }
 
 /// One servicer's figures.
