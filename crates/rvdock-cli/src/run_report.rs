@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use rvdock::scenario::Scenario;
-use rvdock::sim::{Summary, Violations};
+use rvdock::sim::Summary;
 
 use crate::console::{count, duration, fixed, mm, num, opt, sig, Align, Table, NONE};
 
