@@ -186,10 +186,10 @@ fn servicers_fly_inside_the_rotating_corridor_and_capture() {
     assert!(inside_checked > 100, "the servicers enter their corridors");
 }
 
-#[test]
-fn close_ports_dock_with_every_constraint_held() {
-    let sc = scenario("close-ports.toml");
-    let r = run(&sc).expect("run");
+/// Every servicer of `sc`'s nominal run docks and is captured, and no keep-out, velocity or
+/// rate limit is broken on the truth.
+fn docks_with_every_constraint_held(sc: &Scenario) {
+    let r = run(sc).expect("run");
     let s = &r.summary;
     assert!(
         s.docked_all && s.captured_all,
@@ -212,23 +212,15 @@ fn close_ports_dock_with_every_constraint_held() {
 }
 
 #[test]
+fn close_ports_dock_with_every_constraint_held() {
+    docks_with_every_constraint_held(&scenario("close-ports.toml"));
+}
+
+#[test]
 fn twelve_dock_with_every_constraint_held_over_their_own_cells() {
     let sc = scenario("twelve.toml");
     assert!(sc.controller.holding_radius_own_cell);
-    let r = run(&sc).expect("run");
-    let s = &r.summary;
-    assert!(
-        s.docked_all && s.captured_all,
-        "every servicer docks and is captured"
-    );
-    let v = &s.violations;
-    assert_eq!(
-        (v.servicer, v.target, v.velocity, v.angular_velocity),
-        (0, 0, 0, 0)
-    );
-    assert!(
-        s.min_servicer_separation_m.expect("pairs") >= sc.controller.servicer_safety_distance_m
-    );
+    docks_with_every_constraint_held(&sc);
     let mut paper = sc.clone();
     paper.controller.holding_radius_own_cell = false;
     let p = run(&paper).expect("run");
