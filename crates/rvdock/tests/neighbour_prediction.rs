@@ -3,35 +3,19 @@
 //! faster than its thrust and velocity limits and as fast as its thrust allows, and a message
 //! too old to roll out is predicted by free drift.
 
+mod common;
+
 use nalgebra::{Vector3, Vector6};
-use rvdock::control::inner::{cw_matrices, tracking_error};
-use rvdock::control::{FreeDrift, Mpc, MpcInput, NeighbourState};
-use rvdock::plant::{exact_own_state, exact_target_view, Truth};
+use rvdock::control::inner::cw_matrices;
+use rvdock::control::{FreeDrift, NeighbourState};
+use rvdock::plant::{exact_target_view, Truth};
 use rvdock::scenario::schema::NeighbourPredictionKind;
 use rvdock::scenario::Scenario;
 
 /// Servicer 1's MPC of the paper scenario with one neighbour slot, predicting it by `kind`,
 /// after one step with `nb` in that slot.
 fn predicted(kind: NeighbourPredictionKind, nb: NeighbourState) -> (Scenario, Vec<Vector3<f64>>) {
-    let sc = Scenario::paper();
-    let truth = Truth::new(&sc);
-    let mut setup = sc.agent_config(0).unwrap().mpc;
-    setup.neighbours = 1;
-    setup.neighbour_prediction = kind;
-    let mut mpc = Mpc::new(setup).unwrap();
-    let own = exact_own_state(&truth, 0);
-    let view = exact_target_view(&truth);
-    let port = sc.servicers[0].docking_port_m;
-    let x0 = tracking_error(&own, &view, &view.docking_reference(&port));
-    mpc.step(&MpcInput {
-        x0: &x0,
-        own: &own,
-        view: &view,
-        port_m: &port,
-        neighbours: &[Some(nb)],
-        holding_radius_m: 3.0,
-        nav: Default::default(),
-    });
+    let (sc, mpc) = common::paper_first_step(|setup| setup.neighbour_prediction = kind, |_| nb);
     let path = (0..=sc.controller.horizon)
         .map(|k| mpc.predicted_neighbour_position(0, k).unwrap())
         .collect();

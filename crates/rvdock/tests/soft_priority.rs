@@ -12,43 +12,29 @@
 //!   to ease the neighbour rows late in the horizon, and the truth flies more than 1 % over
 //!   `v_max`; with the file's `c = 10` it keeps within 0.1 % and still clears the neighbour.
 
+mod common;
+
 use std::path::Path;
 
 use nalgebra::Vector3;
-use rvdock::control::inner::tracking_error;
 use rvdock::control::mpc::NEAR_NEIGHBOUR_STEPS;
-use rvdock::control::{Mpc, MpcInput, NeighbourState};
+use rvdock::control::NeighbourState;
 use rvdock::mc::dispersion::draw;
-use rvdock::plant::{exact_own_state, exact_target_view, Truth};
 use rvdock::scenario::Scenario;
 use rvdock::sim::run_perturbed;
 
 /// Servicer 1's first QP of the paper scenario, with one neighbour 1.5 m away and priority `c`.
 fn qp(c: f64) -> (rvdock::qp::QpProblem, rvdock::control::mpc::MpcLayout) {
-    let sc = Scenario::paper();
-    let truth = Truth::new(&sc);
-    let mut setup = sc.agent_config(0).unwrap().mpc;
-    setup.neighbours = 1;
-    setup.soft_priority = c;
-    let mut mpc = Mpc::new(setup).unwrap();
-    let own = exact_own_state(&truth, 0);
-    let view = exact_target_view(&truth);
-    let port = sc.servicers[0].docking_port_m;
-    let x0 = tracking_error(&own, &view, &view.docking_reference(&port));
-    let nb = NeighbourState::new(
-        own.position_m + Vector3::new(0.0, 1.5, 0.0),
-        Vector3::zeros(),
-        sc.servicers[1].docking_port_m,
+    let (_, mpc) = common::paper_first_step(
+        |setup| setup.soft_priority = c,
+        |own| {
+            NeighbourState::new(
+                own.position_m + Vector3::new(0.0, 1.5, 0.0),
+                Vector3::zeros(),
+                Scenario::paper().servicers[1].docking_port_m,
+            )
+        },
     );
-    mpc.step(&MpcInput {
-        x0: &x0,
-        own: &own,
-        view: &view,
-        port_m: &port,
-        neighbours: &[Some(nb)],
-        holding_radius_m: 3.0,
-        nav: Default::default(),
-    });
     (mpc.last_qp().clone(), *mpc.layout())
 }
 
