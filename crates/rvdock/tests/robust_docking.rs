@@ -17,11 +17,11 @@
 //! - **Close ports.** `scenarios/close-ports.toml` (four servicers, ports 1.16–1.18 m apart, a
 //!   pair of neighbours that must pass each other at r_CAS) docks and captures every servicer
 //!   with every constraint held.
-//! - **Twelve on an icosahedron.** `scenarios/twelve.toml` (ports 1.05 m apart): with the own-cell
-//!   holding radius every servicer docks and is captured with every constraint held; with the
-//!   paper's schedule (`holding_radius_own_cell = false`) servicers that reach `r_hold,min` over
-//!   a neighbour's port slide along the sphere through docked neighbours and some do not dock
-//!   in the 40 s.
+//! - **Twelve on an icosahedron.** `scenarios/twelve.toml` (ports 1.05 m apart): with the
+//!   port-clearance floor of the holding radius, and with the own-cell floor, every servicer
+//!   docks and is captured with every constraint held; with the paper's schedule
+//!   (`holding_radius_floor = "none"`) servicers that reach `r_hold,min` over a neighbour's
+//!   port slide along the sphere through docked neighbours and some do not dock in the 40 s.
 //! - **Handover prior.** With `target_rate_prior_radps` every servicer plans at its first tick
 //!   (t = 0); without it the target filter needs a second pose fix and the first plan is at
 //!   0.1 s.
@@ -31,7 +31,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use rvdock::agent::MpcState;
 use rvdock::plant::Perturbations;
-use rvdock::scenario::{FilterKind, Scenario};
+use rvdock::scenario::{FilterKind, HoldingFloorKind, Scenario};
 use rvdock::sim::{run, run_perturbed, RunResult, ServicerSample, TargetSample};
 
 fn scenario(name: &str) -> Scenario {
@@ -217,12 +217,18 @@ fn close_ports_dock_with_every_constraint_held() {
 }
 
 #[test]
-fn twelve_dock_with_every_constraint_held_over_their_own_cells() {
+fn twelve_dock_with_every_constraint_held_above_the_docked_neighbours() {
     let sc = scenario("twelve.toml");
-    assert!(sc.controller.holding_radius_own_cell);
+    assert_eq!(
+        sc.controller.holding_radius_floor,
+        HoldingFloorKind::PortClearance
+    );
     docks_with_every_constraint_held(&sc);
+    let mut own_cell = sc.clone();
+    own_cell.controller.holding_radius_floor = HoldingFloorKind::OwnCell;
+    docks_with_every_constraint_held(&own_cell);
     let mut paper = sc.clone();
-    paper.controller.holding_radius_own_cell = false;
+    paper.controller.holding_radius_floor = HoldingFloorKind::None;
     let p = run(&paper).expect("run");
     let docked = p.summary.servicers.iter().filter(|s| s.docked).count();
     assert!(

@@ -108,10 +108,9 @@ impl Command {
 }
 
 /// The holding-radius schedule (paper §II-D): when `‖r‖ − r_hold ≤ η`, `r_hold ←
-/// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve. With `own_cell`,
-/// `r_hold` comes below `r_cell = r_hold,min + r_CAS` only while the servicer is over its own
-/// cell of the port sphere ([`in_own_cell`]): above `r_cell` it passes over any servicer
-/// docked at `r_hold,min`, below it would slide along the sphere through them.
+/// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve, and never below
+/// the floor of [`HoldingFloor`] at the servicer's direction (a floor above the current
+/// `r_hold` holds it where it is: the radius never grows).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HoldingRadius {
     /// Current `r_hold` (m).
@@ -122,24 +121,130 @@ pub struct HoldingRadius {
     pub scale: f64,
     /// `η` (m).
     pub eval_distance_m: f64,
-    /// Below `cell_radius_m`, shrink only over the own cell of the port sphere.
-    pub own_cell: bool,
-    /// `r_cell` (m).
-    pub cell_radius_m: f64,
+    /// Where the radius may come down to.
+    pub floor: HoldingFloor,
+}
+
+/// The floor of the holding-radius schedule as a scenario names it (`[controller]
+/// holding_radius_floor`); [`HoldingFloor`] with its radii.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldingFloorKind {
+    /// `r_hold,min` everywhere (the paper's schedule).
+    #[default]
+    None,
+    /// [`HoldingFloor::OwnCell`] with `r_cell = r_hold,min + r_CAS`.
+    OwnCell,
+    /// [`HoldingFloor::PortClearance`] with `d = r_CAS`.
+    PortClearance,
+}
+
+impl HoldingFloorKind {
+    /// The paper's schedule.
+    pub fn is_none(&self) -> bool {
+        *self == Self::None
+    }
+
+    /// The floor with its radii, for `r_hold,min` and `r_CAS` (m).
+    pub fn floor(self, min_m: f64, r_cas_m: f64) -> HoldingFloor {
+        match self {
+            Self::None => HoldingFloor::None,
+            Self::OwnCell => HoldingFloor::OwnCell {
+                cell_radius_m: min_m + r_cas_m,
+            },
+            Self::PortClearance => HoldingFloor::PortClearance {
+                clearance_m: r_cas_m,
+            },
+        }
+    }
+}
+
+/// Where over the port sphere the holding radius may shrink to `r_hold,min`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HoldingFloor {
+    /// Everywhere (the paper's schedule).
+    None,
+    /// Below `r_cell = r_hold,min + r_CAS` only while the servicer is over its own cell of
+    /// the port sphere ([`in_own_cell`]): above `r_cell` it passes over any servicer docked at
+    /// `r_hold,min`; below, it would slide along the sphere through them.
+    OwnCell {
+        /// `r_cell` (m).
+        cell_radius_m: f64,
+    },
+    /// Not below the radius at which the servicer's direction clears, by `d`, a servicer
+    /// docked at every neighbour's port ([`port_clearance_radius`]): a funnel that is
+    /// `‖p_j‖ + d` over a neighbour's port, lower between ports, and `r_hold,min` near the
+    /// servicer's own port.
+    PortClearance {
+        /// `d`, the clearance to a docked neighbour (m): `r_CAS`.
+        clearance_m: f64,
+    },
 }
 
 impl HoldingRadius {
     /// Apply the schedule for a servicer at distance `distance_m` from the target centre,
-    /// `in_own_cell` whether it is over its own cell of the port sphere.
-    pub fn update(&mut self, distance_m: f64, in_own_cell: bool) {
+    /// with `floor_m` the floor at its direction ([`HoldingRadius::floor_m`]).
+    pub fn update(&mut self, distance_m: f64, floor_m: f64) {
         if distance_m - self.radius_m <= self.eval_distance_m {
-            let mut r = (self.scale * self.radius_m).max(self.min_m);
-            if self.own_cell && !in_own_cell {
-                r = r.max(self.radius_m.min(self.cell_radius_m));
-            }
-            self.radius_m = r;
+            let r = (self.scale * self.radius_m).max(self.min_m);
+            self.radius_m = r.max(self.radius_m.min(floor_m));
         }
     }
+
+    /// The floor of the schedule for a servicer at `rho` (target body, m) docking at
+    /// `port_m`, with its neighbours' ports.
+    pub fn floor_m<'a>(
+        &self,
+        rho: &Vector3<f64>,
+        port_m: &Vector3<f64>,
+        neighbour_ports_m: impl IntoIterator<Item = &'a Vector3<f64>>,
+    ) -> f64 {
+        match self.floor {
+            HoldingFloor::None => self.min_m,
+            HoldingFloor::OwnCell { cell_radius_m } => {
+                if in_own_cell(rho, port_m, neighbour_ports_m) {
+                    self.min_m
+                } else {
+                    cell_radius_m
+                }
+            }
+            HoldingFloor::PortClearance { clearance_m } => {
+                port_clearance_radius(rho, neighbour_ports_m, clearance_m).max(self.min_m)
+            }
+        }
+    }
+}
+
+/// The smallest radius along the direction `ρ̂` of `rho` (target body) above which every point
+/// is at least `d` from each port `p_j`: with `b_j = ρ̂ · p_j`, the points `r ρ̂` closer than `d`
+/// to `p_j` are the `r` between the roots of `r² − 2 b_j r + ‖p_j‖² − d² = 0`, so the radius
+/// is
+///
+/// ```text
+///   max_j  b_j + √(b_j² − ‖p_j‖² + d²)      over the j with b_j² − ‖p_j‖² + d² ≥ 0,
+/// ```
+///
+/// and 0 if there is none (or the larger root is negative). Directly over `p_j` it is
+/// `‖p_j‖ + d`.
+pub fn port_clearance_radius<'a>(
+    rho: &Vector3<f64>,
+    ports_m: impl IntoIterator<Item = &'a Vector3<f64>>,
+    d_m: f64,
+) -> f64 {
+    let r = rho.norm();
+    if r == 0.0 {
+        return 0.0;
+    }
+    let u = rho / r;
+    ports_m.into_iter().fold(0.0, |acc: f64, p| {
+        let b = u.dot(p);
+        let disc = b * b - p.norm_squared() + d_m * d_m;
+        if disc < 0.0 {
+            acc
+        } else {
+            acc.max(b + disc.sqrt())
+        }
+    })
 }
 
 /// Whether the servicer at `rho` (target body, m) is over its own cell of the port sphere:
@@ -407,12 +512,15 @@ impl Agent {
             }
         }
         // The neighbours' ports, from the messages the trackers hold.
-        let in_cell = !self.holding.own_cell || {
-            let rho = target.r_ot().inverse() * own.position_m;
-            let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
-            in_own_cell(&rho, &self.port_m, ports)
+        let floor_m = match self.holding.floor {
+            HoldingFloor::None => self.holding.min_m,
+            _ => {
+                let rho = target.r_ot().inverse() * own.position_m;
+                let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
+                self.holding.floor_m(&rho, &self.port_m, ports)
+            }
         };
-        self.holding.update(own.position_m.norm(), in_cell);
+        self.holding.update(own.position_m.norm(), floor_m);
         self.aim_m = self.aim();
         let rf = target.docking_reference(&self.aim_m);
         let x0 = tracking_error(&own, &target, &rf);
@@ -681,43 +789,95 @@ mod tests {
         assert!(in_own_cell(&past, q, others(j)));
     }
 
-    /// With `own_cell`, outside its cell the radius shrinks down to `r_cell` and no further,
-    /// over its cell down to `r_hold,min`; without, the paper's schedule regardless.
+    /// With the own-cell floor, outside its cell the radius shrinks down to `r_cell` and no
+    /// further, over its cell down to `r_hold,min`; without a floor, the paper's schedule
+    /// regardless.
     #[test]
     fn the_radius_comes_below_the_cell_radius_only_over_the_own_cell() {
+        let ports = icosahedron();
+        let others = || ports.iter().skip(1);
+        let over_own = ports[0] * 2.5;
+        let over_other = ports[1] * 2.5;
         let h = HoldingRadius {
             radius_m: 3.0,
             min_m: 1.0,
             scale: 0.9,
             eval_distance_m: 0.7,
-            own_cell: true,
-            cell_radius_m: 2.0,
+            floor: HoldingFloorKind::OwnCell.floor(1.0, 1.0),
         };
-        let settle = |mut h: HoldingRadius, in_cell: bool| {
+        let settle = |mut h: HoldingRadius, rho: &Vector3<f64>| {
             for _ in 0..100 {
                 let d = h.radius_m + 0.1;
-                h.update(d, in_cell);
+                let floor = h.floor_m(rho, &ports[0], others());
+                h.update(d, floor);
             }
             h.radius_m
         };
-        assert_eq!(settle(h, false), 2.0);
-        assert_eq!(settle(h, true), 1.0);
-        assert_eq!(
-            settle(
-                HoldingRadius {
-                    own_cell: false,
-                    ..h
-                },
-                false
-            ),
-            1.0
-        );
+        assert_eq!(settle(h, &over_other), 2.0);
+        assert_eq!(settle(h, &over_own), 1.0);
+        let paper = HoldingRadius {
+            floor: HoldingFloor::None,
+            ..h
+        };
+        assert_eq!(settle(paper, &over_other), 1.0);
         // Already below r_cell (it came down over its cell, then was pushed off it): held.
         let low = HoldingRadius { radius_m: 1.5, ..h };
-        assert_eq!(settle(low, false), 1.5);
+        assert_eq!(settle(low, &over_other), 1.5);
         // Far from the sphere (‖r‖ − r_hold > η) nothing shrinks.
         let mut far = h;
-        far.update(4.0, true);
+        far.update(4.0, 1.0);
         assert_eq!(far.radius_m, 3.0);
+    }
+
+    /// The port-clearance radius `r*` along any direction: every point of the ray beyond it is
+    /// at least `d` from every port, and (where `r* > 0`) some port is exactly `d` from `r* ρ̂`
+    /// (the boundary is touched, not passed). Directly over a port of radius 1 it is `1 + d`.
+    #[test]
+    fn the_port_clearance_radius_clears_every_port_and_touches_one() {
+        let ports: Vec<Vector3<f64>> = icosahedron().iter().map(|p| p * 1.05).collect();
+        let d = 1.0;
+        let (a, b) = (0.3819660112501051, 0.6180339887498949);
+        let mut dirs: Vec<Vector3<f64>> = icosahedron();
+        // Edge midpoints, face centres and a spiral of directions in between.
+        for k in 0..400 {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / 400.0;
+            let phi = k as f64 * 2.399963229728653;
+            let s = (1.0 - z * z).sqrt();
+            dirs.push(Vector3::new(s * phi.cos(), s * phi.sin(), z));
+        }
+        dirs.push((ports[0] * a + ports[1] * b).normalize());
+        for u in &dirs {
+            let r = port_clearance_radius(u, &ports, d);
+            for t in [0.0, 1e-9, 0.01, 0.5, 3.0] {
+                let x = u * (r + t);
+                for p in &ports {
+                    assert!((x - p).norm() >= d - 1e-9, "{u:?} at {} m", r + t);
+                }
+            }
+            if r > 0.0 {
+                let closest = ports
+                    .iter()
+                    .map(|p| (u * r - p).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!((closest - d).abs() < 1e-9, "{u:?}: {closest}");
+            }
+        }
+        for p in &ports {
+            let r = port_clearance_radius(p, &ports, d);
+            assert!((r - (1.05 + d)).abs() < 1e-12, "{r}");
+        }
+        // A servicer near its own port is held by r_hold,min, not by its neighbours.
+        let h = HoldingRadius {
+            radius_m: 3.0,
+            min_m: 1.05,
+            scale: 0.95,
+            eval_distance_m: 0.7,
+            floor: HoldingFloorKind::PortClearance.floor(1.05, d),
+        };
+        let own = ports[0];
+        assert_eq!(h.floor_m(&(own * 1.5), &own, ports.iter().skip(1)), 1.05);
+        let over_other = ports[1] * 2.0;
+        let floor = h.floor_m(&over_other, &own, ports.iter().skip(1));
+        assert!((floor - 2.05).abs() < 1e-12, "{floor}");
     }
 }

@@ -96,8 +96,9 @@ impl Scenario {
                 min_m: c.holding_radius_min_m,
                 scale: c.holding_radius_scale,
                 eval_distance_m: c.holding_radius_eval_distance_m,
-                own_cell: c.holding_radius_own_cell,
-                cell_radius_m: c.holding_radius_min_m + c.servicer_safety_distance_m,
+                floor: c
+                    .holding_radius_floor
+                    .floor(c.holding_radius_min_m, c.servicer_safety_distance_m),
             },
             fdir: FdirSettings {
                 max_dead_reckon_s: self.fdir.max_dead_reckon_s,

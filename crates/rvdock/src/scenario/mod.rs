@@ -25,8 +25,8 @@ pub use error::ScenarioError;
 pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
     ActuatorFault, ActuatorKind, Axis, CaptureSection, CommsFault, ControlKind, CorridorSection,
-    DispersionSection, FaultsSection, FdirSection, FilterKind, MotionKind, NavFaultMode,
-    NavigationFault, NavigationSection, ScenarioFile, StopControlFault, TruthKind,
+    DispersionSection, FaultsSection, FdirSection, FilterKind, HoldingFloorKind, MotionKind,
+    NavFaultMode, NavigationFault, NavigationSection, ScenarioFile, StopControlFault, TruthKind,
 };
 
 use nalgebra::{Matrix3, Vector3};
@@ -136,8 +136,8 @@ pub struct ControllerConfig {
     pub holding_radius_scale: f64,
     /// `η` (m).
     pub holding_radius_eval_distance_m: f64,
-    /// Shrink `r_hold` only over the own cell of the port sphere.
-    pub holding_radius_own_cell: bool,
+    /// Where `r_hold` may come down to `r_hold,min`.
+    pub holding_radius_floor: HoldingFloorKind,
     /// QP backend.
     pub solver: SolverKind,
     /// Settings of the active-set backend.

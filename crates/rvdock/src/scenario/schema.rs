@@ -16,6 +16,7 @@ pub use super::faults::{
 pub use super::guidance::{CaptureSection, CorridorSection};
 pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
+pub use crate::agent::HoldingFloorKind;
 pub use crate::control::mpc::NeighbourPredictionKind;
 
 /// Truth model of the relative translation (docs/design.md, § Relative translation).
@@ -306,15 +307,15 @@ pub struct ControllerSection {
     pub holding_radius_scale: f64,
     /// `η` (m). Default `sqrt(0.5)`.
     pub holding_radius_eval_distance_m: f64,
-    /// Bring `r_hold` below `r_hold,min + r_CAS` only over the servicer's own cell of the
-    /// port sphere: where its direction from the target centre is at least as close in angle
-    /// to its own port as to every neighbour's (the ports in the neighbours' messages). Above
-    /// that radius a servicer passes over any neighbour docked at `r_hold,min`; one that comes
-    /// down over another's port holds there until it has flown round to its own, instead of
-    /// sliding along the sphere through docked neighbours. Default false (the paper's
-    /// schedule).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub holding_radius_own_cell: bool,
+    /// Where the holding radius may come down to `r_hold,min`: `"none"` (everywhere, the
+    /// paper's schedule), `"own_cell"` (below `r_hold,min + r_CAS` only over the servicer's
+    /// own cell of the port sphere: where its direction from the target centre is at least as
+    /// close in angle to its own port as to every neighbour's, the ports of the neighbours'
+    /// messages) or `"port_clearance"` (not below the radius that clears a servicer docked at
+    /// every neighbour's port by `r_CAS`). The radius never grows: one already lower is held.
+    /// Default `"none"`.
+    #[serde(skip_serializing_if = "HoldingFloorKind::is_none")]
+    pub holding_radius_floor: HoldingFloorKind,
     /// QP backend, `active_set` (rvdock's own) or `clarabel` (the reference). Default
     /// `active_set`.
     pub solver: crate::qp::SolverKind,
@@ -385,7 +386,7 @@ impl Default for ControllerSection {
             holding_radius_min_m: 1.0,
             holding_radius_scale: 0.95,
             holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
-            holding_radius_own_cell: false,
+            holding_radius_floor: HoldingFloorKind::None,
             solver: crate::qp::SolverKind::default(),
             active_set: crate::qp::ActiveSetSettings::default(),
             constraint_margin: 2.0e-3,

@@ -468,7 +468,7 @@ fn controller_section(
             0.0,
             MAX_RANGE_M,
         )?,
-        holding_radius_own_cell: k.holding_radius_own_cell,
+        holding_radius_floor: k.holding_radius_floor,
         solver: k.solver,
         active_set: {
             k.active_set
