@@ -196,6 +196,20 @@ impl NeighbourState {
     }
 }
 
+/// One body-force or body-torque row of the state at some step `k`: `Σ cᵢ X_k[i] + e` plus
+/// `dᵀ` on three components of a correction (`Δα` at `offset` 0, `Δβ` at 3).
+#[derive(Debug, Clone, Copy, Default)]
+struct InputRow {
+    /// `(i, cᵢ)`.
+    coeffs: [(usize, f64); 6],
+    /// `e`, in the row's unit (N or N m).
+    constant: f64,
+    /// `d`.
+    input: Vector3<f64>,
+    /// The first component of the correction that `d` multiplies.
+    offset: usize,
+}
+
 /// How a neighbour is predicted along the horizon (one per slot, refreshed every step).
 #[derive(Debug, Clone, Copy)]
 enum NeighbourPrediction {
@@ -416,6 +430,8 @@ pub struct Mpc {
     row_scale: Vec<f64>,
     /// The coefficients of the velocity rows (`Δṙ_k`, scenario-only) are in `A`.
     velocity_rows_written: bool,
+    /// The body-force rows of the states at steps 0 … N, then the body-torque rows.
+    input_rows: Vec<[InputRow; 3]>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -562,6 +578,7 @@ impl Mpc {
             row_off: vec![true; rows],
             row_scale,
             velocity_rows_written: false,
+            input_rows: vec![[InputRow::default(); 3]; 2 * (n + 1)],
             setup,
         }
     }
@@ -787,12 +804,18 @@ impl Mpc {
         );
         let lay = self.layout;
 
+        // Input rows at the start (hard) and at the end (soft) of hold interval k: the rows of
+        // the state at step `ks` are the same for both intervals that `ks` bounds, so they are
+        // formed once per step.
+        for ks in 0..=n {
+            self.input_rows[ks] = self.force_coeffs(ks, own);
+            self.input_rows[n + 1 + ks] = self.torque_coeffs(ks);
+        }
         for k in 0..n {
-            // Input rows at the start (hard) and at the end (soft) of hold interval k.
-            self.force_rows(lay.force + 3 * k, k, k, own, f_max);
-            self.force_rows(lay.force_end + 3 * k, k + 1, k, own, f_max);
-            self.torque_rows(lay.torque + 3 * k, k, k, tau_max);
-            self.torque_rows(lay.torque_end + 3 * k, k + 1, k, tau_max);
+            self.write_input_rows(lay.force + 3 * k, k, k, k, f_max);
+            self.write_input_rows(lay.force_end + 3 * k, k + 1, k, k + 1, f_max);
+            self.write_input_rows(lay.torque + 3 * k, k, k, n + 1 + k, tau_max);
+            self.write_input_rows(lay.torque_end + 3 * k, k + 1, k, n + 2 + k, tau_max);
         }
 
         // Each neighbour's state now, from its (possibly aged) message.
@@ -993,14 +1016,16 @@ impl Mpc {
         self.setup.corridor = Some(c);
     }
 
-    /// Body-force rows `±f_max` for the state at step `ks` and the correction `U_ku`.
-    fn force_rows(&mut self, row0: usize, ks: usize, ku: usize, own: &OwnState, f_max: f64) {
-        let inner = self.setup.inner;
+    /// The three body-force rows of the state at step `ks` (see [`InputRow`]): with `c_aᵀ`
+    /// row `a` of `m R_CO,ks`, the coefficients `−(A_r + K_p)ᵀ c_a` on `Δr`, `−(A_v + K_v)ᵀ c_a`
+    /// on `Δṙ`, the constant `c_aᵀ(r̈_d − A_r r_d − A_v ṙ_d) − m b̂_a`, and `c_a` on `Δα`.
+    fn force_coeffs(&self, ks: usize, own: &OwnState) -> [InputRow; 3] {
+        let inner = &self.setup.inner;
         let [kp, kv, _, _] = inner.gains;
         let m_r = inner.a_r + kp * Matrix3::identity();
         let m_v = inner.a_v + kv * Matrix3::identity();
-        let v = self.views[ks];
-        let rf = self.refs[ks];
+        let v = &self.views[ks];
+        let rf = &self.refs[ks];
         let r_i = if ks == 0 {
             own.attitude
         } else {
@@ -1008,31 +1033,35 @@ impl Mpc {
         };
         let r_co = (v.lvlh.r_oi * r_i).inverse();
         let ff = rf.acceleration_mps2 - inner.a_r * rf.position_m - inner.a_v * rf.velocity_mps;
-        for a in 0..3 {
+        std::array::from_fn(|a| {
             let c: Vector3<f64> = r_co.matrix().row(a).transpose() * inner.mass_kg;
             let cr = -(m_r.transpose() * c);
             let cv = -(m_v.transpose() * c);
-            let coeffs = [
-                (0, cr.x),
-                (1, cr.y),
-                (2, cr.z),
-                (3, cv.x),
-                (4, cv.y),
-                (5, cv.z),
-            ];
             let bias = inner.mass_kg * self.nav.accel_bias_body_mps2[a];
-            self.state_row(row0 + a, ks, &coeffs, c.dot(&ff) - bias, -f_max, f_max);
-            self.input_coeffs(row0 + a, ku, 0, &c);
-        }
+            InputRow {
+                coeffs: [
+                    (0, cr.x),
+                    (1, cr.y),
+                    (2, cr.z),
+                    (3, cv.x),
+                    (4, cv.y),
+                    (5, cv.z),
+                ],
+                constant: c.dot(&ff) - bias,
+                input: c,
+                offset: 0,
+            }
+        })
     }
 
-    /// Body-torque rows `±τ_max` for the state at step `ks` and the correction `U_ku`.
-    fn torque_rows(&mut self, row0: usize, ks: usize, ku: usize, tau_max: f64) {
-        let inner = self.setup.inner;
+    /// The three body-torque rows of the state at step `ks` (see [`InputRow`]): `G_φ = −k_c J
+    /// R_dᵀ` on `Δφ`, `G_ω` on `Δω`, the constant `−L^×ω_d + Jω̇_d − J b̂_α`, and `J R_dᵀ` on `Δβ`.
+    fn torque_coeffs(&self, ks: usize) -> [InputRow; 3] {
+        let inner = &self.setup.inner;
         let [_, _, kc, kw] = inner.gains;
         let j = inner.inertia_kgm2;
         let l_hat = so3::hat(&inner.angular_momentum);
-        let v = self.views[ks];
+        let v = &self.views[ks];
         let rd_t = v.attitude.inverse();
         let rd_t = rd_t.matrix();
         let wd = v.angular_velocity_radps;
@@ -1041,18 +1070,28 @@ impl Mpc {
         let g_beta = j * rd_t;
         let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2
             - j * self.nav.angular_accel_bias_body_radps2;
-        for a in 0..3 {
-            let coeffs = [
+        std::array::from_fn(|a| InputRow {
+            coeffs: [
                 (6, g_phi[(a, 0)]),
                 (7, g_phi[(a, 1)]),
                 (8, g_phi[(a, 2)]),
                 (9, g_w[(a, 0)]),
                 (10, g_w[(a, 1)]),
                 (11, g_w[(a, 2)]),
-            ];
-            self.state_row(row0 + a, ks, &coeffs, tau0[a], -tau_max, tau_max);
-            let gb: Vector3<f64> = g_beta.row(a).transpose();
-            self.input_coeffs(row0 + a, ku, 3, &gb);
+            ],
+            constant: tau0[a],
+            input: g_beta.row(a).transpose(),
+            offset: 3,
+        })
+    }
+
+    /// Rows `row0 … row0 + 2`, `±limit`, from `self.input_rows[slot]`: the state at step `ks`
+    /// and the correction `U_ku`.
+    fn write_input_rows(&mut self, row0: usize, ks: usize, ku: usize, slot: usize, limit: f64) {
+        for a in 0..3 {
+            let r = self.input_rows[slot][a];
+            self.state_row(row0 + a, ks, &r.coeffs, r.constant, -limit, limit);
+            self.input_coeffs(row0 + a, ks, ku, r.offset, &r.input);
         }
     }
 
@@ -1330,12 +1369,16 @@ impl Mpc {
             for &(i, c) in coeffs {
                 pq[i - 6 * sub] += c;
             }
-            for j in 0..kk {
+            let (al_d, be_d) = (&alpha[sub][..k], &beta[sub][..k]);
+            assert!(row < m);
+            for (j, blk) in a.chunks_exact_mut(6 * m).take(kk).enumerate() {
                 let d = k - 1 - j;
-                let (al, be) = (alpha[sub][d], beta[sub][d]);
-                for col in 0..3 {
-                    a[(6 * j + off + col) * m + row] = s * (al * pq[col] + be * pq[3 + col]);
-                }
+                let (al, be) = (al_d[d], be_d[d]);
+                let (c0, rest) = blk[off * m..].split_at_mut(m);
+                let (c1, rest) = rest.split_at_mut(m);
+                c0[row] = s * (al * pq[0] + be * pq[3]);
+                c1[row] = s * (al * pq[1] + be * pq[4]);
+                rest[row] = s * (al * pq[2] + be * pq[5]);
             }
         } else {
             let cols = if rotational { 3..6 } else { 0..3 };
@@ -1351,12 +1394,10 @@ impl Mpc {
                 }
             }
         }
-        // Block k holds the direct input term of a row at the start of its hold interval.
-        if k < nu / 6 {
-            for col in 0..6 {
-                a[(6 * k + col) * m + row] = 0.0;
-            }
-        }
+        // Blocks k and later hold no state term. Block k holds the direct input term of a
+        // row at the start of its hold interval, which `input_coeffs` sets; every other
+        // entry there stays zero from `QpProblem::zeros` or `off_row`, since a row's `k` and
+        // subsystem never change.
     }
 
     /// The bounds of the row `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` of [`Mpc::state_row`], whose
@@ -1379,10 +1420,16 @@ impl Mpc {
         self.qp.ub[row] = s * (ub - constant);
     }
 
-    /// Add `d` on `U_k[offset..offset+3]` to row `row`.
-    fn input_coeffs(&mut self, row: usize, k: usize, offset: usize, d: &Vector3<f64>) {
+    /// Add `d` on `U_k[offset..offset+3]` to row `row`, whose state part at step `ks` was
+    /// just written by [`Mpc::state_row`]: for `ks > k` the entries already hold the state
+    /// term of block `k`, for `ks = k` they are set to `0 + d` (the state part has no block
+    /// `k`).
+    fn input_coeffs(&mut self, row: usize, ks: usize, k: usize, offset: usize, d: &Vector3<f64>) {
+        let s = self.row_scale[row];
         for i in 0..3 {
-            self.qp.a[(row, 6 * k + offset + i)] += self.row_scale[row] * d[i];
+            let e = &mut self.qp.a[(row, 6 * k + offset + i)];
+            let base = if ks > k { *e } else { 0.0 };
+            *e = base + s * d[i];
         }
     }
 }
