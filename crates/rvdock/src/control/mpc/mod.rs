@@ -807,16 +807,18 @@ impl Mpc {
         // Input rows at the start (hard) and at the end (soft) of hold interval k: the rows of
         // the state at step `ks` are the same for both intervals that `ks` bounds, so they are
         // formed once per step.
+        let mut rows = std::mem::take(&mut self.input_rows);
         for ks in 0..=n {
-            self.input_rows[ks] = self.force_coeffs(ks, own);
-            self.input_rows[n + 1 + ks] = self.torque_coeffs(ks);
+            rows[ks] = self.force_coeffs(ks, own);
+            rows[n + 1 + ks] = self.torque_coeffs(ks);
         }
         for k in 0..n {
-            self.write_input_rows(lay.force + 3 * k, k, k, k, f_max);
-            self.write_input_rows(lay.force_end + 3 * k, k + 1, k, k + 1, f_max);
-            self.write_input_rows(lay.torque + 3 * k, k, k, n + 1 + k, tau_max);
-            self.write_input_rows(lay.torque_end + 3 * k, k + 1, k, n + 2 + k, tau_max);
+            self.write_input_rows(lay.force + 3 * k, k, k, &rows[k], f_max);
+            self.write_input_rows(lay.force_end + 3 * k, k + 1, k, &rows[k + 1], f_max);
+            self.write_input_rows(lay.torque + 3 * k, k, k, &rows[n + 1 + k], tau_max);
+            self.write_input_rows(lay.torque_end + 3 * k, k + 1, k, &rows[n + 2 + k], tau_max);
         }
+        self.input_rows = rows;
 
         // Each neighbour's state now, from its (possibly aged) message.
         for jn in 0..self.setup.neighbours {
@@ -1085,11 +1087,17 @@ impl Mpc {
         })
     }
 
-    /// Rows `row0 … row0 + 2`, `±limit`, from `self.input_rows[slot]`: the state at step `ks`
-    /// and the correction `U_ku`.
-    fn write_input_rows(&mut self, row0: usize, ks: usize, ku: usize, slot: usize, limit: f64) {
-        for a in 0..3 {
-            let r = self.input_rows[slot][a];
+    /// Rows `row0 … row0 + 2`, `±limit`, from `rows`: the state at step `ks` and the
+    /// correction `U_ku`.
+    fn write_input_rows(
+        &mut self,
+        row0: usize,
+        ks: usize,
+        ku: usize,
+        rows: &[InputRow; 3],
+        limit: f64,
+    ) {
+        for (a, r) in rows.iter().enumerate() {
             self.state_row(row0 + a, ks, &r.coeffs, r.constant, -limit, limit);
             self.input_coeffs(row0 + a, ks, ku, r.offset, &r.input);
         }
@@ -1288,9 +1296,8 @@ impl Mpc {
         match self.nb_pred[jn] {
             NeighbourPrediction::Off => None,
             NeighbourPrediction::Stabilized(xj, port, None) => {
-                let xk = self.pow[k] * xj;
                 let rfk = self.views[k].r_ot() * port;
-                Some(xk.fixed_rows::<3>(0).into_owned() + rfk)
+                Some(position_rows(&self.pow[k], &xj) + rfk)
             }
             NeighbourPrediction::Stabilized(xj, port, reach) => {
                 Some(self.stabilized_state(&xj, &port, &reach, k).0)
@@ -1491,6 +1498,20 @@ fn unit_or(v: &Vector3<f64>, fallback: &Vector3<f64>) -> Vector3<f64> {
             Vector3::x()
         }
     }
+}
+
+/// The position rows 0…2 of `p x`, each summed over the columns in order,
+/// `y_i = ((p_i0 x_0 + p_i1 x_1) + …) + p_i11 x_11`, as nalgebra's product sums them (each
+/// addition is commutative, so the same bits as `(p * x).fixed_rows::<3>(0)`), without the
+/// nine other rows.
+fn position_rows(p: &Mat12, x: &State12) -> Vector3<f64> {
+    let mut y = Vector3::new(p[(0, 0)] * x[0], p[(1, 0)] * x[0], p[(2, 0)] * x[0]);
+    for j in 1..12 {
+        for i in 0..3 {
+            y[i] += p[(i, j)] * x[j];
+        }
+    }
+    y
 }
 
 /// `a^k` by repeated squaring.
