@@ -512,14 +512,9 @@ impl Agent {
             }
         }
         // The neighbours' ports, from the messages the trackers hold.
-        let floor_m = match self.holding.floor {
-            HoldingFloor::None => self.holding.min_m,
-            _ => {
-                let rho = target.r_ot().inverse() * own.position_m;
-                let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
-                self.holding.floor_m(&rho, &self.port_m, ports)
-            }
-        };
+        let rho = target.r_ot().inverse() * own.position_m;
+        let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
+        let floor_m = self.holding.floor_m(&rho, &self.port_m, ports);
         self.holding.update(own.position_m.norm(), floor_m);
         self.aim_m = self.aim();
         let rf = target.docking_reference(&self.aim_m);
