@@ -109,8 +109,8 @@ impl Command {
 
 /// The holding-radius schedule (paper §II-D): when `‖r‖ − r_hold ≤ η`, `r_hold ←
 /// max(γ r_hold, r_hold,min)`, checked once per MPC step before the solve, and never below
-/// the floor of [`HoldingFloor`] at the servicer's direction (a floor above the current
-/// `r_hold` holds it where it is: the radius never grows).
+/// the floor `floor` sets at the servicer's direction ([`HoldingRadius::floor_m`]; a floor
+/// above the current `r_hold` holds it where it is: the radius never grows).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HoldingRadius {
     /// Current `r_hold` (m).
@@ -121,21 +121,28 @@ pub struct HoldingRadius {
     pub scale: f64,
     /// `η` (m).
     pub eval_distance_m: f64,
-    /// Where the radius may come down to.
-    pub floor: HoldingFloor,
+    /// Where the radius may come down to `r_hold,min`.
+    pub floor: HoldingFloorKind,
+    /// `d`, the clearance kept from a servicer docked at a neighbour's port (m): `r_CAS`.
+    pub clearance_m: f64,
 }
 
-/// The floor of the holding-radius schedule as a scenario names it (`[controller]
-/// holding_radius_floor`); [`HoldingFloor`] with its radii.
+/// Where over the port sphere the holding radius may shrink to `r_hold,min` (`[controller]
+/// holding_radius_floor`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum HoldingFloorKind {
-    /// `r_hold,min` everywhere (the paper's schedule).
+    /// Everywhere (the paper's schedule).
     #[default]
     None,
-    /// [`HoldingFloor::OwnCell`] with `r_cell = r_hold,min + r_CAS`.
+    /// Below `r_cell = r_hold,min + d` only while the servicer is over its own cell of the
+    /// port sphere ([`in_own_cell`]): above `r_cell` it passes over any servicer docked at
+    /// `r_hold,min`; below, it would slide along the sphere through them.
     OwnCell,
-    /// [`HoldingFloor::PortClearance`] with `d = r_CAS`.
+    /// Not below the radius at which the servicer's direction clears, by `d`, a servicer
+    /// docked at every neighbour's port ([`port_clearance_radius`]): a funnel that is
+    /// `‖p_j‖ + d` over a neighbour's port, lower between ports, and `r_hold,min` near the
+    /// servicer's own port.
     PortClearance,
 }
 
@@ -144,41 +151,6 @@ impl HoldingFloorKind {
     pub fn is_none(&self) -> bool {
         *self == Self::None
     }
-
-    /// The floor with its radii, for `r_hold,min` and `r_CAS` (m).
-    pub fn floor(self, min_m: f64, r_cas_m: f64) -> HoldingFloor {
-        match self {
-            Self::None => HoldingFloor::None,
-            Self::OwnCell => HoldingFloor::OwnCell {
-                cell_radius_m: min_m + r_cas_m,
-            },
-            Self::PortClearance => HoldingFloor::PortClearance {
-                clearance_m: r_cas_m,
-            },
-        }
-    }
-}
-
-/// Where over the port sphere the holding radius may shrink to `r_hold,min`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum HoldingFloor {
-    /// Everywhere (the paper's schedule).
-    None,
-    /// Below `r_cell = r_hold,min + r_CAS` only while the servicer is over its own cell of
-    /// the port sphere ([`in_own_cell`]): above `r_cell` it passes over any servicer docked at
-    /// `r_hold,min`; below, it would slide along the sphere through them.
-    OwnCell {
-        /// `r_cell` (m).
-        cell_radius_m: f64,
-    },
-    /// Not below the radius at which the servicer's direction clears, by `d`, a servicer
-    /// docked at every neighbour's port ([`port_clearance_radius`]): a funnel that is
-    /// `‖p_j‖ + d` over a neighbour's port, lower between ports, and `r_hold,min` near the
-    /// servicer's own port.
-    PortClearance {
-        /// `d`, the clearance to a docked neighbour (m): `r_CAS`.
-        clearance_m: f64,
-    },
 }
 
 impl HoldingRadius {
@@ -200,16 +172,16 @@ impl HoldingRadius {
         neighbour_ports_m: impl IntoIterator<Item = &'a Vector3<f64>>,
     ) -> f64 {
         match self.floor {
-            HoldingFloor::None => self.min_m,
-            HoldingFloor::OwnCell { cell_radius_m } => {
+            HoldingFloorKind::None => self.min_m,
+            HoldingFloorKind::OwnCell => {
                 if in_own_cell(rho, port_m, neighbour_ports_m) {
                     self.min_m
                 } else {
-                    cell_radius_m
+                    self.min_m + self.clearance_m
                 }
             }
-            HoldingFloor::PortClearance { clearance_m } => {
-                port_clearance_radius(rho, neighbour_ports_m, clearance_m).max(self.min_m)
+            HoldingFloorKind::PortClearance => {
+                port_clearance_radius(rho, neighbour_ports_m, self.clearance_m).max(self.min_m)
             }
         }
     }
@@ -798,7 +770,8 @@ mod tests {
             min_m: 1.0,
             scale: 0.9,
             eval_distance_m: 0.7,
-            floor: HoldingFloorKind::OwnCell.floor(1.0, 1.0),
+            floor: HoldingFloorKind::OwnCell,
+            clearance_m: 1.0,
         };
         let settle = |mut h: HoldingRadius, rho: &Vector3<f64>| {
             for _ in 0..100 {
@@ -811,7 +784,7 @@ mod tests {
         assert_eq!(settle(h, &over_other), 2.0);
         assert_eq!(settle(h, &over_own), 1.0);
         let paper = HoldingRadius {
-            floor: HoldingFloor::None,
+            floor: HoldingFloorKind::None,
             ..h
         };
         assert_eq!(settle(paper, &over_other), 1.0);
@@ -867,7 +840,8 @@ mod tests {
             min_m: 1.05,
             scale: 0.95,
             eval_distance_m: 0.7,
-            floor: HoldingFloorKind::PortClearance.floor(1.05, d),
+            floor: HoldingFloorKind::PortClearance,
+            clearance_m: d,
         };
         let own = ports[0];
         assert_eq!(h.floor_m(&(own * 1.5), &own, ports.iter().skip(1)), 1.05);

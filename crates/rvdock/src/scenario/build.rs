@@ -96,9 +96,8 @@ impl Scenario {
                 min_m: c.holding_radius_min_m,
                 scale: c.holding_radius_scale,
                 eval_distance_m: c.holding_radius_eval_distance_m,
-                floor: c
-                    .holding_radius_floor
-                    .floor(c.holding_radius_min_m, c.servicer_safety_distance_m),
+                floor: c.holding_radius_floor,
+                clearance_m: c.servicer_safety_distance_m,
             },
             fdir: FdirSettings {
                 max_dead_reckon_s: self.fdir.max_dead_reckon_s,
