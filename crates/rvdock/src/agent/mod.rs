@@ -67,8 +67,11 @@
 //! `examples/embed_agent.rs` flies an agent in a plant written by hand, with nothing of
 //! rvdock's, as a Basilisk or testbed user would.
 
+pub mod approach;
 pub mod filter;
 pub mod nav;
+
+pub use approach::ApproachAim;
 
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -257,6 +260,8 @@ pub struct AgentConfig {
     pub mpc: MpcSetup,
     /// The holding-radius schedule, with its initial radius.
     pub holding: HoldingRadius,
+    /// The point tracked on the approach.
+    pub approach: ApproachAim,
     /// Fault handling.
     pub fdir: FdirSettings,
     /// The navigation: the guard, or the Kalman filter and its sensors.
@@ -352,6 +357,7 @@ pub struct Agent {
     nav_status: NavStatus,
     correction: Input6,
     holding: HoldingRadius,
+    approach: ApproachAim,
     /// `Δφ` at the last MPC step, the branch the inner loop keeps until the next one.
     phi_at_plan: Vector3<f64>,
     /// One tracker per neighbour slot, and what it hands the MPC.
@@ -404,6 +410,7 @@ impl Agent {
             nav_status: NavStatus::Lost,
             correction: Input6::zeros(),
             holding: cfg.holding,
+            approach: cfg.approach,
             phi_at_plan: Vector3::zeros(),
             trackers: vec![NeighbourTracker::default(); nb],
             known: vec![None; nb],
@@ -449,10 +456,12 @@ impl Agent {
     }
 
     /// The message this servicer broadcasts to its neighbours: its estimated relative position
-    /// and velocity and its docking port (`None` while its navigation is lost).
+    /// and velocity, its docking port and the point it tracks (`None` while its navigation is
+    /// lost).
     pub fn state_message(&self) -> Option<NeighbourState> {
-        self.estimate
-            .map(|(own, _)| NeighbourState::new(own.position_m, own.velocity_mps, self.aim_m))
+        self.estimate.map(|(own, _)| {
+            NeighbourState::new(own.position_m, own.velocity_mps, self.port_m).aiming_at(self.aim_m)
+        })
     }
 
     /// One MPC tick at `t_s` (s) with the neighbour messages that arrived (`inbox`, one slot
@@ -488,7 +497,7 @@ impl Agent {
         let ports = self.known.iter().flatten().map(|m| &m.docking_port_m);
         let floor_m = self.holding.floor_m(&rho, &self.port_m, ports);
         self.holding.update(own.position_m.norm(), floor_m);
-        self.aim_m = self.aim();
+        self.aim_m = self.aim(&own, &target);
         let rf = target.docking_reference(&self.aim_m);
         let x0 = tracking_error(&own, &target, &rf);
         self.phi_at_plan = x0.fixed_rows::<3>(6).into_owned();
@@ -510,15 +519,28 @@ impl Agent {
     /// the holding radius, `p + clamp(r_hold − ‖p‖, 0, L) n̂`, so that the servicer comes down
     /// its corridor as the holding radius shrinks (approach guidance). Beyond the corridor's
     /// mouth the waypoint stays there: further out, a point of the tumbling target moves faster
-    /// than the velocity limit allows a servicer to follow.
-    fn aim(&self) -> Vector3<f64> {
-        match &self.mpc.setup().corridor {
+    /// than the velocity limit allows a servicer to follow. With `approach_aim = "intercept"`,
+    /// the body point that is now where that waypoint will be when the servicer, at `v_max`,
+    /// can reach it ([`approach::intercept`]).
+    fn aim(&self, own: &OwnState, target: &TargetView) -> Vector3<f64> {
+        let waypoint = match &self.mpc.setup().corridor {
             Some(c) => {
                 let s =
                     (self.holding.radius_m - self.port_m.norm()).clamp(0.0, c.settings.length_m);
                 self.port_m + s * c.axis
             }
             None => self.port_m,
+        };
+        match self.approach {
+            ApproachAim::Port => waypoint,
+            ApproachAim::Intercept => {
+                let r_to = target.r_ot().inverse();
+                // ω_r = ω_d − R_OTᵀ ω_O: the tumble relative to LVLH, in the body frame.
+                let rate = target.angular_velocity_radps - r_to * target.lvlh.omega_radps;
+                let rho = r_to * own.position_m;
+                approach::intercept(&waypoint, &rho, &rate, self.mpc.setup().max_velocity_mps)
+                    .lead_point_m
+            }
         }
     }
 

@@ -99,6 +99,7 @@ impl Scenario {
                 floor: c.holding_radius_floor,
                 clearance_m: c.servicer_safety_distance_m,
             },
+            approach: c.approach_aim,
             fdir: FdirSettings {
                 max_dead_reckon_s: self.fdir.max_dead_reckon_s,
                 drift: DriftDetection {

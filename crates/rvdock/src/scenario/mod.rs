@@ -24,9 +24,10 @@ pub use validate::{
 pub use error::ScenarioError;
 pub use faults::{MAX_DELAY_STEPS, MAX_FAULTS};
 pub use schema::{
-    ActuatorFault, ActuatorKind, Axis, CaptureSection, CommsFault, ControlKind, CorridorSection,
-    DispersionSection, FaultsSection, FdirSection, FilterKind, HoldingFloorKind, MotionKind,
-    NavFaultMode, NavigationFault, NavigationSection, ScenarioFile, StopControlFault, TruthKind,
+    ActuatorFault, ActuatorKind, ApproachAim, Axis, CaptureSection, CommsFault, ControlKind,
+    CorridorSection, DispersionSection, FaultsSection, FdirSection, FilterKind, HoldingFloorKind,
+    MotionKind, NavFaultMode, NavigationFault, NavigationSection, ScenarioFile, StopControlFault,
+    TruthKind,
 };
 
 use nalgebra::{Matrix3, Vector3};
@@ -138,6 +139,8 @@ pub struct ControllerConfig {
     pub holding_radius_eval_distance_m: f64,
     /// Where `r_hold` may come down to `r_hold,min`.
     pub holding_radius_floor: HoldingFloorKind,
+    /// The point tracked on the approach.
+    pub approach_aim: ApproachAim,
     /// QP backend.
     pub solver: SolverKind,
     /// Settings of the active-set backend.

@@ -16,7 +16,7 @@ pub use super::faults::{
 pub use super::guidance::{CaptureSection, CorridorSection};
 pub use super::navigation::{FilterKind, KalmanSection, NavigationSection};
 
-pub use crate::agent::HoldingFloorKind;
+pub use crate::agent::{ApproachAim, HoldingFloorKind};
 pub use crate::control::mpc::NeighbourPredictionKind;
 
 /// Truth model of the relative translation (docs/design.md, § Relative translation).
@@ -316,6 +316,12 @@ pub struct ControllerSection {
     /// Default `"none"`.
     #[serde(skip_serializing_if = "HoldingFloorKind::is_none")]
     pub holding_radius_floor: HoldingFloorKind,
+    /// The point the servicer tracks on its approach: `"port"` (its port, or the corridor
+    /// waypoint above it, as it is now: the paper's) or `"intercept"` (the point of the target
+    /// body that is now where that point will be when the servicer can reach it at `v_max`:
+    /// it flies to where its port is going instead of chasing it). Default `"port"`.
+    #[serde(skip_serializing_if = "ApproachAim::is_port")]
+    pub approach_aim: ApproachAim,
     /// QP backend, `active_set` (rvdock's own) or `clarabel` (the reference). Default
     /// `active_set`.
     pub solver: crate::qp::SolverKind,
@@ -387,6 +393,7 @@ impl Default for ControllerSection {
             holding_radius_scale: 0.95,
             holding_radius_eval_distance_m: std::f64::consts::FRAC_1_SQRT_2,
             holding_radius_floor: HoldingFloorKind::None,
+            approach_aim: ApproachAim::Port,
             solver: crate::qp::SolverKind::default(),
             active_set: crate::qp::ActiveSetSettings::default(),
             constraint_margin: 2.0e-3,

@@ -469,6 +469,7 @@ fn controller_section(
             MAX_RANGE_M,
         )?,
         holding_radius_floor: k.holding_radius_floor,
+        approach_aim: k.approach_aim,
         solver: k.solver,
         active_set: {
             k.active_set

@@ -163,8 +163,9 @@ pub struct Obstacle {
     pub radius_m: f64,
 }
 
-/// A neighbour as servicer i knows it: the relative state j sent to i, its port, how old the
-/// message is, and whether i judges j to be drifting ([`NeighbourTracker`]).
+/// A neighbour as servicer i knows it: the relative state j sent to i, its port and the point
+/// it tracks, how old the message is, and whether i judges j to be drifting
+/// ([`NeighbourTracker`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeighbourState {
     /// `r_j` in LVLH (m), when sent.
@@ -173,6 +174,9 @@ pub struct NeighbourState {
     pub velocity_mps: Vector3<f64>,
     /// `p_j` in the target body frame (m).
     pub docking_port_m: Vector3<f64>,
+    /// The point of the target body j tracks now (m): `p_j`, or its corridor waypoint, or its
+    /// intercept point ([`crate::agent::ApproachAim`]). j is predicted toward it.
+    pub aim_m: Vector3<f64>,
     /// Time since it was sent (s); the MPC propagates the state forward by this much.
     pub age_s: f64,
     /// Predict j by free drift from this state instead of by its stabilized model.
@@ -180,7 +184,7 @@ pub struct NeighbourState {
 }
 
 impl NeighbourState {
-    /// A fresh message (age 0, not drifting).
+    /// A fresh message (age 0, not drifting) from a neighbour that tracks its port.
     pub fn new(
         position_m: Vector3<f64>,
         velocity_mps: Vector3<f64>,
@@ -190,9 +194,15 @@ impl NeighbourState {
             position_m,
             velocity_mps,
             docking_port_m,
+            aim_m: docking_port_m,
             age_s: 0.0,
             drifting: false,
         }
+    }
+
+    /// The same message from a neighbour that tracks `aim_m` (target body, m).
+    pub fn aiming_at(self, aim_m: Vector3<f64>) -> Self {
+        Self { aim_m, ..self }
     }
 }
 
@@ -1116,7 +1126,7 @@ impl Mpc {
         } else {
             self.views[0].predict(-(steps as f64) * self.setup.model.dt_s)
         };
-        let rf0 = view.docking_reference(&nb.docking_port_m);
+        let rf0 = view.docking_reference(&nb.aim_m);
         let mut xj = State12::zeros();
         xj.fixed_rows_mut::<3>(0)
             .copy_from(&(nb.position_m - rf0.position_m));
@@ -1133,7 +1143,7 @@ impl Mpc {
                 age_s: nb.age_s,
             }),
         };
-        NeighbourPrediction::Stabilized(xj, nb.docking_port_m, reach)
+        NeighbourPrediction::Stabilized(xj, nb.aim_m, reach)
     }
 
     /// Free drift of a neighbour's message `steps` periods old.
@@ -1179,7 +1189,7 @@ impl Mpc {
         let mut traj = std::mem::take(&mut self.nb_traj);
         let base = jn * (n + 1);
         self.saturated_rollout(
-            &nb.docking_port_m,
+            &nb.aim_m,
             &nb.position_m,
             &nb.velocity_mps,
             back,

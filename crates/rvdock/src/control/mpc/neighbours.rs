@@ -141,6 +141,7 @@ fn finite(m: &NeighbourState) -> bool {
     m.position_m.iter().all(|v| v.is_finite())
         && m.velocity_mps.iter().all(|v| v.is_finite())
         && m.docking_port_m.iter().all(|v| v.is_finite())
+        && m.aim_m.iter().all(|v| v.is_finite())
         && m.age_s.is_finite()
         && m.age_s >= 0.0
 }
