@@ -158,3 +158,14 @@ def test_a_rust_panic_becomes_a_runtime_error():
 
     with pytest.raises(RuntimeError, match="internal error in rvdock .*boom.*this is a bug"):
         _rvdock._panic_inside_guard("boom")
+
+
+def test_a_message_names_the_port_and_the_point_tracked():
+    """Without ``aim_m`` the sender tracks its port; with it, the message keeps both."""
+    m = rvdock.StateMessage([5, 0, 0], [0, 0, 0], [0, 1, 0])
+    np.testing.assert_array_equal(m.aim_m, m.docking_port_m)
+    m = rvdock.StateMessage([5, 0, 0], [0, 0, 0], [0, 1, 0], aim_m=[0, 1.6, 0.2])
+    np.testing.assert_array_equal(m.docking_port_m, [0, 1, 0])
+    np.testing.assert_array_equal(m.aim_m, [0, 1.6, 0.2])
+    with pytest.raises(ValueError, match="aim_m"):
+        rvdock.StateMessage([0, 0, 0], [0, 0, 0], [0, 1, 0], aim_m=[0, 1])

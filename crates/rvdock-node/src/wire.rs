@@ -19,7 +19,7 @@ use rvdock::qp::{QpOutcome, QpStatus};
 use rvdock::sim::ControlMode;
 
 /// The schema version of every message.
-pub const SCHEMA_VERSION: u16 = 1;
+pub const SCHEMA_VERSION: u16 = 2;
 
 /// The largest payload accepted (bytes); a measurement is about 700.
 pub const MAX_MESSAGE_BYTES: usize = 16 * 1024;
@@ -151,6 +151,9 @@ pub struct StateBody {
     pub velocity_mps: V3,
     /// Its docking port `p` (m, target body).
     pub docking_port_m: V3,
+    /// The point of the target body it tracks now (m): `p`, a corridor waypoint or an
+    /// intercept point.
+    pub aim_m: V3,
 }
 
 /// Servicer `id` → everyone, on `…/servicer/<id>/state`, at every MPC tick with control.
@@ -181,6 +184,7 @@ impl StateMsg {
                 vec3(&s.velocity_mps),
                 vec3(&s.docking_port_m),
             )
+            .aiming_at(vec3(&s.aim_m))
         })
     }
 
@@ -190,6 +194,7 @@ impl StateMsg {
             position_m: v3(&m.position_m),
             velocity_mps: v3(&m.velocity_mps),
             docking_port_m: v3(&m.docking_port_m),
+            aim_m: v3(&m.aim_m),
         }
     }
 }

@@ -18,7 +18,7 @@ fn state() -> impl Strategy<Value = StateMsg> {
     (
         any::<u64>(),
         prop::num::f64::NORMAL,
-        prop::option::of((v3(), v3(), v3())),
+        prop::option::of((v3(), v3(), v3(), v3())),
     )
         .prop_map(|(tick, t_s, s)| StateMsg {
             v: SCHEMA_VERSION,
@@ -27,10 +27,11 @@ fn state() -> impl Strategy<Value = StateMsg> {
             tick,
             t_s,
             nav: WireNav::DeadReckoned,
-            state: s.map(|(p, v, d)| StateBody {
+            state: s.map(|(p, v, d, a)| StateBody {
                 position_m: p,
                 velocity_mps: v,
                 docking_port_m: d,
+                aim_m: a,
             }),
         })
 }
@@ -140,6 +141,7 @@ proptest! {
                 prop_assert!(same_bits(a.position_m[k], b.position_m[k]));
                 prop_assert!(same_bits(a.velocity_mps[k], b.velocity_mps[k]));
                 prop_assert!(same_bits(a.docking_port_m[k], b.docking_port_m[k]));
+                prop_assert!(same_bits(a.aim_m[k], b.aim_m[k]));
             },
             (None, None) => {}
             _ => prop_assert!(false, "state lost"),

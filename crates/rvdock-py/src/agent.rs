@@ -240,8 +240,9 @@ impl PyMeasurements {
 }
 
 /// The message a servicer broadcasts to its neighbours: its relative position and velocity
-/// (LVLH, as in `Measurements`) and its docking port (target body), and the message's age at
-/// delivery (s; a link with latency delivers it older).
+/// (LVLH, as in `Measurements`), its docking port and the point it tracks now (target body;
+/// `aim_m` defaults to the port), and the message's age at delivery (s; a link with latency
+/// delivers it older).
 #[pyclass(name = "StateMessage", module = "rvdock", frozen)]
 #[derive(Clone)]
 pub struct PyStateMessage {
@@ -251,11 +252,12 @@ pub struct PyStateMessage {
 #[pymethods]
 impl PyStateMessage {
     #[new]
-    #[pyo3(signature = (position_m, velocity_mps, docking_port_m, *, age_s = 0.0))]
+    #[pyo3(signature = (position_m, velocity_mps, docking_port_m, *, aim_m = None, age_s = 0.0))]
     fn new(
         position_m: &Bound<'_, PyAny>,
         velocity_mps: &Bound<'_, PyAny>,
         docking_port_m: &Bound<'_, PyAny>,
+        aim_m: Option<&Bound<'_, PyAny>>,
         age_s: f64,
     ) -> PyResult<Self> {
         if !(age_s.is_finite() && age_s >= 0.0) {
@@ -268,6 +270,9 @@ impl PyStateMessage {
             vec3(velocity_mps, "velocity_mps", false)?,
             vec3(docking_port_m, "docking_port_m", false)?,
         );
+        if let Some(aim) = aim_m {
+            inner = inner.aiming_at(vec3(aim, "aim_m", false)?);
+        }
         inner.age_s = age_s;
         Ok(Self { inner })
     }
@@ -301,6 +306,12 @@ impl PyStateMessage {
     #[getter]
     fn docking_port_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         array3(py, &self.inner.docking_port_m)
+    }
+
+    /// The point of the target body the sender tracks now (m, target body).
+    #[getter]
+    fn aim_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        array3(py, &self.inner.aim_m)
     }
 
     /// Time since it was sent (s).

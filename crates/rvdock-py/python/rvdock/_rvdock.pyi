@@ -219,7 +219,8 @@ class Measurements:
 
 @final
 class StateMessage:
-    """A servicer's broadcast: its LVLH position and velocity, its docking port, the age (s)."""
+    """A servicer's broadcast: its LVLH position and velocity, its docking port, the point it
+    tracks now (``aim_m``, target body; the port when not given), the age (s)."""
 
     def __new__(
         cls,
@@ -227,6 +228,7 @@ class StateMessage:
         velocity_mps: _ArrayLike,
         docking_port_m: _ArrayLike,
         *,
+        aim_m: Optional[_ArrayLike] = None,
         age_s: float = 0.0,
     ) -> StateMessage: ...
     def aged(self, dt_s: float) -> StateMessage:
@@ -237,6 +239,8 @@ class StateMessage:
     def velocity_mps(self) -> _FloatArray: ...
     @property
     def docking_port_m(self) -> _FloatArray: ...
+    @property
+    def aim_m(self) -> _FloatArray: ...
     @property
     def age_s(self) -> float: ...
 
