@@ -22,6 +22,14 @@
 //!   docks and is captured with every constraint held; with the paper's schedule
 //!   (`holding_radius_floor = "none"`) servicers that reach `r_hold,min` over a neighbour's
 //!   port slide along the sphere through docked neighbours and some do not dock in the 40 s.
+//!   With the servicers chasing their ports (`approach_aim = "port"`) as well, every servicer
+//!   still docks in the nominal run; the jam is with the paper's schedule and the paper's aim.
+//! - **Intercept aim.** A servicer of `scenarios/twelve.toml` 20 m out broadcasts as its aim
+//!   a point of the target body on the circle its corridor waypoint turns on (same distance from
+//!   the tumble axis, same height along it), turned ahead by the angle `θ` the target turns in
+//!   the time `τ = θ/|ω|` it takes the servicer to fly there at `v_max` (`‖a − ρ‖ = v_max τ`,
+//!   the geometry checked from the estimate, not from the search); its message still names its
+//!   port. At its port the aim is the port.
 //! - **Handover prior.** With `target_rate_prior_radps` every servicer plans at its first tick
 //!   (t = 0); without it the target filter needs a second pose fix and the first plan is at
 //!   0.1 s.
@@ -29,10 +37,10 @@
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
-use rvdock::agent::MpcState;
-use rvdock::plant::Perturbations;
+use rvdock::agent::{Agent, ApproachAim, MpcState};
+use rvdock::plant::{Perturbations, Plant};
 use rvdock::scenario::{FilterKind, HoldingFloorKind, Scenario};
-use rvdock::sim::{run, run_perturbed, RunResult, ServicerSample, TargetSample};
+use rvdock::sim::{run, run_perturbed, EventLog, RunResult, ServicerSample, TargetSample};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -223,17 +231,84 @@ fn twelve_dock_with_every_constraint_held_above_the_docked_neighbours() {
         sc.controller.holding_radius_floor,
         HoldingFloorKind::PortClearance
     );
+    assert_eq!(sc.controller.approach_aim, ApproachAim::Intercept);
     docks_with_every_constraint_held(&sc);
+    let mut chase = sc.clone();
+    chase.controller.approach_aim = ApproachAim::Port;
+    docks_with_every_constraint_held(&chase);
     let mut own_cell = sc.clone();
     own_cell.controller.holding_radius_floor = HoldingFloorKind::OwnCell;
     docks_with_every_constraint_held(&own_cell);
-    let mut paper = sc.clone();
+    let mut paper = chase.clone();
     paper.controller.holding_radius_floor = HoldingFloorKind::None;
     let p = run(&paper).expect("run");
     let docked = p.summary.servicers.iter().filter(|s| s.docked).count();
     assert!(
         docked < 12,
         "the paper's schedule jams: {docked} of 12 dock"
+    );
+}
+
+#[test]
+fn the_intercept_aim_is_where_the_port_will_be_when_the_servicer_gets_there() {
+    let mut sc = scenario("twelve.toml");
+    sc.navigation.filter = FilterKind::None;
+    let mut plant = Plant::new(&sc).expect("plant");
+    let mut log = EventLog::default();
+    let v_max = sc.controller.max_velocity_mps;
+    for i in 0..sc.servicers.len() {
+        let mut agent = Agent::new(sc.agent_config(i).expect("config")).expect("agent");
+        agent.sense(0.0, &plant.measure(i, 0.0, &mut log));
+        agent.plan(0.0, &[]);
+        let (own, target) = *agent.estimate().expect("navigation");
+        let msg = agent.state_message().expect("message");
+        let port = sc.servicers[i].docking_port_m;
+        assert_eq!(msg.docking_port_m, port);
+        // The corridor waypoint at r_hold,0 = 3 m: the mouth, 0.6 m out along the port axis.
+        let w = port + 0.6 * port.normalize();
+        let r_to = target.r_ot().inverse();
+        let rate = target.angular_velocity_radps - r_to * target.lvlh.omega_radps;
+        let (k, rho, a) = (rate.normalize(), r_to * own.position_m, msg.aim_m);
+        assert!(
+            (k.dot(&a) - k.dot(&w)).abs() < 1e-9,
+            "same height along the axis"
+        );
+        let (wp, ap) = (w - k.dot(&w) * k, a - k.dot(&a) * k);
+        assert!(
+            (wp.norm() - ap.norm()).abs() < 1e-9,
+            "same distance from the axis"
+        );
+        let mut theta = wp.cross(&ap).dot(&k).atan2(wp.dot(&ap));
+        if theta < 0.0 {
+            theta += std::f64::consts::TAU;
+        }
+        // The target may turn more than once while the servicer flies in: τ = (θ + 2πn)/|ω|.
+        let dist = (a - rho).norm();
+        let tau = (0..10)
+            .map(|n| (theta + std::f64::consts::TAU * n as f64) / rate.norm())
+            .find(|tau| (dist - v_max * tau).abs() < 1e-6);
+        assert!(
+            tau.is_some_and(|t| t > 5.0),
+            "servicer {}: {dist} m to fly, the aim turned by {theta} rad",
+            i + 1
+        );
+    }
+    // At its port, the servicer aims at the port.
+    let mut at_port = sc.clone();
+    at_port.controller.holding_radius_initial_m = at_port.controller.holding_radius_min_m;
+    let mut plant = Plant::new(&at_port).expect("plant");
+    let mut agent = Agent::new(at_port.agent_config(0).expect("config")).expect("agent");
+    let mut m = plant.measure(0, 0.0, &mut log);
+    let (_, view) = plant.measure_exact(0).solution().expect("complete");
+    let rf = view.docking_reference(&at_port.servicers[0].docking_port_m);
+    m.position_m = Some(rf.position_m);
+    m.velocity_mps = Some(rf.velocity_mps);
+    agent.sense(0.0, &m);
+    agent.plan(0.0, &[]);
+    let aim = agent.state_message().expect("message").aim_m;
+    assert!(
+        (aim - at_port.servicers[0].docking_port_m).norm() < 1e-9,
+        "{aim}"
     );
 }
 
