@@ -83,12 +83,16 @@ fn synthetic_run(cfg: Synth) -> (Vec<TrajectoryRow>, Vec<TargetRow>) {
         ([-8.0, 17.0, 16.0], [0.4, 0.6, -0.3]),
         ([-10.0, 15.0, 16.0], [1.0, -0.8, 0.2]),
         ([6.0, -12.0, 9.0], [-0.5, 0.2, 0.9]),
+        ([7.0, 10.0, -12.0], [0.2, -0.4, 0.5]),
+        ([-12.0, -9.0, 5.0], [-0.3, 0.1, -0.6]),
     ];
     let ports = [
         [0.0, 0.0, 1.0],
         [0.0, 0.0, -1.0],
         [1.0, 0.0, 0.0],
         [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [-1.0, 0.0, 0.0],
     ];
     let tau = 4.5;
     let rd = |i: usize, t: f64| -> Vector3<f64> {
@@ -589,6 +593,49 @@ fn the_figures_say_what_they_clip_and_where_a_keep_out_was_entered() {
     assert!(sep.contains("keep-out entered"));
     let min = format!("min -1600 mm (S1, t = {} s)", timeseries::fmt_num(t_inside));
     assert!(sep.contains(&min), "{min} not in separations.svg");
+    cleanup(&dir);
+}
+
+#[test]
+fn with_many_servicers_the_separations_show_each_closest_neighbour_and_the_closest_pair() {
+    let dir = temp_dir("many");
+    let rows = synthetic_run(Synth {
+        n_servicers: 6,
+        duration_s: 4.0,
+    });
+    write_rows(&dir, &rows);
+    let opts = PlotOptions {
+        animation: false,
+        ..PlotOptions::default()
+    };
+    render_run(&dir, &paper_context(), &opts).unwrap();
+    let sep = std::fs::read_to_string(dir.join("figures/separations.svg")).unwrap();
+    // The oracle: the smallest ‖r_i − r_j‖ − r_CAS over every pair and sample, by brute force.
+    let (mut best, mut at) = (f64::INFINITY, (0.0, 0, 0));
+    for a in &rows.0 {
+        for b in rows.0.iter().filter(|b| b.t_s == a.t_s && b.id > a.id) {
+            let d = ((a.x_m - b.x_m).powi(2) + (a.y_m - b.y_m).powi(2) + (a.z_m - b.z_m).powi(2))
+                .sqrt();
+            if d - 1.0 < best {
+                (best, at) = (d - 1.0, (a.t_s, a.id, b.id));
+            }
+        }
+    }
+    let min = format!(
+        "closest pair: min ‖r_i − r_j‖ − r_CAS: min {} mm (S{}–S{}, t = {} s)",
+        timeseries::fmt_mm(1e3 * best),
+        at.1,
+        at.2,
+        timeseries::fmt_num(at.0)
+    );
+    assert!(sep.contains(&min), "{min} not in separations.svg");
+    for id in 1..=6 {
+        assert!(sep.contains(&format!("servicer {id} to its closest neighbour")));
+    }
+    assert!(
+        !sep.contains("‖r_1 − r_2‖"),
+        "15 pairs are not drawn one by one"
+    );
     cleanup(&dir);
 }
 

@@ -708,14 +708,31 @@ pub(crate) fn envelope(per: &[IdSeries]) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
 
 /// Servicer–servicer distances with r_CAS, servicer–obstacle-centre distances with ρ_o, and
 /// every keep-out's clearance on a log scale in millimetres.
+///
+/// Up to [`MAX_PAIRS_DRAWN`] pairs, each pair has its line; with more servicers (twelve make 66
+/// pairs) each servicer's distance to its closest neighbour is drawn instead, and the clearance
+/// panel shows the closest pair at each sample, so that the figure stays readable and still
+/// shows the minimum and who reached it.
 pub(crate) struct Separations {
     title: String,
     t_range: Range<f64>,
     r_cas: f64,
-    pairs: Vec<(usize, usize, Vec<f64>, Vec<f64>)>,
+    /// The lines of the distance panel: every pair, or every servicer's closest neighbour.
+    distances: Vec<DistanceLine>,
     /// per obstacle: (radius, per servicer (id, t, distance to centre))
     obstacles: Vec<([f64; 3], f64, Vec<IdSeries>)>,
     clearances: Vec<Clearance>,
+}
+
+/// The most servicer pairs drawn one by one (four servicers).
+const MAX_PAIRS_DRAWN: usize = 6;
+
+/// One line of the servicer–servicer distance panel.
+struct DistanceLine {
+    label: String,
+    color: RGBColor,
+    t: Vec<f64>,
+    d_m: Vec<f64>,
 }
 
 /// Colours of the obstacle clearances (the pairs keep theirs; the target is grey).
@@ -770,18 +787,62 @@ impl Separations {
             })
             .collect();
         let r_cas = ctx.servicer_safety_distance_m;
-        let mut clearances: Vec<Clearance> = pairs
-            .iter()
-            .enumerate()
-            .map(|(k, (i, j, t, d))| Clearance {
-                label: format!("‖r_{i} − r_{j}‖ − r_CAS"),
-                color: style::pair_color(k),
-                mark: Mark::Line,
-                t: t.clone(),
-                clearance_m: d.iter().map(|d| d - r_cas).collect(),
-                who: vec![format!("S{i}–S{j}"); t.len()],
-            })
-            .collect();
+        let (distances, mut clearances): (Vec<DistanceLine>, Vec<Clearance>) =
+            if pairs.len() <= MAX_PAIRS_DRAWN {
+                let lines = pairs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (i, j, t, d))| DistanceLine {
+                        label: format!("‖r_{i} − r_{j}‖"),
+                        color: style::pair_color(k),
+                        t: t.clone(),
+                        d_m: d.clone(),
+                    });
+                let clear = pairs.iter().enumerate().map(|(k, (i, j, t, d))| Clearance {
+                    label: format!("‖r_{i} − r_{j}‖ − r_CAS"),
+                    color: style::pair_color(k),
+                    mark: Mark::Line,
+                    t: t.clone(),
+                    clearance_m: d.iter().map(|d| d - r_cas).collect(),
+                    who: vec![format!("S{i}–S{j}"); t.len()],
+                });
+                (lines.collect(), clear.collect())
+            } else {
+                // Each servicer's distance to its closest neighbour.
+                let lines = ss.iter().map(|s| {
+                    let per: Vec<IdSeries> = pairs
+                        .iter()
+                        .filter(|(i, j, _, _)| *i == s.id || *j == s.id)
+                        .map(|(i, j, t, d)| (i + j - s.id, t.clone(), d.clone()))
+                        .collect();
+                    let (t, d_m, _) = envelope(&per);
+                    DistanceLine {
+                        label: format!("servicer {} to its closest neighbour", s.id),
+                        color: style::servicer_color(s.id),
+                        t,
+                        d_m,
+                    }
+                });
+                // The closest pair at each sample (the envelope's id is the pair's index).
+                let per_pair: Vec<IdSeries> = pairs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (_, _, t, d))| (k, t.clone(), d.iter().map(|d| d - r_cas).collect()))
+                    .collect();
+                let (t, clearance_m, k) = envelope(&per_pair);
+                let closest_pair = Clearance {
+                    label: "closest pair: min ‖r_i − r_j‖ − r_CAS".into(),
+                    color: style::pair_color(0),
+                    mark: Mark::Line,
+                    t,
+                    clearance_m,
+                    who: k
+                        .iter()
+                        .map(|&k| format!("S{}–S{}", pairs[k].0, pairs[k].1))
+                        .collect(),
+                };
+                (lines.collect(), vec![closest_pair])
+            };
         let closest = |label: String, color: RGBColor, mark: Mark, per: &[IdSeries]| {
             let (t, c, id) = envelope(per);
             Clearance {
@@ -822,7 +883,7 @@ impl Separations {
             title: run_title(ctx, "Separation distances and clearances"),
             t_range: a..b,
             r_cas,
-            pairs,
+            distances,
             obstacles,
             clearances,
         }
@@ -870,7 +931,7 @@ impl Separations {
         }
         let area = style::panel(
             area,
-            "Clearance to each keep-out, closest servicer (at the MPC samples; summary.json's minima are over the integrator steps)",
+            "Clearance to each keep-out, closest servicer (MPC samples; summary.json: integrator steps)",
             &legend,
         )?;
         let mm = |v: &f64| 1e3 * v;
@@ -947,7 +1008,7 @@ impl Separations {
 }
 
 /// A length in mm with the decimals that matter at its size.
-fn fmt_mm(v: f64) -> String {
+pub(crate) fn fmt_mm(v: f64) -> String {
     let a = v.abs();
     if a >= 100.0 {
         format!("{v:.0}")
@@ -978,14 +1039,11 @@ impl Figure for Separations {
         self.draw_clearances(&bottom)?;
         let panels = top.split_evenly((rows, cols));
         let x = self.t_range.clone();
-        // (a) pairs
+        // (a) pairs, or each servicer's closest neighbour
         let mut legend: Vec<LegendEntry> = self
-            .pairs
+            .distances
             .iter()
-            .enumerate()
-            .map(|(k, (i, j, _, _))| {
-                entry(format!("‖r_{i} − r_{j}‖"), style::pair_color(k), Mark::Line)
-            })
+            .map(|l| entry(l.label.clone(), l.color, Mark::Line))
             .collect();
         legend.push(entry(
             format!("r_CAS = {} m", fmt_num(self.r_cas)),
@@ -994,18 +1052,18 @@ impl Figure for Separations {
         ));
         let area = style::panel(&panels[0], "Servicer–servicer distance", &legend)?;
         let y = style::padded_range(
-            self.pairs.iter().flat_map(|p| p.3.iter().copied()),
+            self.distances.iter().flat_map(|l| l.d_m.iter().copied()),
             &[0.0, self.r_cas],
         );
         let y = 0.0f64.min(y.start)..y.end;
         let mut chart = linear_chart(&area, x.clone(), y, "time t (s)", "distance (m)")?;
         hline(&mut chart, &x, self.r_cas, style::KEEP_OUT)?;
-        for (k, (_, _, t, d)) in self.pairs.iter().enumerate() {
-            for seg in style::segments(t, d) {
-                line(&mut chart, seg, style::pair_color(k).stroke_width(2))?;
+        for l in &self.distances {
+            for seg in style::segments(&l.t, &l.d_m) {
+                line(&mut chart, seg, l.color.stroke_width(2))?;
             }
         }
-        if self.pairs.is_empty() {
+        if self.distances.is_empty() {
             area.draw(&Text::new(
                 "one servicer: no pairs",
                 (
