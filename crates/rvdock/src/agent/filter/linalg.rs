@@ -8,9 +8,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector};
 /// The truncation error of the scaled series is below `(1/8)⁹/9! ≈ 2e-14`; one control step
 /// (`‖A dt‖ ≲ 0.05`) needs no squaring.
 pub(crate) fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    let norm = (0..N)
-        .map(|i| (0..N).map(|j| a[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+    let norm = inf_norm(a);
     let mut s = 0;
     let mut scale = 1.0;
     while norm * scale > 0.125 && s < 60 {
@@ -28,6 +26,13 @@ pub(crate) fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
         sum = sum * sum;
     }
     sum
+}
+
+/// `‖A‖∞`, the largest absolute row sum: [`expm`] needs no squaring when it is at most 1/8.
+pub(crate) fn inf_norm<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
+    (0..N)
+        .map(|i| (0..N).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
 }
 
 /// `r` made orthonormal to rounding again by one Newton step of its polar decomposition,
@@ -184,52 +189,86 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
     // K = P Hᵀ S⁻¹, i.e. Kᵀ = S⁻¹ H P (S and P symmetric).
     let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
     *dx += k * y;
-    // I − K H, and for each row the columns of its non-zero entries in ascending order.
-    let mut ikh = SMatrix::<f64, N, N>::identity();
+    // Row `i` of `I − K H` has the entry `ikh[(i, i)] = 1` (when `i` is not selected) and
+    // `ikh[(i, off + c)] = δ − k[(i, c)]`: column `c` of `g` holds the latter for every `i`.
+    let mut g = SMatrix::<f64, N, M>::zeros();
     for c in 0..M {
         for i in 0..N {
-            ikh[(i, off + c)] -= k[(i, c)];
+            let one = if i == off + c { 1.0 } else { 0.0 };
+            g[(i, c)] = one - k[(i, c)];
         }
     }
-    let cols = |i: usize| {
-        let mut c = [0usize; N];
-        let mut n = 0;
-        if i < off {
-            c[0] = i;
-            n = 1;
-        }
-        for j in off..off + M {
-            c[n] = j;
-            n += 1;
-        }
-        if i >= off + M {
-            c[n] = i;
-            n += 1;
-        }
-        (c, n)
-    };
-    // A = (I − K H) P.
+    let g = g.as_slice();
+    let sel = off..off + M;
+    // A = (I − K H) P, one column at a time: each entry the sum over its row's non-zero
+    // entries in ascending column order, the leading `1 · P` term written as `P`.
     let mut a = SMatrix::<f64, N, N>::zeros();
-    for i in 0..N {
-        let (c, n) = cols(i);
+    {
+        let ps = p.as_slice();
+        let av = a.as_mut_slice();
         for j in 0..N {
-            let mut acc = ikh[(i, c[0])] * p[(c[0], j)];
-            for &l in &c[1..n] {
-                acc += ikh[(i, l)] * p[(l, j)];
+            let pj = &ps[j * N..(j + 1) * N];
+            let aj = &mut av[j * N..(j + 1) * N];
+            let s = &pj[sel.clone()];
+            for i in 0..off {
+                let mut acc = pj[i];
+                for c in 0..M {
+                    acc += g[c * N + i] * s[c];
+                }
+                aj[i] = acc;
             }
-            a[(i, j)] = acc;
+            for i in off..N {
+                let mut acc = g[i] * s[0];
+                for c in 1..M {
+                    acc += g[c * N + i] * s[c];
+                }
+                if i >= off + M {
+                    acc += pj[i];
+                }
+                aj[i] = acc;
+            }
         }
     }
-    // A (I − K H)ᵀ + K R Kᵀ.
+    // P = A (I − K H)ᵀ + K R Kᵀ, one column `j` at a time: the columns of `A` that row `j`
+    // of `I − K H` selects, in ascending order.
     let krk = k * r * k.transpose();
-    for j in 0..N {
-        let (c, n) = cols(j);
-        for i in 0..N {
-            let mut acc = a[(i, c[0])] * ikh[(j, c[0])];
-            for &l in &c[1..n] {
-                acc += a[(i, l)] * ikh[(j, l)];
+    {
+        let av = a.as_slice();
+        let kv = krk.as_slice();
+        let pv = p.as_mut_slice();
+        for j in 0..N {
+            let pj = &mut pv[j * N..(j + 1) * N];
+            let kj = &kv[j * N..(j + 1) * N];
+            let aoff = &av[off * N..(off + M) * N];
+            let coef = |c: usize| g[c * N + j];
+            if j < off {
+                let a_j = &av[j * N..(j + 1) * N];
+                for i in 0..N {
+                    let mut acc = a_j[i];
+                    for c in 0..M {
+                        acc += aoff[c * N + i] * coef(c);
+                    }
+                    pj[i] = acc + kj[i];
+                }
+            } else if j < off + M {
+                for i in 0..N {
+                    let mut acc = aoff[i] * coef(0);
+                    for c in 1..M {
+                        acc += aoff[c * N + i] * coef(c);
+                    }
+                    pj[i] = acc + kj[i];
+                }
+            } else {
+                let a_j = &av[j * N..(j + 1) * N];
+                for i in 0..N {
+                    let mut acc = aoff[i] * coef(0);
+                    for c in 1..M {
+                        acc += aoff[c * N + i] * coef(c);
+                    }
+                    acc += a_j[i];
+                    pj[i] = acc + kj[i];
+                }
             }
-            p[(i, j)] = acc + krk[(i, j)];
         }
     }
     symmetrize(p);
@@ -350,29 +389,21 @@ mod tests {
         Some(nis)
     }
 
-    /// The structured update is the dense one bit for bit, for every position of the
-    /// selected rows, with and without the gate, on random covariances.
-    #[test]
-    fn structured_joseph_update_is_the_dense_one_bit_for_bit() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+    /// `joseph_update::<N, M>` against the dense update on random covariances, for every
+    /// position of the selected rows, with and without the gate.
+    fn check_joseph_against_dense<const N: usize, const M: usize>(rnd: &mut impl FnMut() -> f64) {
         for trial in 0..40 {
-            let l = SMatrix::<f64, 9, 9>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
-            let p0 = l * l.transpose() + SMatrix::<f64, 9, 9>::identity() * 1e-3;
+            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose() + SMatrix::<f64, N, N>::identity() * 1e-3;
             let scale = if trial % 2 == 0 { 0.1 } else { 100.0 };
-            let y = SVector::<f64, 3>::from_fn(|_, _| rnd() * scale);
-            let r = SMatrix::<f64, 3, 3>::from_diagonal_element(0.04 + rnd().abs());
-            for off in 0..=6 {
-                let mut h = SMatrix::<f64, 3, 9>::zeros();
-                h.fixed_view_mut::<3, 3>(0, off)
-                    .copy_from(&Matrix3::identity());
-                let (mut dx1, mut p1) = (SVector::<f64, 9>::zeros(), p0);
-                let (mut dx2, mut p2) = (SVector::<f64, 9>::zeros(), p0);
+            let y = SVector::<f64, M>::from_fn(|_, _| rnd() * scale);
+            let r = SMatrix::<f64, M, M>::from_diagonal_element(0.04 + rnd().abs());
+            for off in 0..=N - M {
+                let mut h = SMatrix::<f64, M, N>::zeros();
+                h.fixed_view_mut::<M, M>(0, off)
+                    .copy_from(&SMatrix::<f64, M, M>::identity());
+                let (mut dx1, mut p1) = (SVector::<f64, N>::zeros(), p0);
+                let (mut dx2, mut p2) = (SVector::<f64, N>::zeros(), p0);
                 let n1 = joseph_update(&mut dx1, &mut p1, off, &y, &r).unwrap();
                 let n2 = joseph_update_dense(&mut dx2, &mut p2, &h, &y, &r).unwrap();
                 assert_eq!(n1.to_bits(), n2.to_bits());
@@ -382,11 +413,31 @@ mod tests {
                     .all(|(a, b)| a.to_bits() == b.to_bits()));
                 assert!(
                     p1.iter().zip(p2.iter()).all(|(a, b)| a == b),
-                    "trial {trial} off {off}: {:e}",
+                    "N {N} M {M} trial {trial} off {off}: {:e}",
                     (p1 - p2).amax()
                 );
             }
         }
+    }
+
+    /// The structured update is the dense one bit for bit, at the sizes the filters use
+    /// (the target's 9 states, the translation's 15 with 6 or 3 measured, the attitude's
+    /// 18) and a few others.
+    #[test]
+    fn structured_joseph_update_is_the_dense_one_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        check_joseph_against_dense::<9, 3>(&mut rnd);
+        check_joseph_against_dense::<15, 6>(&mut rnd);
+        check_joseph_against_dense::<15, 3>(&mut rnd);
+        check_joseph_against_dense::<18, 3>(&mut rnd);
+        check_joseph_against_dense::<4, 1>(&mut rnd);
+        check_joseph_against_dense::<5, 5>(&mut rnd);
     }
 
     /// The structured reset is the dense `G P Gᵀ` bit for bit.

@@ -44,7 +44,7 @@ use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    expm, joseph_update, kinematic_q, renormalized, reset_leading_block, symmetrize,
+    expm, inf_norm, joseph_update, kinematic_q, renormalized, reset_leading_block, symmetrize,
 };
 use crate::math::so3;
 
@@ -102,14 +102,95 @@ impl TargetModel {
 
     /// The error-state transition over `dt_s` from `st`.
     pub fn jacobian(&self, st: &TargetState, dt_s: f64) -> Mat9 {
+        expm(&Self::scaled_generator(&st.angular_velocity_radps, dt_s))
+    }
+
+    /// `A h`, the argument of [`expm`] in [`Self::jacobian`].
+    fn scaled_generator(w: &Vector3<f64>, h: f64) -> Mat9 {
         let mut a = Mat9::zeros();
-        a.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(-so3::hat(&st.angular_velocity_radps)));
+        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-so3::hat(w)));
         a.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&Matrix3::identity());
         a.fixed_view_mut::<3, 3>(3, 6)
             .copy_from(&Matrix3::identity());
-        expm(&(a * dt_s))
+        a * h
+    }
+
+    /// `P ← F P Fᵀ + Q` for `F = exp(A h)` ([`Self::jacobian`]), by blocks. The generator
+    /// `X = A h = [[W, h I, 0], [0, 0, h I], [0, 0, 0]]` (`W = −ω̂^× h`) makes every term
+    /// `Xᵏ/k!` of [`expm`]'s series zero below its first block row for `k ≥ 2`, so
+    ///
+    /// ```text
+    ///   F = [[E, F₁, F₂], [0, I, h I], [0, 0, I]],   E = Σ Wᵏ/k!,   F₁ = h Σ Wᵏ⁻¹/k!,   F₂ = h² Σ Wᵏ⁻²/k!
+    /// ```
+    ///
+    /// with each block summed term by term as the dense series does (`T₀₀ ← T₀₀ W/k`,
+    /// `T₀₁ ← T₀₀ h/k`, `T₀₂ ← T₀₁ h/k` from the terms before), and the rows and columns of
+    /// `F` below the first block are `1` and `h` at known places. Each entry of the result is
+    /// the dense formula's sum in its order without its zero terms: the same value, at a
+    /// tenth of the 9 × 9 products. When `‖X‖∞ > 1/8` (a tumble faster than about 5 rad/s at
+    /// this step) the series needs scaling and squaring, and the dense [`expm`] is used.
+    fn propagate_covariance(p: &mut Mat9, w: &Vector3<f64>, h: f64, q: &Mat9) {
+        let x = Self::scaled_generator(w, h);
+        if inf_norm(&x) > 0.125 {
+            let f = expm(&x);
+            *p = f * *p * f.transpose() + q;
+            symmetrize(p);
+            return;
+        }
+        let x00 = x.fixed_view::<3, 3>(0, 0).into_owned();
+        let (mut t00, mut t01) = (Matrix3::identity(), Matrix3::zeros());
+        let (mut e, mut f1, mut f2) = (Matrix3::identity(), Matrix3::zeros(), Matrix3::zeros());
+        for k in 1..=8 {
+            let kf = k as f64;
+            let n00 = Matrix3::from_fn(|i, j| {
+                (t00[(i, 0)] * x00[(0, j)] + t00[(i, 1)] * x00[(1, j)] + t00[(i, 2)] * x00[(2, j)])
+                    / kf
+            });
+            let n01 = (t00 * h) / kf;
+            let n02 = (t01 * h) / kf;
+            e += n00;
+            f1 += n01;
+            f2 += n02;
+            t00 = n00;
+            t01 = n01;
+        }
+        // Row `i < 3` of F.
+        let f_top = |i: usize, l: usize| match l / 3 {
+            0 => e[(i, l)],
+            1 => f1[(i, l - 3)],
+            _ => f2[(i, l - 6)],
+        };
+        // F P.
+        let mut fp = Mat9::zeros();
+        for j in 0..9 {
+            for i in 0..3 {
+                let mut acc = f_top(i, 0) * p[(0, j)];
+                for l in 1..9 {
+                    acc += f_top(i, l) * p[(l, j)];
+                }
+                fp[(i, j)] = acc;
+            }
+            for m in 0..3 {
+                fp[(3 + m, j)] = p[(3 + m, j)] + h * p[(6 + m, j)];
+                fp[(6 + m, j)] = p[(6 + m, j)];
+            }
+        }
+        // (F P) Fᵀ + Q.
+        for i in 0..9 {
+            for j in 0..3 {
+                let mut acc = fp[(i, 0)] * f_top(j, 0);
+                for l in 1..9 {
+                    acc += fp[(i, l)] * f_top(j, l);
+                }
+                p[(i, j)] = acc + q[(i, j)];
+            }
+            for m in 0..3 {
+                p[(i, 3 + m)] = (fp[(i, 3 + m)] + fp[(i, 6 + m)] * h) + q[(i, 3 + m)];
+                p[(i, 6 + m)] = fp[(i, 6 + m)] + q[(i, 6 + m)];
+            }
+        }
+        symmetrize(p);
     }
 
     /// The process noise over `dt_s`.
@@ -146,13 +227,16 @@ impl Model for TargetModel {
 
     fn propagate(&self, st: &mut TargetState, dt_s: &f64) {
         let h = *dt_s;
-        let f = self.jacobian(st, h);
+        Self::propagate_covariance(
+            &mut st.p,
+            &st.angular_velocity_radps,
+            h,
+            &self.process_noise(h),
+        );
         let w0 = st.angular_velocity_radps;
         let w1 = w0 + st.angular_acceleration_radps2 * h;
         st.attitude = renormalized(&(st.attitude * so3::exp(&(0.5 * h * (w0 + w1)))));
         st.angular_velocity_radps = w1;
-        st.p = f * st.p * f.transpose() + self.process_noise(h);
-        symmetrize(&mut st.p);
     }
 
     fn update(&self, st: &mut TargetState, m: &Rotation3<f64>) -> Option<(f64, usize)> {
@@ -236,6 +320,55 @@ mod tests {
             max_init_gap_s: 0.25,
             dt_s: 0.01,
             rate_prior: None,
+        }
+    }
+
+    /// The block propagation of the covariance is the dense `F P Fᵀ + Q` with `F` from
+    /// [`TargetModel::jacobian`], to the bit, on random rates (slow tumbles and one fast
+    /// enough to need the dense fallback) and random covariances.
+    #[test]
+    fn block_covariance_propagation_is_the_dense_one() {
+        let m = TargetModel::new(TargetTuning {
+            rate_noise: 1e-4,
+            ..tuning()
+        });
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..200 {
+            // Trial 0: ‖A h‖∞ = 0.61, beyond the series' reach (the dense fallback).
+            let w = if trial == 0 {
+                Vector3::new(30.0, -20.0, 10.0)
+            } else {
+                Vector3::new(rnd(), rnd(), rnd()) * 2.0
+            };
+            let h = [0.01, 0.04, 0.02][trial % 3];
+            assert_eq!(
+                inf_norm(&TargetModel::scaled_generator(&w, h)) > 0.125,
+                trial == 0
+            );
+            let l = Mat9::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let st = TargetState {
+                attitude: Rotation3::identity(),
+                angular_velocity_radps: w,
+                angular_acceleration_radps2: Vector3::zeros(),
+                p: p0,
+            };
+            let f = m.jacobian(&st, h);
+            let mut want = f * p0 * f.transpose() + m.process_noise(h);
+            symmetrize(&mut want);
+            let mut got = p0;
+            TargetModel::propagate_covariance(&mut got, &w, h, &m.process_noise(h));
+            assert!(
+                got.iter().zip(want.iter()).all(|(a, b)| a == b),
+                "trial {trial}: {:e}",
+                (got - want).amax()
+            );
         }
     }
 
