@@ -48,10 +48,74 @@ pub(crate) fn renormalized(r: &Rotation3<f64>) -> Rotation3<f64> {
 /// `E = Σ (Ah)^k/k!`, `Φ₁ = h Σ (Ah)^k/(k+1)!` on `h/2^s` with `‖A h/2^s‖∞ ≤ 1/8`, summed until
 /// a term is below 1e-18 of the sum, then doubled `s` times by `Φ₁(2h) = (I + E(h)) Φ₁(h)`,
 /// `E(2h) = E(h)²`.
+///
+/// When `A = [[A₀₀, I], [0, A₁₁]]` (the attitude filter's core: `δθ̇ = −ω̂^× δθ + δω`) and
+/// no scaling is needed, the terms are summed by their three non-zero 3×3 blocks,
+///
+/// ```text
+///   T₀₀ ← T₀₀ X₀₀/k,   T₀₁ ← (T₀₀ h + T₀₁ X₁₁)/k,   T₁₁ ← T₁₁ X₁₁/k     (X = A h),
+/// ```
+///
+/// each entry the dense product's sum in its order without its zero terms: the same values
+/// at a quarter of the work.
 pub(crate) fn exp_phi1(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
-    let norm = (0..6)
-        .map(|i| (0..6).map(|j| a[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+    let triangular = (0..3).all(|i| (0..3).all(|j| a[(3 + i, j)] == 0.0))
+        && (0..3).all(|i| (0..3).all(|j| a[(i, 3 + j)] == if i == j { 1.0 } else { 0.0 }));
+    if triangular && inf_norm(a) * h.abs() <= 0.125 {
+        exp_phi1_blocks(a, h)
+    } else {
+        exp_phi1_dense(a, h)
+    }
+}
+
+/// [`exp_phi1`] of a block upper-triangular `A` with `A₀₁ = I`, `‖A h‖∞ ≤ 1/8`.
+fn exp_phi1_blocks(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
+    let x = a * h;
+    let x00: Matrix3<f64> = x.fixed_view::<3, 3>(0, 0).into_owned();
+    let x11: Matrix3<f64> = x.fixed_view::<3, 3>(3, 3).into_owned();
+    let prod = |t: &Matrix3<f64>, m: &Matrix3<f64>, i: usize, j: usize| {
+        t[(i, 0)] * m[(0, j)] + t[(i, 1)] * m[(1, j)] + t[(i, 2)] * m[(2, j)]
+    };
+    let i3 = Matrix3::<f64>::identity();
+    let (mut t00, mut t01, mut t11) = (i3, Matrix3::zeros(), i3);
+    let (mut e00, mut e01, mut e11) = (i3, Matrix3::zeros(), i3);
+    let (mut p00, mut p01, mut p11) = (i3 * h, Matrix3::zeros(), i3 * h);
+    for k in 1..30 {
+        let kf = k as f64;
+        let n00 = Matrix3::from_fn(|i, j| prod(&t00, &x00, i, j) / kf);
+        let n01 = Matrix3::from_fn(|i, j| {
+            (t00[(i, j)] * h
+                + t01[(i, 0)] * x11[(0, j)]
+                + t01[(i, 1)] * x11[(1, j)]
+                + t01[(i, 2)] * x11[(2, j)])
+                / kf
+        });
+        let n11 = Matrix3::from_fn(|i, j| prod(&t11, &x11, i, j) / kf);
+        (t00, t01, t11) = (n00, n01, n11);
+        e00 += t00;
+        e01 += t01;
+        e11 += t11;
+        let c = h / (k + 1) as f64;
+        p00 += t00 * c;
+        p01 += t01 * c;
+        p11 += t11 * c;
+        if t00.amax().max(t01.amax()).max(t11.amax()) < 1e-18 {
+            break;
+        }
+    }
+    let join = |b00: &Matrix3<f64>, b01: &Matrix3<f64>, b11: &Matrix3<f64>| {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(b00);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(b01);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(b11);
+        m
+    };
+    (join(&e00, &e01, &e11), join(&p00, &p01, &p11))
+}
+
+/// [`exp_phi1`] by dense 6×6 products, with scaling and squaring.
+fn exp_phi1_dense(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
+    let norm = inf_norm(a);
     let mut s = 0;
     let mut hs = h;
     while norm * hs.abs() > 0.125 && s < 60 {
@@ -332,6 +396,40 @@ mod tests {
             let p_want = x.fixed_view::<6, 6>(0, 6).into_owned();
             assert!((e - e_want).norm() < 1e-12 * e_want.norm(), "h {h}");
             assert!((phi - p_want).norm() < 1e-12 * p_want.norm(), "h {h}");
+        }
+    }
+
+    /// The block-triangular series is the dense one: the same values, on random cores of
+    /// the attitude filter's shape; a general `A` and a long step take the dense path.
+    #[test]
+    fn block_exp_phi1_is_the_dense_one() {
+        let mut seed = 0x853c_49e6_748f_ea9b_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..200 {
+            let mut a = Matrix6::zeros();
+            a.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(-crate::math::so3::hat(&Vector3::new(rnd(), rnd(), rnd()))));
+            a.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&Matrix3::identity());
+            a.fixed_view_mut::<3, 3>(3, 3)
+                .copy_from(&Matrix3::from_fn(|_, _| rnd() * 0.8));
+            let h = [0.01, 0.05, 0.001][trial % 3];
+            assert!(inf_norm(&a) * h <= 0.125);
+            let (e1, p1) = exp_phi1(&a, h);
+            let (e2, p2) = exp_phi1_dense(&a, h);
+            assert!(
+                e1.iter().zip(e2.iter()).all(|(x, y)| x == y),
+                "trial {trial} E"
+            );
+            assert!(
+                p1.iter().zip(p2.iter()).all(|(x, y)| x == y),
+                "trial {trial} Φ₁"
+            );
         }
     }
 
