@@ -55,9 +55,16 @@ macro_rules! float_formats {
     )*};
 }
 
+/// `{:.9e}`: states, commands and errors ([`super::sci::sci9`], the same bytes).
+pub(crate) fn sci9<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if s.is_human_readable() {
+        s.serialize_str(super::sci::sci9(*v).as_str())
+    } else {
+        s.serialize_f64(*v)
+    }
+}
+
 float_formats! {
-    /// `{:.9e}`: states, commands and errors.
-    sci9 => "{:.9e}";
     /// `{:.3e}`: the slack.
     sci3 => "{:.3e}";
     /// `{:.6}`: times (s), ECI positions (m: 13 significant digits in low orbit).

@@ -24,6 +24,7 @@
 
 mod columns;
 mod runs;
+mod sci;
 mod target;
 mod trajectory;
 

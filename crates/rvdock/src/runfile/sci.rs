@@ -1,0 +1,251 @@
+//! `{:.9e}` without the formatting machinery: the run files' most common cell.
+//!
+//! A trajectory row holds about sixty `{:.9e}` numbers, and the standard library's exact
+//! formatting of each (a correctly rounded 10-digit decimal) costs more than a thousand
+//! instructions: writing `trajectory.csv` took a fifth of a paper run. [`sci9`] writes the
+//! same bytes from the shortest round-trip decimal `d` of `x` (`ryu`), rounded to 10 digits:
+//!
+//! - `d` with at most 10 significant digits: `|x − d| ≤ ulp/2 < 10^(E−9)/2` for a normal
+//!   `x` (`2⁻⁵³ ≪ 10⁻¹⁰`), so `x` rounds to `d` itself, padded with zeros;
+//! - `d` with 12 or more: a 10-digit rounding boundary (an 11-digit decimal ending in 5)
+//!   between `x` and `d` would lie in `x`'s rounding interval and be a shorter decimal than
+//!   `d` there, so none does, and `d` rounds as `x` does (round half up on `d`'s eleventh
+//!   digit and beyond, which is never exactly a half);
+//! - zero: written out;
+//! - exactly 11 digits, a subnormal, an infinity or NaN: the standard formatting.
+//!
+//! The property test below holds it to the standard library's output, byte for byte.
+
+use std::fmt::Write;
+
+/// A formatted cell on the stack.
+pub(crate) struct Cell {
+    bytes: [u8; 32],
+    len: usize,
+}
+
+impl Cell {
+    fn new() -> Self {
+        Self {
+            bytes: [0; 32],
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, b: u8) {
+        self.bytes[self.len] = b;
+        self.len += 1;
+    }
+
+    /// The cell's text.
+    pub(crate) fn as_str(&self) -> &str {
+        // Only ASCII is ever written.
+        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or_default()
+    }
+}
+
+impl Write for Cell {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let end = self.len + s.len();
+        if end > self.bytes.len() {
+            return Err(std::fmt::Error);
+        }
+        self.bytes[self.len..end].copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
+}
+
+/// `format!("{:.9e}", x)`, byte for byte.
+pub(crate) fn sci9(x: f64) -> Cell {
+    let mut cell = Cell::new();
+    if x == 0.0 {
+        let text = if x.is_sign_negative() {
+            "-0.000000000e0"
+        } else {
+            "0.000000000e0"
+        };
+        let _ = cell.write_str(text);
+        return cell;
+    }
+    if !x.is_normal() {
+        // Subnormal, infinite or NaN; at most 17 bytes, which the cell holds.
+        let _ = write!(cell, "{x:.9e}");
+        return cell;
+    }
+    let mut buf = ryu::Buffer::new();
+    let text = buf.format_finite(x.abs()).as_bytes();
+    // The significant digits of `d`, and `d = digits · 10^scale`.
+    let mut digits = [0u8; 24];
+    let mut nd = 0;
+    let mut frac = 0i32;
+    let mut exp10 = 0i32;
+    let mut after_point = false;
+    let mut i = 0;
+    while i < text.len() {
+        match text[i] {
+            c @ b'0'..=b'9' => {
+                if c != b'0' || nd > 0 {
+                    digits[nd] = c - b'0';
+                    nd += 1;
+                }
+                if after_point {
+                    frac += 1;
+                }
+            }
+            b'.' => after_point = true,
+            b'e' | b'E' => {
+                let (neg, rest) = match text.get(i + 1) {
+                    Some(b'-') => (true, &text[i + 2..]),
+                    _ => (false, &text[i + 1..]),
+                };
+                let e = rest.iter().fold(0i32, |e, c| e * 10 + i32::from(c - b'0'));
+                exp10 = if neg { -e } else { e };
+                break;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    let mut scale = exp10 - frac;
+    while nd > 1 && digits[nd - 1] == 0 {
+        nd -= 1;
+        scale += 1;
+    }
+    if nd == 11 {
+        let _ = write!(cell, "{x:.9e}");
+        return cell;
+    }
+    // The exponent of the leading digit.
+    let mut e = scale + nd as i32 - 1;
+    if nd > 11 && digits[10] >= 5 {
+        let mut k = 10;
+        loop {
+            if k == 0 {
+                // 9.999999999|5… → 1.000000000e(E+1).
+                digits[0] = 1;
+                e += 1;
+                break;
+            }
+            k -= 1;
+            if digits[k] == 9 {
+                digits[k] = 0;
+            } else {
+                digits[k] += 1;
+                break;
+            }
+        }
+    }
+    if x < 0.0 {
+        cell.push(b'-');
+    }
+    cell.push(b'0' + digits[0]);
+    cell.push(b'.');
+    for &d in &digits[1..10] {
+        // Digits beyond `d`'s own are zero (the array starts zeroed).
+        cell.push(b'0' + d);
+    }
+    cell.push(b'e');
+    if e < 0 {
+        cell.push(b'-');
+    }
+    let mut ebuf = [0u8; 4];
+    let mut n = 0;
+    let mut m = e.unsigned_abs();
+    loop {
+        ebuf[n] = b'0' + (m % 10) as u8;
+        n += 1;
+        m /= 10;
+        if m == 0 {
+            break;
+        }
+    }
+    for k in (0..n).rev() {
+        cell.push(ebuf[k]);
+    }
+    cell
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn same(x: f64) {
+        assert_eq!(
+            sci9(x).as_str(),
+            format!("{x:.9e}"),
+            "bits {:#x}",
+            x.to_bits()
+        );
+    }
+
+    /// Edge cases: zeros, subnormals, the extremes, carries, ties of the 10th digit, powers
+    /// of ten and their neighbours.
+    #[test]
+    fn edge_cases_are_the_standard_formatting() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            5e-324,
+            2.2250738585072014e-308,
+            2.225073858507201e-308,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            9.9999999995,
+            9.99999999949999,
+            9.9999999996e-3,
+            1.23456789015,
+            1.23456789025,
+            0.1,
+            0.3,
+            123456.0,
+            1e22,
+            1e23,
+            1e-7,
+            299792458.0,
+            6.02214076e23,
+        ] {
+            same(x);
+            same(x * 1.0000000000000002);
+            same(x / 1.0000000000000002);
+        }
+        for k in -300..300 {
+            let p = 10f64.powi(k);
+            same(p);
+            same(f64::from_bits(p.to_bits() + 1));
+            same(f64::from_bits(p.to_bits() - 1));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20000))]
+
+        /// Any bit pattern.
+        #[test]
+        fn any_double_is_the_standard_formatting(bits in any::<u64>()) {
+            let x = f64::from_bits(bits);
+            let cell = sci9(x);
+            prop_assert_eq!(cell.as_str(), format!("{x:.9e}"));
+        }
+
+        /// Doubles next to a 10-digit rounding boundary `m = d₁.d₂…d₁₀5 · 10^e`.
+        #[test]
+        fn doubles_next_to_a_rounding_boundary_are_the_standard_formatting(
+            mantissa in 1_000_000_000u64..10_000_000_000u64,
+            e in -300i32..300,
+            step in -3i64..=3,
+        ) {
+            let m: f64 = format!("{mantissa}5e{}", e - 10).parse().unwrap();
+            let x = f64::from_bits((m.to_bits() as i64 + step) as u64);
+            let (pos, neg) = (sci9(x), sci9(-x));
+            prop_assert_eq!(pos.as_str(), format!("{x:.9e}"));
+            prop_assert_eq!(neg.as_str(), format!("{:.9e}", -x));
+        }
+    }
+}
