@@ -14,7 +14,8 @@ Each solver's *own reported* time is used (not Python's wall time around the cal
   (1e-6, polishing on, up to 20 000 iterations; tighter settings mostly hit the cap).
 - DAQP: `daqp.solve` per QP, cold (DAQP's `setup_time + solve_time`); and a warm variant with
   `dual_start` = the multipliers of the previous QP of the same servicer (same rows, same
-  order).
+  order). DAQP has no persistent workspace in Python: every call sets up again, warm or not.
+- OSQP on the x-only form also cold: a new solver per QP, `setup_time + solve_time`.
 - Clarabel: a new `DefaultSolver` per QP (an interior point has no warm start), with the
   settings of rvdock's `ClarabelSolver::default()`; reported time: `solve_time`.
 
@@ -186,7 +187,9 @@ def union_pattern(qps):
     return pat
 
 
-def run_osqp(qps, eps, tight, hard=False):
+def run_osqp(qps, eps, tight, hard=False, cold=False):
+    """Warm: one solver per servicer, updated and warm-started; cold: a new solver per QP
+    (`setup_time + solve_time (+ polish_time)` every time)."""
     import osqp
 
     settings = dict(eps_abs=eps, eps_rel=eps, verbose=False, warm_starting=True)
@@ -199,7 +202,7 @@ def run_osqp(qps, eps, tight, hard=False):
         aug = XOnly(q) if hard else Augmented(q)
         s = solvers.get(q["servicer"])
         G = aug.csc_pattern(aug.G, pattern)
-        if s is None or s[1] != aug.key:
+        if cold or s is None or s[1] != aug.key:
             prob = osqp.OSQP()
             prob.setup(aug.p_triu_full(), aug.q, G, aug.l, aug.u, **settings)
             solvers[q["servicer"]] = (prob, aug.key)
@@ -257,23 +260,34 @@ def run_daqp(qps, warm):
     return us, diffs, iters, fails
 
 
-def run_daqp_x_only(qps, native_soft):
-    """x only: rvdock's soft rows as DAQP soft constraints (DAQP's own penalty), or hard."""
+def run_daqp_x_only(qps, native_soft, warm=False):
+    """x only: rvdock's soft rows as DAQP soft constraints (DAQP's own penalty), or hard.
+    Warm: `dual_start` = the multipliers of the previous QP of the same servicer when it had
+    the same rows (the rows in play, those with a finite bound, change when a keep-out row is
+    switched off)."""
     import daqp
 
     us, diffs, iters, fails = [], [], [], 0
+    prev = {}
     for q in qps:
         keep = np.isfinite(q["lb"]) | np.isfinite(q["ub"])
         A = q["A"][keep]
         bu = np.where(np.isfinite(q["ub"][keep]), q["ub"][keep], INF)
         bl = np.where(np.isfinite(q["lb"][keep]), q["lb"][keep], -INF)
         sense = np.where(q["soft"][keep] & native_soft, 8, 0).astype(np.int32)
-        x, _, flag, info = daqp.solve(q["H"], q["f"], A, bu, bl, sense, primal_tol=1e-9)
+        kw = {}
+        key = keep.tobytes()
+        p = prev.get(q["servicer"])
+        if warm and p is not None and p[0] == key:
+            kw["dual_start"] = p[1]
+        x, _, flag, info = daqp.solve(q["H"], q["f"], A, bu, bl, sense, primal_tol=1e-9, **kw)
         us.append((info["setup_time"] + info["solve_time"]) * 1e6)
         iters.append(info["iterations"])
         if flag < 1:
             fails += 1
+            prev.pop(q["servicer"], None)
             continue
+        prev[q["servicer"]] = (key, np.array(info["lam"], dtype=float))
         diffs.append(np.max(np.abs(x - q["x"])))
     return us, diffs, iters, fails
 
@@ -354,6 +368,8 @@ def main():
     ap.add_argument("--limit", type=int, default=None, help="use only N QPs")
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     ap.add_argument("--json", metavar="FILE", help="also write the figures to FILE")
+    ap.add_argument("--only", metavar="TEXT", action="append",
+                    help="run only the solver rows whose setting contains TEXT (repeatable)")
     args = ap.parse_args()
 
     qps = load(os.path.join(args.dir, "qps.jsonl"), None if args.limit is None else args.start + args.limit)
@@ -386,12 +402,19 @@ def main():
         ("OSQP", "eps 1e-6, polish, warm", lambda: run_osqp(qps, 1e-6, True)),
         ("OSQP", "eps 1e-3, warm, x only, all rows hard", lambda: run_osqp(qps, 1e-3, False, True)),
         ("OSQP", "eps 1e-6, polish, warm, x only, all rows hard", lambda: run_osqp(qps, 1e-6, True, True)),
+        ("OSQP", "eps 1e-3, cold (setup + solve), x only, all rows hard",
+         lambda: run_osqp(qps, 1e-3, False, True, cold=True)),
         ("DAQP", "cold, setup + solve", lambda: run_daqp(qps, False)),
         ("DAQP", "dual warm start, setup + solve", lambda: run_daqp(qps, True)),
         ("DAQP", "cold, x only, native soft (other penalty)", lambda: run_daqp_x_only(qps, True)),
         ("DAQP", "cold, x only, all rows hard", lambda: run_daqp_x_only(qps, False)),
+        ("DAQP", "dual warm start, x only, native soft (other penalty)",
+         lambda: run_daqp_x_only(qps, True, warm=True)),
+        ("DAQP", "dual warm start, x only, all rows hard", lambda: run_daqp_x_only(qps, False, warm=True)),
         ("Clarabel", "tol 1e-10, solve_time", lambda: run_clarabel(qps)),
     ]
+    if args.only:
+        runs = [r for r in runs if any(t in r[1] for t in args.only)]
     for name, note, fn in runs:
         t0 = time.perf_counter()
         with quiet_stdout():
