@@ -174,10 +174,11 @@ impl NavAxes {
     }
 
     /// The estimate `agent` controls with now ([`Agent::estimate`] and its bias estimates,
-    /// [`Agent::nav_quality`]); `None` while its navigation is lost.
+    /// [`Agent::acceleration_bias_body_mps2`], [`Agent::angular_acceleration_bias_radps2`]);
+    /// `None` while its navigation is lost. (Not [`Agent::nav_quality`], whose 1-σ cost an
+    /// eigenvalue decomposition each and are not recorded here.)
     pub fn of_agent(agent: &Agent) -> Option<Self> {
         let (own, target) = agent.estimate()?;
-        let q = agent.nav_quality();
         Some(Self {
             position_m: own.position_m,
             velocity_mps: own.velocity_mps,
@@ -185,8 +186,8 @@ impl NavAxes {
             angular_velocity_radps: own.angular_velocity_radps,
             target_attitude_rad: so3::log(&target.attitude),
             target_angular_velocity_radps: target.angular_velocity_radps,
-            accel_bias_mps2: q.accel_bias_body_mps2,
-            angular_accel_bias_radps2: q.angular_accel_bias_body_radps2,
+            accel_bias_mps2: agent.acceleration_bias_body_mps2(),
+            angular_accel_bias_radps2: agent.angular_acceleration_bias_radps2(),
         })
     }
 
