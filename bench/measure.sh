@@ -19,11 +19,11 @@ uptime >> "$OUT/machine.txt"
 $N "$PY" bench/compare_solvers.py "$OUT/export" --markdown --json "$OUT/compare.json" > "$OUT/compare.md" 2> "$OUT/compare.err"
 uptime >> "$OUT/machine.txt"
 $N ./target/release/rvdock bench --scaling --repeats 3 > "$OUT/scaling.txt" 2>&1
-$N ./target/release/rvdock bench --scaling --repeats 3 --json > "$OUT/scaling.json" 2>&1
+$N ./target/release/rvdock bench --scaling --repeats 3 --json > "$OUT/scaling.json" 2> "$OUT/scaling.err"
 uptime >> "$OUT/machine.txt"
 $N cargo bench -p rvdock --bench mpc -- --noplot > "$OUT/criterion.txt" 2>&1
 uptime >> "$OUT/machine.txt"
-$N ./target/release/rvdock bench --repeats 5 --json > "$OUT/bench.json" 2>&1
-for i in 1 2 3 4 5; do $N ./target/release/rvdock run --no-figures --out "$OUT/run" >> "$OUT/runs.txt" 2>&1; done
+$N ./target/release/rvdock bench --repeats 5 --json > "$OUT/bench.json" 2> "$OUT/bench.err"
+for i in 1 2 3 4 5; do $N ./target/release/rvdock run --no-figures --force --out "$OUT/run" >> "$OUT/runs.txt" 2>&1; done
 { uptime; date -u; } >> "$OUT/machine.txt"
 echo done > "$OUT/DONE"
