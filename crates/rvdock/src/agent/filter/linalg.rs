@@ -158,20 +158,27 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
     q: &SMatrix<f64, N, N>,
 ) {
     debug_assert_eq!(N, 6 + M);
-    let pcc: Matrix6<f64> = p.fixed_view::<6, 6>(0, 0).into_owned();
-    let pcp: SMatrix<f64, 6, M> = p.fixed_view::<6, M>(0, 6).into_owned();
-    let ppp: SMatrix<f64, M, M> = p.fixed_view::<M, M>(6, 6).into_owned();
     // `E P_cp` and `B P_pp` once each (the same products, so the same bits, as when
-    // written out in every term).
-    let epcp = e * pcp;
-    let bppp = b * ppp;
-    let cp = epcp + bppp;
+    // written out in every term), on views of `P`.
+    let epcp = e * p.fixed_view::<6, M>(0, 6);
+    let bppp = b * p.fixed_view::<M, M>(6, 6);
     let epcp_bt = epcp * b.transpose();
-    let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + bppp * b.transpose();
-    p.fixed_view_mut::<6, 6>(0, 0).copy_from(&cc);
-    p.fixed_view_mut::<6, M>(0, 6).copy_from(&cp);
-    p.fixed_view_mut::<M, 6>(6, 0).copy_from(&cp.transpose());
-    *p += q;
+    let cc = e * p.fixed_view::<6, 6>(0, 0) * e.transpose()
+        + epcp_bt
+        + epcp_bt.transpose()
+        + bppp * b.transpose();
+    // The new blocks and `+ Q` by plain loops over the column-major storage.
+    for j in 0..N {
+        for i in 0..N {
+            let v = match (i < 6, j < 6) {
+                (true, true) => cc[(i, j)],
+                (true, false) => epcp[(i, j - 6)] + bppp[(i, j - 6)],
+                (false, true) => epcp[(j, i - 6)] + bppp[(j, i - 6)],
+                (false, false) => p[(i, j)],
+            };
+            p[(i, j)] = v + q[(i, j)];
+        }
+    }
     symmetrize(p);
 }
 
@@ -431,6 +438,71 @@ mod tests {
                 "trial {trial} Φ₁"
             );
         }
+    }
+
+    /// [`propagate_blocks`] with nalgebra's block copies and sums: the reference of its loops.
+    fn propagate_blocks_by_copies<const N: usize, const M: usize>(
+        p: &mut SMatrix<f64, N, N>,
+        e: &Matrix6<f64>,
+        b: &SMatrix<f64, 6, M>,
+        q: &SMatrix<f64, N, N>,
+    ) {
+        let pcc: Matrix6<f64> = p.fixed_view::<6, 6>(0, 0).into_owned();
+        let pcp: SMatrix<f64, 6, M> = p.fixed_view::<6, M>(0, 6).into_owned();
+        let ppp: SMatrix<f64, M, M> = p.fixed_view::<M, M>(6, 6).into_owned();
+        let epcp = e * pcp;
+        let bppp = b * ppp;
+        let cp = epcp + bppp;
+        let epcp_bt = epcp * b.transpose();
+        let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + bppp * b.transpose();
+        p.fixed_view_mut::<6, 6>(0, 0).copy_from(&cc);
+        p.fixed_view_mut::<6, M>(0, 6).copy_from(&cp);
+        p.fixed_view_mut::<M, 6>(6, 0).copy_from(&cp.transpose());
+        *p += q;
+        symmetrize(p);
+    }
+
+    /// `propagate_blocks::<N, M>` against [`propagate_blocks_by_copies`] on random
+    /// covariances, transitions and process noises: the same bits.
+    fn check_propagation_against_copies<const N: usize, const M: usize>(
+        rnd: &mut impl FnMut() -> f64,
+    ) {
+        for trial in 0..100 {
+            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let scale = [1e-3, 1.0, 1e3][trial % 3];
+            let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
+            let b = SMatrix::<f64, 6, M>::from_fn(|_, _| scale * rnd());
+            let g = SMatrix::<f64, N, N>::from_fn(|_, _| 1e-2 * rnd());
+            let q = g * g.transpose();
+            let (mut p1, mut p2) = (p0, p0);
+            propagate_blocks::<N, M>(&mut p1, &e, &b, &q);
+            propagate_blocks_by_copies::<N, M>(&mut p2, &e, &b, &q);
+            assert!(
+                p1.iter()
+                    .zip(p2.iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits()),
+                "N {N} trial {trial}: {:e}",
+                (p1 - p2).amax()
+            );
+        }
+    }
+
+    /// At the sizes of the filters that propagate by blocks (the translation's 15 states, the
+    /// attitude's 18) and two more.
+    #[test]
+    fn block_propagation_loops_are_the_copies_bit_for_bit() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        check_propagation_against_copies::<15, 9>(&mut rnd);
+        check_propagation_against_copies::<18, 12>(&mut rnd);
+        check_propagation_against_copies::<9, 3>(&mut rnd);
+        check_propagation_against_copies::<7, 1>(&mut rnd);
     }
 
     /// The block propagation is the dense `F P Fᵀ + Q`.
