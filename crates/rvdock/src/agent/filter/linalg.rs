@@ -262,33 +262,27 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
     *dx += k * y;
     // Row `i` of `I − K H` has the entry `ikh[(i, i)] = 1` (when `i` is not selected) and
     // `ikh[(i, off + c)] = δ − k[(i, c)]`: column `c` of `g` holds the latter for every `i`.
-    let mut g = SMatrix::<f64, N, M>::zeros();
-    for c in 0..M {
-        for i in 0..N {
-            let one = if i == off + c { 1.0 } else { 0.0 };
-            g[(i, c)] = one - k[(i, c)];
-        }
-    }
+    let g = SMatrix::<f64, N, M>::from_fn(|i, c| {
+        let one = if i == off + c { 1.0 } else { 0.0 };
+        one - k[(i, c)]
+    });
     let g = g.as_slice();
     let sel = off..off + M;
     // A = (I − K H) P, one column at a time: each entry the sum over its row's non-zero
     // entries in ascending column order, the leading `1 · P` term written as `P`.
-    let mut a = SMatrix::<f64, N, N>::zeros();
-    {
+    // `from_fn` fills the matrix in column order without zeroing it first.
+    let a = {
         let ps = p.as_slice();
-        let av = a.as_mut_slice();
-        for j in 0..N {
+        SMatrix::<f64, N, N>::from_fn(|i, j| {
             let pj = &ps[j * N..(j + 1) * N];
-            let aj = &mut av[j * N..(j + 1) * N];
             let s = &pj[sel.clone()];
-            for i in 0..off {
+            if i < off {
                 let mut acc = pj[i];
                 for c in 0..M {
                     acc += g[c * N + i] * s[c];
                 }
-                aj[i] = acc;
-            }
-            for i in off..N {
+                acc
+            } else {
                 let mut acc = g[i] * s[0];
                 for c in 1..M {
                     acc += g[c * N + i] * s[c];
@@ -296,10 +290,10 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
                 if i >= off + M {
                     acc += pj[i];
                 }
-                aj[i] = acc;
+                acc
             }
-        }
-    }
+        })
+    };
     // P = A (I − K H)ᵀ + K R Kᵀ, one column `j` at a time: the columns of `A` that row `j`
     // of `I − K H` selects, in ascending order.
     let krk = k * r * k.transpose();
