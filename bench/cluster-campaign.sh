@@ -8,6 +8,9 @@
 #         bench/cluster-campaign.sh run)
 #   sbatch --dependency=afterok:$jid --time=00:30:00 bench/cluster-campaign.sh merge
 #
+# Kubernetes, the same campaign as an Indexed Job (each pod's JOB_COMPLETION_INDEX, 0 … 999,
+# is shard index + 1) and a merge Job, on a shared volume: bench/cluster-campaign-k8s.yaml.
+#
 # Other schedulers: set TASK (1 … SHARDS) the way they number array tasks.
 # On one machine (a check of the commands, a few shards in turn):
 #
@@ -42,7 +45,17 @@ merge() {
 
 case "${1:-}" in
     run)
-        run_shard "${TASK:-${SLURM_ARRAY_TASK_ID:?set TASK or run as a job-array task}}"
+        if [[ -n "${TASK:-}" ]]; then
+            k=$TASK
+        elif [[ -n "${SLURM_ARRAY_TASK_ID:-}" ]]; then
+            k=$SLURM_ARRAY_TASK_ID
+        elif [[ -n "${JOB_COMPLETION_INDEX:-}" ]]; then
+            k=$((JOB_COMPLETION_INDEX + 1))
+        else
+            echo "$0 run: set TASK, or run as a Slurm array task or a Kubernetes indexed pod" >&2
+            exit 2
+        fi
+        run_shard "$k"
         ;;
     merge)
         merge
