@@ -359,9 +359,20 @@ pub(crate) fn kinematic_q(q: f64, dt: f64) -> (f64, f64, f64) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use nalgebra::{Matrix4, Vector2, Vector3};
+
+    /// Uniform samples in `[−0.5, 0.5)` from a xorshift64 stream started at `seed`: the same
+    /// random inputs on every run, for the filter's bit-for-bit tests.
+    pub(crate) fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
 
     /// The series agrees with nalgebra's Padé exponential, for small and for large arguments.
     #[test]
@@ -404,13 +415,7 @@ mod tests {
     /// the attitude filter's shape; a general `A` and a long step take the dense path.
     #[test]
     fn block_exp_phi1_is_the_dense_one() {
-        let mut seed = 0x853c_49e6_748f_ea9b_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x853c_49e6_748f_ea9b_u64);
         for trial in 0..200 {
             let mut a = Matrix6::zeros();
             a.fixed_view_mut::<3, 3>(0, 0)
@@ -486,13 +491,7 @@ mod tests {
     /// attitude's 18) and two more.
     #[test]
     fn block_propagation_loops_are_the_copies_bit_for_bit() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x2545_f491_4f6c_dd1d_u64);
         check_propagation_against_copies::<15, 9>(&mut rnd);
         check_propagation_against_copies::<18, 12>(&mut rnd);
         check_propagation_against_copies::<9, 3>(&mut rnd);
@@ -589,13 +588,7 @@ mod tests {
     /// 18) and a few others.
     #[test]
     fn structured_joseph_update_is_the_dense_one_bit_for_bit() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15_u64);
         check_joseph_against_dense::<9, 3>(&mut rnd);
         check_joseph_against_dense::<15, 6>(&mut rnd);
         check_joseph_against_dense::<15, 3>(&mut rnd);

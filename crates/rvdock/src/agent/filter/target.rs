@@ -332,13 +332,7 @@ mod tests {
             rate_noise: 1e-4,
             ..tuning()
         });
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = crate::agent::filter::linalg::tests::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for trial in 0..200 {
             // Trial 0: ‖A h‖∞ = 0.61, beyond the series' reach (the dense fallback).
             let w = if trial == 0 {
