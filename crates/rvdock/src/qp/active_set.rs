@@ -92,8 +92,9 @@
 //!
 //! Per solve: `w = R⁻ᵀf` (`n²/2`; `x_u = −R⁻¹w` is never formed, `aᵢᵀx_u = −mᵢᵀw`); per changed working-set row `mᵢ` (`n²/2`, less for
 //! sparse rows) and its factor row (`|W| n + |W|²/2`); per iteration the dual solve (`|W|²`),
-//! `x` (`n²/2`) and the violation scan `Ax` (`m n`). Nothing is allocated once the workspace
-//! is sized for `(n, m)`.
+//! `x` (`n²/2`) and the violation scan `Ax` (`m n`, or the non-zeros of
+//! [`QpProblem::pattern`]: about `m n / 4` for the condensed MPC). Nothing is allocated once
+//! the workspace is sized for `(n, m)`.
 //!
 //! # Limits
 //!
@@ -319,6 +320,13 @@ fn gemv_cols(a: &[f64], ld: usize, x: &[f64], y: &mut [f64], upper: bool) {
         axpy(x[k], &a[k * ld..k * ld + l], &mut y[..l]);
         k += 1;
     }
+}
+
+/// `y += A x` for a full column-major `A` with `ld` rows: the dense kernel that
+/// [`super::ColumnPattern::gemv`] reproduces bit for bit.
+#[cfg(test)]
+pub(super) fn gemv_dense(a: &[f64], ld: usize, x: &[f64], y: &mut [f64]) {
+    gemv_cols(a, ld, x, y, false);
 }
 
 /// `outₖ = a[k·ld ..][..len]ᵀ v` for every column `k` (the transposed product of
@@ -763,8 +771,8 @@ impl Workspace {
         Self::ldl_solve(&self.ldl, &self.dpiv, self.q, &mut self.lstar);
     }
 
-    /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x`; false if `Ax` is
-    /// not finite.
+    /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x` (over the pattern of
+    /// `A` when it has one); false if `x` or `Ax` is not finite.
     fn primal(&mut self, qp: &QpProblem) -> bool {
         let (n, m) = (self.n, self.m);
         self.u.iter_mut().for_each(|v| *v = 0.0);
@@ -778,8 +786,15 @@ impl Workspace {
         self.x.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
         self.ax.iter_mut().for_each(|v| *v = 0.0);
-        gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false);
-        self.ax.iter().all(|v| v.is_finite())
+        match &qp.pattern {
+            Some(p) if p.rows() == m && p.cols() == n => {
+                p.gemv(qp.a.as_slice(), &self.x, &mut self.ax)
+            }
+            _ => gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false),
+        }
+        // `x` first: the pattern's product skips the zero entries that would turn a
+        // non-finite `x` into NaN in the dense one.
+        self.x.iter().all(|v| v.is_finite()) && self.ax.iter().all(|v| v.is_finite())
     }
 
     /// Acts on `event` of the working-set row `i` whose multiplier is at its piece's end.

@@ -20,10 +20,14 @@
 
 mod active_set;
 mod clarabel_backend;
+mod pattern;
 pub mod record;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
+pub use pattern::ColumnPattern;
+
+use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -39,6 +43,11 @@ pub struct QpProblem {
     pub f: DVector<f64>,
     /// Constraint matrix `A` (m×n), one row per constraint.
     pub a: DMatrix<f64>,
+    /// Where `A` may be non-zero, when its owner knows (`None`: anywhere). Every entry outside
+    /// the pattern must be zero; a backend may then skip them (the active set does, in its
+    /// violation scan `A x`, bit for bit the dense result). A pattern of another size than `A`
+    /// is ignored.
+    pub pattern: Option<Arc<ColumnPattern>>,
     /// Lower bounds (m); `-inf` for none.
     pub lb: DVector<f64>,
     /// Upper bounds (m); `+inf` for none.
@@ -59,6 +68,7 @@ impl QpProblem {
             h_version: 0,
             f: DVector::zeros(n),
             a: DMatrix::zeros(m, n),
+            pattern: None,
             lb: DVector::from_element(m, f64::NEG_INFINITY),
             ub: DVector::from_element(m, f64::INFINITY),
             soft: vec![false; m],

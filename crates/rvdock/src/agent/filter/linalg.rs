@@ -359,20 +359,10 @@ pub(crate) fn kinematic_q(q: f64, dt: f64) -> (f64, f64, f64) {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
+    use crate::math::xorshift;
     use nalgebra::{Matrix4, Vector2, Vector3};
-
-    /// Uniform samples in `[−0.5, 0.5)` from a xorshift64 stream started at `seed`: the same
-    /// random inputs on every run, for the filter's bit-for-bit tests.
-    pub(crate) fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
-    }
 
     /// The series agrees with nalgebra's Padé exponential, for small and for large arguments.
     #[test]

@@ -332,7 +332,7 @@ mod tests {
             rate_noise: 1e-4,
             ..tuning()
         });
-        let mut rnd = crate::agent::filter::linalg::tests::xorshift(0x2545_f491_4f6c_dd1d_u64);
+        let mut rnd = crate::math::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for trial in 0..200 {
             // Trial 0: ‖A h‖∞ = 0.61, beyond the series' reach (the dense fallback).
             let w = if trial == 0 {

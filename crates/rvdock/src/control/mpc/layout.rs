@@ -1,5 +1,7 @@
 //! Where each constraint group sits in the rows of the condensed QP.
 
+use crate::qp::ColumnPattern;
+
 /// Row offsets of each constraint group of one servicer's QP (`N_p` = horizon), in the order
 /// of the table in the [module docs](super):
 ///
@@ -107,6 +109,53 @@ impl MpcLayout {
         self
     }
 
+    /// The step `k` of the predicted state that row `row` bounds, whether that row is
+    /// rotational (body torque and body rate: it reads `[Δφ, Δω]` and the `Δβ` columns)
+    /// rather than translational, and whether it is an input row (which also reads the
+    /// correction of its hold interval `k`, directly).
+    fn row_kind(&self, row: usize) -> (usize, bool, Option<usize>) {
+        let n = self.variables / 6;
+        let input = |base: usize, end: usize| {
+            let k = (row - base) / 3;
+            (k + end, Some(k))
+        };
+        let per_step = |base: usize| (row - base) % n + 1;
+        if row < self.torque {
+            let (ks, k) = input(self.force, 0);
+            (ks, false, k)
+        } else if row < self.force_end {
+            let (ks, k) = input(self.torque, 0);
+            (ks, true, k)
+        } else if row < self.torque_end {
+            let (ks, k) = input(self.force_end, 1);
+            (ks, false, k)
+        } else if row < self.velocity {
+            let (ks, k) = input(self.torque_end, 1);
+            (ks, true, k)
+        } else if row < self.angular_velocity {
+            ((row - self.velocity) / 3 + 1, false, None)
+        } else if row < self.target {
+            ((row - self.angular_velocity) / 3 + 1, true, None)
+        } else if row < self.braking {
+            (per_step(self.target), false, None)
+        } else {
+            (n, false, None)
+        }
+    }
+
+    /// The entries of `A` that the condensed MPC may write (every other entry stays zero):
+    /// a row of the state at step `k` reads the blocks `j < k` of the corrections `U_j`
+    /// (through `Γ_k`), an input row of hold interval `k` also block `k` (directly), and
+    /// either kind only the three columns of its subsystem in each block (`Δα` for the
+    /// translational rows, `Δβ` for the rotational ones): the error model is block-diagonal.
+    pub fn pattern(&self) -> ColumnPattern {
+        ColumnPattern::from_fn(self.rows, self.variables, |row, col| {
+            let (k, rotational, direct) = self.row_kind(row);
+            let (j, rot_col) = (col / 6, col % 6 >= 3);
+            rot_col == rotational && (j < k || direct == Some(j))
+        })
+    }
+
     /// Matrix entries of the condensed QP: the constraint matrix (`m × n`), the condensed
     /// prediction `Γ` (`12 N × n`) and the Hessian (`n × n`).
     pub const fn matrix_entries(&self) -> usize {
@@ -140,5 +189,30 @@ mod tests {
         }
         assert_eq!(l.rows, 264, "the paper's QP has 264 rows");
         assert_eq!(l.variables, 66);
+    }
+
+    /// The pattern's size in closed form, for horizon `N`: an input row of hold interval `k`
+    /// reads `k + 1` blocks, any other row of step `k` reads `k` blocks, three columns each;
+    /// summed over `k`, `3 · 3 · N(N+1)/2` per input or vector group of `3N` rows and
+    /// `3 · N(N+1)/2` per group of `N` rows.
+    #[test]
+    fn pattern_has_the_closed_form_size() {
+        for (n, nb, ob, faces, braking) in [(11, 2, 3, 0, false), (7, 5, 1, 6, true)] {
+            let l = MpcLayout::new(n, nb, ob)
+                .with_corridor(faces)
+                .with_braking(braking);
+            let tri = n * (n + 1) / 2;
+            let groups_of_n = 1 + nb + ob + faces;
+            let braking_rows = if braking { ob * 3 * n } else { 0 };
+            let want = 4 * 9 * tri + 2 * 9 * tri + groups_of_n * 3 * tri + braking_rows;
+            let p = l.pattern();
+            assert_eq!(p.nonzeros(), want, "N {n}");
+            // A force row of interval 0 reads only U₀'s force columns.
+            assert!((0..3).all(|c| p.contains(l.force, c)));
+            assert!((3..l.variables).all(|c| !p.contains(l.force, c)));
+            // A body-rate row of step N reads the torque columns of every block.
+            let last = l.angular_velocity + 3 * (n - 1);
+            assert!((0..l.variables).all(|c| p.contains(last, c) == (c % 6 >= 3)));
+        }
     }
 }

@@ -527,6 +527,7 @@ impl Mpc {
         qp.h_version = 1;
         qp.soft_l1_weight = setup.soft_penalty_l1;
         qp.soft_l2_weight = setup.soft_penalty_l2;
+        qp.pattern = Some(std::sync::Arc::new(layout.pattern()));
         for r in force_end..rows {
             qp.soft[r] = true;
         }
