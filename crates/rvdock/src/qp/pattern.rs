@@ -148,6 +148,31 @@ impl ColumnPattern {
             }
         }
     }
+
+    /// `y[r] = Σⱼ aᵣⱼ xⱼ` for the rows `r` of `rows`, each row's products added one column at
+    /// a time in column order from `0`: the order of nalgebra's column-major `gemv` (with
+    /// `α = 1`, `β = 0`), whose value it gives for every row (a row of structural zeros only
+    /// may differ in the sign of its zero). `y` is indexed by row.
+    pub fn gemv_in_column_order(&self, a: &[f64], x: &[f64], rows: Range<usize>, y: &mut [f64]) {
+        let ld = self.rows;
+        debug_assert!(a.len() >= ld * self.cols && x.len() == self.cols && y.len() == ld);
+        y[rows.clone()].iter_mut().for_each(|v| *v = 0.0);
+        for (g, cs) in group_columns(self.cols).enumerate() {
+            let spans = &self.spans[self.starts[g]..self.starts[g + 1]];
+            for (c, j) in cs.enumerate() {
+                let col = &a[j * ld..(j + 1) * ld];
+                for s in spans.iter().filter(|s| s.mask & (1 << c) != 0) {
+                    let r = (s.start as usize).max(rows.start)..(s.end as usize).min(rows.end);
+                    if r.is_empty() {
+                        continue;
+                    }
+                    for (yi, ai) in y[r.clone()].iter_mut().zip(&col[r]) {
+                        *yi += x[j] * ai;
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The column ranges of the dense kernel's groups for `cols` columns.
@@ -252,6 +277,22 @@ mod tests {
                     }
                 }
                 assert_eq!(pat.nonzeros(), keep.iter().filter(|&&k| k).count());
+                // The column-order product against nalgebra's gemv on a block of rows.
+                let am = nalgebra::DMatrix::from_column_slice(m, n, &a);
+                let xv = nalgebra::DVector::from_column_slice(&x);
+                let r0 = m / 3;
+                let mut want = nalgebra::DVector::<f64>::zeros(m - r0);
+                want.gemv(1.0, &am.rows(r0, m - r0), &xv, 0.0);
+                let mut got = vec![f64::NAN; m];
+                pat.gemv_in_column_order(&a, &x, r0..m, &mut got);
+                for i in r0..m {
+                    let w = want[i - r0];
+                    assert!(
+                        got[i].to_bits() == w.to_bits() || (w == 0.0 && got[i] == 0.0),
+                        "{m}×{n} density {density} row {i}: {} vs {w}",
+                        got[i]
+                    );
+                }
             }
         }
     }

@@ -60,8 +60,8 @@ use super::model::{zoh, ErrorModel, Input6, Mat12, State12};
 use super::reference::{DockingReference, TargetView};
 use crate::math::so3;
 use crate::qp::{
-    ActiveSetSettings, ActiveSetSettingsError, ClarabelSolver, QpOutcome, QpProblem, QpSolver,
-    QpStatus, SolverKind,
+    ActiveSetSettings, ActiveSetSettingsError, ClarabelSolver, ColumnPattern, QpOutcome, QpProblem,
+    QpSolver, QpStatus, SolverKind,
 };
 
 /// What the MPC needs that does not change during a run.
@@ -418,6 +418,8 @@ pub struct Mpc {
     x0_buf: DVector<f64>,
     f_buf: DVector<f64>,
     ax_buf: DVector<f64>,
+    /// Where the assembly may write `A` ([`MpcLayout::pattern`]).
+    pattern: std::sync::Arc<ColumnPattern>,
     /// The CW free motion, for neighbours that drift.
     drift: FreeDrift,
     /// Per neighbour slot, this step's prediction.
@@ -527,7 +529,8 @@ impl Mpc {
         qp.h_version = 1;
         qp.soft_l1_weight = setup.soft_penalty_l1;
         qp.soft_l2_weight = setup.soft_penalty_l2;
-        qp.pattern = Some(std::sync::Arc::new(layout.pattern()));
+        let pattern = std::sync::Arc::new(layout.pattern());
+        qp.pattern = Some(pattern.clone());
         for r in force_end..rows {
             qp.soft[r] = true;
         }
@@ -579,6 +582,7 @@ impl Mpc {
             x0_buf: DVector::zeros(12),
             f_buf: DVector::zeros(nu),
             ax_buf: DVector::zeros(rows),
+            pattern,
             drift: FreeDrift::new(&setup.inner.a_v, &setup.inner.a_r, m.dt_s, n + 1),
             nb_pred: vec![NeighbourPrediction::Off; setup.neighbours],
             nb_traj: vec![Vector6::zeros(); setup.neighbours * (n + 1)],
@@ -707,12 +711,14 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            // The soft rows are `force_end ..`: `A x` on them only.
+            // The soft rows are `force_end ..`: `A x` on them only, over the pattern.
             let r0 = self.layout.force_end;
-            let nr = self.layout.rows - r0;
-            self.ax_buf
-                .rows_mut(r0, nr)
-                .gemv(1.0, &self.qp.a.rows(r0, nr), &self.u, 0.0);
+            self.pattern.gemv_in_column_order(
+                self.qp.a.as_slice(),
+                self.u.as_slice(),
+                r0..self.layout.rows,
+                self.ax_buf.as_mut_slice(),
+            );
             // Each row's slack in its own unit (a row of priority `c` is scaled by `c`).
             let mut worst: f64 = 0.0;
             for r in r0..self.layout.rows {
