@@ -115,29 +115,20 @@ impl MpcLayout {
     /// correction of its hold interval `k`, directly).
     fn row_kind(&self, row: usize) -> (usize, bool, Option<usize>) {
         let n = self.variables / 6;
-        let input = |base: usize, end: usize| {
-            let k = (row - base) / 3;
-            (k + end, Some(k))
-        };
-        let per_step = |base: usize| (row - base) % n + 1;
-        if row < self.torque {
-            let (ks, k) = input(self.force, 0);
-            (ks, false, k)
-        } else if row < self.force_end {
-            let (ks, k) = input(self.torque, 0);
-            (ks, true, k)
-        } else if row < self.torque_end {
-            let (ks, k) = input(self.force_end, 1);
-            (ks, false, k)
-        } else if row < self.velocity {
-            let (ks, k) = input(self.torque_end, 1);
-            (ks, true, k)
-        } else if row < self.angular_velocity {
-            ((row - self.velocity) / 3 + 1, false, None)
+        if row < self.velocity {
+            // Force and torque at the start of hold interval k, then at its end: 3N rows each.
+            let (g, k) = (
+                (row - self.force) / (3 * n),
+                (row - self.force) % (3 * n) / 3,
+            );
+            (k + g / 2, g % 2 == 1, Some(k))
         } else if row < self.target {
-            ((row - self.angular_velocity) / 3 + 1, true, None)
+            // Velocity, then body rate, at step k = 1 … N: 3N rows each.
+            let g = (row - self.velocity) / (3 * n);
+            ((row - self.velocity) % (3 * n) / 3 + 1, g == 1, None)
         } else if row < self.braking {
-            (per_step(self.target), false, None)
+            // Target, neighbour, obstacle and corridor keep-outs: N rows each, k = 1 … N.
+            ((row - self.target) % n + 1, false, None)
         } else {
             (n, false, None)
         }
