@@ -129,12 +129,13 @@ impl ColumnPattern {
             let spans = &self.spans[self.starts[g]..self.starts[g + 1]];
             if cs.len() == 1 {
                 let k = cs.start;
-                let col = &a[k * ld..(k + 1) * ld];
                 for s in spans {
-                    let r = s.start as usize..s.end as usize;
-                    for (yi, ai) in y[r.clone()].iter_mut().zip(&col[r]) {
-                        *yi += x[k] * ai;
-                    }
+                    axpy_rows(
+                        x[k],
+                        &a[k * ld..(k + 1) * ld],
+                        s.start as usize..s.end as usize,
+                        y,
+                    );
                 }
                 continue;
             }
@@ -160,18 +161,23 @@ impl ColumnPattern {
         for (g, cs) in group_columns(self.cols).enumerate() {
             let spans = &self.spans[self.starts[g]..self.starts[g + 1]];
             for (c, j) in cs.enumerate() {
-                let col = &a[j * ld..(j + 1) * ld];
                 for s in spans.iter().filter(|s| s.mask & (1 << c) != 0) {
                     let r = (s.start as usize).max(rows.start)..(s.end as usize).min(rows.end);
-                    if r.is_empty() {
-                        continue;
-                    }
-                    for (yi, ai) in y[r.clone()].iter_mut().zip(&col[r]) {
-                        *yi += x[j] * ai;
-                    }
+                    axpy_rows(x[j], &a[j * ld..(j + 1) * ld], r, y);
                 }
             }
         }
+    }
+}
+
+/// `y[r] += x · col[r]` (nothing for an empty `r`).
+#[inline]
+fn axpy_rows(x: f64, col: &[f64], r: Range<usize>, y: &mut [f64]) {
+    if r.is_empty() {
+        return;
+    }
+    for (yi, ai) in y[r.clone()].iter_mut().zip(&col[r]) {
+        *yi += x * ai;
     }
 }
 
