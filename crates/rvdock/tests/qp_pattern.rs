@@ -8,6 +8,10 @@
 //!
 //! Not vacuous: the pattern must leave out most of `A` (it is about a quarter of it), and the
 //! runs must write non-zeros into most of the pattern's columns.
+//!
+//! The same runs check [`rvdock::qp::QpProblem::state_rows`], the rows' coefficients on the
+//! predicted states through which the active set takes `A x`: every entry of `A` must be
+//! [`rvdock::qp::StateRows::entry`] bit for bit, at every step of every agent.
 
 use std::path::Path;
 
@@ -26,6 +30,8 @@ struct PatternCheck {
     steps: usize,
     /// Columns with a non-zero entry seen at some step, per agent.
     cols_seen: Vec<Vec<bool>>,
+    /// Steps whose `A` was compared with its state rows.
+    state_rows_steps: usize,
 }
 
 impl Monitor for PatternCheck {
@@ -56,6 +62,20 @@ impl Monitor for PatternCheck {
                     }
                 }
             }
+            if let Some(rows) = &qp.state_rows {
+                for c in 0..n {
+                    for r in 0..m {
+                        let (v, e) = (qp.a[(r, c)], rows.entry(r, c));
+                        assert!(
+                            v.to_bits() == e.to_bits(),
+                            "t = {:.1} s, servicer {}: A[({r}, {c})] = {v:e}, its state row {e:e}",
+                            sim.time_s(),
+                            i + 1
+                        );
+                    }
+                }
+                self.state_rows_steps += 1;
+            }
             self.steps += 1;
         }
     }
@@ -65,6 +85,11 @@ fn check(sc: &Scenario, label: &str) {
     let mut check = PatternCheck::default();
     Simulation::new(sc).unwrap().run_to_end(&mut check);
     assert!(check.steps > 100, "{label}: {} steps", check.steps);
+    // The shipped scenarios have scalar gains, so every step gives its state rows.
+    assert_eq!(
+        check.state_rows_steps, check.steps,
+        "{label}: steps with state rows"
+    );
     let sim = Simulation::new(sc).unwrap();
     let qp = sim.agent(0).unwrap().mpc().last_qp();
     let pattern = qp.pattern.as_ref().unwrap();

@@ -463,6 +463,8 @@ struct Workspace {
     fac_rho2: f64,
     /// `Ax` of the last primal iterate.
     ax: Vec<f64>,
+    /// Scratch of [`super::StateRows::mul`]: the predicted states of both subsystems.
+    predicted: Vec<[f64; 6]>,
     // The working set: rows in factor order, per-row position, side, piece, multiplier.
     q: usize,
     /// Rows of the working set on the hard piece.
@@ -515,6 +517,7 @@ impl Workspace {
             axu: vec![0.0; m],
             xstamp: vec![0; m],
             ax: vec![0.0; m],
+            predicted: vec![[0.0; 6]; 2 * (n / 6 + 1)],
             w_row: vec![NONE; m],
             pos: vec![NONE; m],
             sigma: vec![1.0; m],
@@ -771,8 +774,9 @@ impl Workspace {
         Self::ldl_solve(&self.ldl, &self.dpiv, self.q, &mut self.lstar);
     }
 
-    /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x` (over the pattern of
-    /// `A` when it has one); false if `x` or `Ax` is not finite.
+    /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x` (through the
+    /// predicted states when the problem gives its state rows, else over the pattern of `A`
+    /// when it has one); false if `x` or `Ax` is not finite.
     fn primal(&mut self, qp: &QpProblem) -> bool {
         let (n, m) = (self.n, self.m);
         self.u.iter_mut().for_each(|v| *v = 0.0);
@@ -785,12 +789,18 @@ impl Workspace {
         }
         self.x.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
-        self.ax.iter_mut().for_each(|v| *v = 0.0);
-        match &qp.pattern {
-            Some(p) if p.rows() == m && p.cols() == n => {
+        match (&qp.state_rows, &qp.pattern) {
+            (Some(s), _) if s.rows.len() == m && 6 * s.blocks() == n => {
+                s.mul(&self.x, &mut self.ax, &mut self.predicted)
+            }
+            (_, Some(p)) if p.rows() == m && p.cols() == n => {
+                self.ax.iter_mut().for_each(|v| *v = 0.0);
                 p.gemv(qp.a.as_slice(), &self.x, &mut self.ax)
             }
-            _ => gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false),
+            _ => {
+                self.ax.iter_mut().for_each(|v| *v = 0.0);
+                gemv_cols(qp.a.as_slice(), m, &self.x, &mut self.ax, false)
+            }
         }
         // `x` first: the pattern's product skips the zero entries that would turn a
         // non-finite `x` into NaN in the dense one.

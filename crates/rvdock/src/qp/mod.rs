@@ -20,11 +20,13 @@
 
 mod active_set;
 mod clarabel_backend;
+mod condensed;
 mod pattern;
 pub mod record;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
+pub use condensed::{StateRow, StateRows};
 pub use pattern::ColumnPattern;
 
 use std::sync::Arc;
@@ -48,6 +50,11 @@ pub struct QpProblem {
     /// violation scan `A x`, bit for bit the dense result). A pattern of another size than `A`
     /// is ignored.
     pub pattern: Option<Arc<ColumnPattern>>,
+    /// `A` again, by its rows' coefficients on the predicted states, when its owner has them
+    /// (`None`: not given). Every entry of `a` must be [`StateRows::entry`]; a backend may
+    /// then take `A x` through the predicted states (the active set does, in its violation
+    /// scan). Rows of another count or blocks of another size than `A`'s are ignored.
+    pub state_rows: Option<StateRows>,
     /// Lower bounds (m); `-inf` for none.
     pub lb: DVector<f64>,
     /// Upper bounds (m); `+inf` for none.
@@ -69,6 +76,7 @@ impl QpProblem {
             f: DVector::zeros(n),
             a: DMatrix::zeros(m, n),
             pattern: None,
+            state_rows: None,
             lb: DVector::from_element(m, f64::NEG_INFINITY),
             ub: DVector::from_element(m, f64::INFINITY),
             soft: vec![false; m],

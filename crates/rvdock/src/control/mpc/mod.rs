@@ -61,7 +61,7 @@ use super::reference::{DockingReference, TargetView};
 use crate::math::so3;
 use crate::qp::{
     ActiveSetSettings, ActiveSetSettingsError, ClarabelSolver, ColumnPattern, QpOutcome, QpProblem,
-    QpSolver, QpStatus, SolverKind,
+    QpSolver, QpStatus, SolverKind, StateRow, StateRows,
 };
 
 /// What the MPC needs that does not change during a run.
@@ -531,6 +531,9 @@ impl Mpc {
         qp.soft_l2_weight = setup.soft_penalty_l2;
         let pattern = std::sync::Arc::new(layout.pattern());
         qp.pattern = Some(pattern.clone());
+        qp.state_rows = scalar_markov
+            .as_ref()
+            .map(|(alpha, beta)| StateRows::new(alpha.clone(), beta.clone(), rows));
         for r in force_end..rows {
             qp.soft[r] = true;
         }
@@ -1354,6 +1357,9 @@ impl Mpc {
     }
 
     fn off_row(&mut self, row: usize) {
+        if let Some(rows) = &mut self.qp.state_rows {
+            rows.rows[row] = StateRow::OFF;
+        }
         if !self.row_off[row] {
             for c in 0..self.qp.n() {
                 self.qp.a[(row, c)] = 0.0;
@@ -1383,7 +1389,6 @@ impl Mpc {
         let m = self.layout.rows;
         let s = self.row_scale[row];
         let rotational = coeffs.iter().any(|&(i, _)| i >= 6);
-        let a = self.qp.a.as_mut_slice();
         let kk = k.min(nu / 6);
         if let Some((alpha, beta)) = &self.scalar_markov {
             // K_p = k_p I etc.: each Markov block is [α_d I; β_d I], so with the row's
@@ -1393,6 +1398,17 @@ impl Mpc {
             for &(i, c) in coeffs {
                 pq[i - 6 * sub] += c;
             }
+            if let Some(rows) = &mut self.qp.state_rows {
+                rows.rows[row] = StateRow {
+                    on: true,
+                    step: k,
+                    rotational,
+                    scale: s,
+                    pq,
+                    direct: None,
+                };
+            }
+            let a = self.qp.a.as_mut_slice();
             let (al_d, be_d) = (&alpha[sub][..k], &beta[sub][..k]);
             assert!(row < m);
             for (j, blk) in a.chunks_exact_mut(6 * m).take(kk).enumerate() {
@@ -1405,6 +1421,7 @@ impl Mpc {
                 rest[row] = s * (al * pq[2] + be * pq[5]);
             }
         } else {
+            let a = self.qp.a.as_mut_slice();
             let cols = if rotational { 3..6 } else { 0..3 };
             for j in 0..kk {
                 let d = k - 1 - j;
@@ -1449,6 +1466,9 @@ impl Mpc {
     /// term of block `k`, for `ks = k` they are set to `0 + d` (the state part has no block
     /// `k`).
     fn input_coeffs(&mut self, row: usize, ks: usize, k: usize, offset: usize, d: &Vector3<f64>) {
+        if let Some(rows) = &mut self.qp.state_rows {
+            rows.rows[row].direct = Some((k, *d));
+        }
         let s = self.row_scale[row];
         for i in 0..3 {
             let e = &mut self.qp.a[(row, 6 * k + offset + i)];

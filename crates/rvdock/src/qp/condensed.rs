@@ -1,0 +1,239 @@
+//! `A` given by its rows' coefficients on the predicted states, and the product `A x` taken
+//! through the predicted states instead of through `A`.
+//!
+//! Every row of the condensed MPC bounds a linear function of one predicted error state
+//! `X_k = A_d^k X_0 + Γ_k U`, and an input row also reads the correction `U_u` of its hold
+//! interval directly. With scalar gains (`docs/design.md`, § Error model) every Markov block
+//! `A_d^d B_d` of `Γ` is `[α_d I; β_d I]` per subsystem (translation on the `Δα` columns,
+//! rotation on the `Δβ` columns), so row `r` of subsystem `σ`, step `k`, scale `s`, with
+//! coefficients `p` on the subsystem's position-like error (`Δr` or `Δφ`) and `q` on its
+//! rate-like error (`Δṙ` or `Δω`), holds in column `c` of block `j < k`
+//!
+//! ```text
+//!   a_{r, 6j + 3σ + c} = s (α_{k−1−j} p_c + β_{k−1−j} q_c),
+//! ```
+//!
+//! plus `s d_c` in block `u` for an input row. Its product with `x` (blocks `x_j`, the
+//! subsystem's three components `x_j^σ`) is then
+//!
+//! ```text
+//!   aᵣᵀx = s (pᵀ P_k^σ + qᵀ V_k^σ) + s dᵀ x_u^σ,
+//!   P_k^σ = Σ_{j<k} α_{k−1−j} x_j^σ,   V_k^σ = Σ_{j<k} β_{k−1−j} x_j^σ,
+//! ```
+//!
+//! where `P_k^σ`, `V_k^σ` are the subsystem's predicted position-like and rate-like errors
+//! that `x` causes at step `k`. They are `6 N (N + 1)` multiply-adds for all steps of both
+//! subsystems, and each row then costs six (nine with a direct term), against the `3k` of its
+//! row of `A`: about 2800 multiply-adds for the paper's QP against its 4752 structural
+//! non-zeros, without the per-span overhead of [`super::ColumnPattern::gemv`].
+//!
+//! **Not the same bits.** The sums are associated differently from the dense product, so each
+//! `aᵣᵀx` may differ from it in the last bits. The active set uses `A x` only to pick the most
+//! violated row and to check that its working rows hold, never to form its iterate, so its
+//! solution changes only when two violations tie to the last bits.
+
+use nalgebra::Vector3;
+
+/// One row of [`StateRows`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateRow {
+    /// The row is in use; `false`: every coefficient is zero.
+    pub on: bool,
+    /// The step `k ≤ N` of the predicted state the row reads (`0`: none).
+    pub step: usize,
+    /// Rotational (the `Δβ` columns) rather than translational (the `Δα` columns).
+    pub rotational: bool,
+    /// The row's scale `s`.
+    pub scale: f64,
+    /// `[p; q]`: the coefficients on the position-like and on the rate-like error.
+    pub pq: [f64; 6],
+    /// The direct input term `(u, d)`: `s dᵀ` on the subsystem's columns of block `u`.
+    pub direct: Option<(usize, Vector3<f64>)>,
+}
+
+impl StateRow {
+    /// A row with every coefficient zero.
+    pub const OFF: StateRow = StateRow {
+        on: false,
+        step: 0,
+        rotational: false,
+        scale: 1.0,
+        pq: [0.0; 6],
+        direct: None,
+    };
+}
+
+/// An `m × 6N` constraint matrix by its rows' coefficients on the predicted states (module
+/// docs): the scalar Markov gains `α_d`, `β_d` of each subsystem and one [`StateRow`] per row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateRows {
+    /// `α[σ][d]`, `β[σ][d]`, `d = 0 … N−1`.
+    alpha: [Vec<f64>; 2],
+    beta: [Vec<f64>; 2],
+    /// The rows.
+    pub rows: Vec<StateRow>,
+}
+
+impl StateRows {
+    /// `m` rows, all off, over `N = alpha[σ].len()` blocks of six corrections.
+    ///
+    /// # Panics
+    /// If the four gain sequences are not all of one length.
+    pub fn new(alpha: [Vec<f64>; 2], beta: [Vec<f64>; 2], m: usize) -> Self {
+        let n = alpha[0].len();
+        assert!(
+            alpha[1].len() == n && beta[0].len() == n && beta[1].len() == n,
+            "one gain per lag and subsystem"
+        );
+        Self {
+            alpha,
+            beta,
+            rows: vec![StateRow::OFF; m],
+        }
+    }
+
+    /// `N`, the number of blocks.
+    pub fn blocks(&self) -> usize {
+        self.alpha[0].len()
+    }
+
+    /// `y = A x` (module docs), with `scratch` holding at least `2 (N + 1)` entries. `y` and
+    /// `x` must have `m` and `6 N` entries.
+    pub fn mul(&self, x: &[f64], y: &mut [f64], scratch: &mut [[f64; 6]]) {
+        let nb = self.blocks();
+        assert!(x.len() == 6 * nb && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1));
+        // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ].
+        for sub in 0..2 {
+            let (al, be) = (&self.alpha[sub], &self.beta[sub]);
+            let pv = &mut scratch[sub * (nb + 1)..(sub + 1) * (nb + 1)];
+            pv[0] = [0.0; 6];
+            for k in 1..=nb {
+                let mut acc = [0.0; 6];
+                for j in 0..k {
+                    let d = k - 1 - j;
+                    let xj = &x[6 * j + 3 * sub..6 * j + 3 * sub + 3];
+                    for c in 0..3 {
+                        acc[c] += al[d] * xj[c];
+                        acc[3 + c] += be[d] * xj[c];
+                    }
+                }
+                pv[k] = acc;
+            }
+        }
+        for (yr, row) in y.iter_mut().zip(&self.rows) {
+            if !row.on {
+                *yr = 0.0;
+                continue;
+            }
+            debug_assert!(row.step <= nb, "a row reads a step of the horizon");
+            let sub = usize::from(row.rotational);
+            let pv = &scratch[sub * (nb + 1) + row.step];
+            let mut v = 0.0;
+            for c in 0..6 {
+                v += row.pq[c] * pv[c];
+            }
+            let mut v = row.scale * v;
+            if let Some((u, d)) = &row.direct {
+                let xu = &x[6 * u + 3 * sub..6 * u + 3 * sub + 3];
+                v += row.scale * (d[0] * xu[0] + d[1] * xu[1] + d[2] * xu[2]);
+            }
+            *yr = v;
+        }
+    }
+
+    /// Entry `(r, col)` of `A`, as the MPC writes it: `s (α_d p_c + β_d q_c)` in a block before
+    /// the row's step, and the direct term added to it (`0 + s d_c` after the step).
+    pub fn entry(&self, r: usize, col: usize) -> f64 {
+        let row = &self.rows[r];
+        let (j, sub, c) = (col / 6, (col % 6) / 3, col % 3);
+        if !row.on || sub != usize::from(row.rotational) {
+            return 0.0;
+        }
+        let state = if j < row.step {
+            let d = row.step - 1 - j;
+            let (al, be) = (self.alpha[sub][d], self.beta[sub][d]);
+            row.scale * (al * row.pq[c] + be * row.pq[3 + c])
+        } else {
+            0.0
+        };
+        match &row.direct {
+            Some((u, d)) if *u == j => state + row.scale * d[c],
+            _ => state,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::xorshift;
+
+    fn random_rows(rnd: &mut impl FnMut() -> f64, nb: usize, m: usize) -> StateRows {
+        let g = |rnd: &mut dyn FnMut() -> f64| (0..nb).map(|_| rnd()).collect::<Vec<_>>();
+        let alpha = [g(rnd), g(rnd)];
+        let beta = [g(rnd), g(rnd)];
+        let mut rows = StateRows::new(alpha, beta, m);
+        for row in rows.rows.iter_mut() {
+            let step = ((rnd() + 0.5) * (nb + 1) as f64) as usize;
+            *row = StateRow {
+                on: rnd() > -0.4,
+                step: step.min(nb),
+                rotational: rnd() > 0.0,
+                scale: 1.0 + 9.0 * (rnd() + 0.5),
+                pq: std::array::from_fn(|_| rnd()),
+                direct: (rnd() > 0.0).then(|| {
+                    let u = ((rnd() + 0.5) * nb as f64) as usize;
+                    (u.min(nb - 1), Vector3::new(rnd(), rnd(), rnd()))
+                }),
+            };
+        }
+        rows
+    }
+
+    /// `A x` through the predicted states equals the dense product of the entries, to
+    /// rounding, on random rows of every kind (off, no state part, direct terms before, at
+    /// and after the row's step).
+    #[test]
+    fn product_through_the_states_is_the_dense_product() {
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15);
+        for &(nb, m) in &[(1, 5), (3, 17), (11, 264), (7, 40)] {
+            let rows = random_rows(&mut rnd, nb, m);
+            let n = 6 * nb;
+            let x: Vec<f64> = (0..n).map(|_| 4.0 * rnd()).collect();
+            let mut y = vec![f64::NAN; m];
+            let mut scratch = vec![[0.0; 6]; 2 * (nb + 1)];
+            rows.mul(&x, &mut y, &mut scratch);
+            for (r, yr) in y.iter().enumerate() {
+                let (mut dense, mut mag) = (0.0, 0.0);
+                for (c, xc) in x.iter().enumerate() {
+                    let e = rows.entry(r, c);
+                    dense += e * xc;
+                    mag += (e * xc).abs();
+                }
+                assert!(
+                    (yr - dense).abs() <= 1e-14 * (1.0 + mag),
+                    "N {nb}, row {r}: {yr} against {dense}"
+                );
+            }
+        }
+    }
+
+    /// An entry outside the row's subsystem, and every entry of an off row, is zero; a block
+    /// at or after the row's step holds only the direct term.
+    #[test]
+    fn entries_have_the_structure_of_the_module_docs() {
+        let mut rnd = xorshift(0x2545_f491_4f6c_dd1d);
+        let nb = 6;
+        let rows = random_rows(&mut rnd, nb, 60);
+        for (r, row) in rows.rows.iter().enumerate() {
+            for col in 0..6 * nb {
+                let (j, sub) = (col / 6, (col % 6) / 3);
+                let direct = matches!(row.direct, Some((u, _)) if u == j);
+                let may = row.on && sub == usize::from(row.rotational) && (j < row.step || direct);
+                if !may {
+                    assert_eq!(rows.entry(r, col), 0.0, "row {r}, column {col}");
+                }
+            }
+        }
+    }
+}
