@@ -61,10 +61,11 @@ fn bound(qp: &QpProblem, i: usize, side: f64) -> f64 {
 pub fn polish(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
     let (n, m) = (qp.n(), qp.m());
     let (rho1, rho2) = (qp.soft_l1_weight, qp.soft_l2_weight);
-    let norms: Vec<f64> = (0..m).map(|i| qp.a.row(i).norm()).collect();
+    let a = qp.dense_a();
+    let norms: Vec<f64> = (0..m).map(|i| a.row(i).norm()).collect();
     // state[i]: 0 inactive, ±1 in S on that side, ±2 in V on that side.
     let mut state = vec![0i8; m];
-    let ax0 = &qp.a * x0;
+    let ax0 = &*a * x0;
     for i in 0..m {
         if norms[i] == 0.0 {
             continue;
@@ -94,7 +95,7 @@ pub fn polish(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
         for (i, &st) in state.iter().enumerate() {
             if st.abs() == 2 {
                 let side = f64::from(st.signum());
-                let a = qp.a.row(i).transpose();
+                let a = a.row(i).transpose();
                 let mut kk = k.view_mut((0, 0), (n, n));
                 kk += rho2 * &a * a.transpose();
                 let mut r = rhs.rows_mut(0, n);
@@ -103,8 +104,8 @@ pub fn polish(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
         }
         for (c, &i) in s_rows.iter().enumerate() {
             for j in 0..n {
-                k[(n + c, j)] = qp.a[(i, j)];
-                k[(j, n + c)] = qp.a[(i, j)];
+                k[(n + c, j)] = a[(i, j)];
+                k[(j, n + c)] = a[(i, j)];
             }
             rhs[n + c] = bound(qp, i, f64::from(state[i]));
         }
@@ -114,7 +115,7 @@ pub fn polish(qp: &QpProblem, x0: &DVector<f64>) -> Option<DVector<f64>> {
         let r = &rhs - &k * &sol;
         sol += lu.solve(&r)?;
         let x = sol.rows(0, n).into_owned();
-        let ax = &qp.a * &x;
+        let ax = &*a * &x;
         // The worst inconsistency, fixed one at a time.
         let mut worst: Option<(f64, usize, i8)> = None;
         let mut consider = |score: f64, i: usize, to: i8| {

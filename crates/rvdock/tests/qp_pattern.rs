@@ -9,9 +9,11 @@
 //! Not vacuous: the pattern must leave out most of `A` (it is about a quarter of it), and the
 //! runs must write non-zeros into most of the pattern's columns.
 //!
-//! The same runs check [`rvdock::qp::QpProblem::state_rows`], the rows' coefficients on the
-//! predicted states through which the active set takes `A x`: every entry of `A` must be
-//! [`rvdock::qp::StateRows::entry`] bit for bit, at every step of every agent.
+//! With the scalar gains of these scenarios the MPC keeps `A` as its state rows
+//! ([`rvdock::qp::QpProblem::state_rows`]) and `last_qp` forms the matrix from them, so the
+//! check covers the entries that the active set reads ([`rvdock::qp::StateRows::row_into`])
+//! and the product it takes through the predicted states; the unit test of the MPC compares
+//! them with the general path, which writes `A` from the Markov parameters.
 
 use std::path::Path;
 
@@ -62,18 +64,7 @@ impl Monitor for PatternCheck {
                     }
                 }
             }
-            if let Some(rows) = &qp.state_rows {
-                for c in 0..n {
-                    for r in 0..m {
-                        let (v, e) = (qp.a[(r, c)], rows.entry(r, c));
-                        assert!(
-                            v.to_bits() == e.to_bits(),
-                            "t = {:.1} s, servicer {}: A[({r}, {c})] = {v:e}, its state row {e:e}",
-                            sim.time_s(),
-                            i + 1
-                        );
-                    }
-                }
+            if qp.given_rows().is_some() {
                 self.state_rows_steps += 1;
             }
             self.steps += 1;

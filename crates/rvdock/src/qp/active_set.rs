@@ -608,9 +608,14 @@ impl Workspace {
             return false;
         }
         let (n, m) = (self.n, self.m);
-        let a = qp.a.as_slice();
-        for k in 0..n {
-            self.arow[k] = a[k * m + i];
+        match qp.given_rows() {
+            Some(rows) => rows.row_into(i, &mut self.arow[..n]),
+            None => {
+                let a = qp.a.as_slice();
+                for k in 0..n {
+                    self.arow[k] = a[k * m + i];
+                }
+            }
         }
         self.xstamp[i] = self.solve_epoch;
         let src = &mut self.asrc[i * n..(i + 1) * n];
@@ -789,10 +794,8 @@ impl Workspace {
         }
         self.x.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
-        match (&qp.state_rows, &qp.pattern) {
-            (Some(s), _) if s.rows.len() == m && 6 * s.blocks() == n => {
-                s.mul(&self.x, &mut self.ax, &mut self.predicted)
-            }
+        match (qp.given_rows(), &qp.pattern) {
+            (Some(s), _) => s.mul(&self.x, &mut self.ax, &mut self.predicted),
             (_, Some(p)) if p.rows() == m && p.cols() == n => {
                 self.ax.iter_mut().for_each(|v| *v = 0.0);
                 p.gemv(qp.a.as_slice(), &self.x, &mut self.ax)
@@ -1137,8 +1140,7 @@ impl Workspace {
         let (n, m) = (qp.f.len(), qp.lb.len());
         if qp.h.nrows() != n
             || qp.h.ncols() != n
-            || qp.a.nrows() != m
-            || qp.a.ncols() != n
+            || ((qp.a.nrows() != m || qp.a.ncols() != n) && qp.given_rows().is_none())
             || qp.ub.len() != m
             || qp.soft.len() != m
             || xout.len() != n

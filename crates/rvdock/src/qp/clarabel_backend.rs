@@ -16,7 +16,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
     SolverStatus,
 };
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
 
@@ -48,10 +48,10 @@ impl ClarabelSolver {
     }
 }
 
-fn all_finite(qp: &QpProblem) -> bool {
+fn all_finite(qp: &QpProblem, a: &DMatrix<f64>) -> bool {
     qp.h.iter().all(|v| v.is_finite())
         && qp.f.iter().all(|v| v.is_finite())
-        && qp.a.iter().all(|v| v.is_finite())
+        && a.iter().all(|v| v.is_finite())
         && qp.lb.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
         && qp.ub.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
         && qp.soft_l1_weight.is_finite()
@@ -64,7 +64,8 @@ impl QpSolver for ClarabelSolver {
     }
 
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
-        if !all_finite(qp) {
+        let a = qp.dense_a();
+        if a.shape() != (qp.m(), qp.n()) || !all_finite(qp, &a) {
             return QpOutcome {
                 status: QpStatus::NumericalError,
                 iterations: 0,
@@ -110,7 +111,7 @@ impl QpSolver for ClarabelSolver {
         colptr.push(0);
         for j in 0..n {
             for (r, &(i, sign, _)) in rows.iter().enumerate() {
-                let v = qp.a[(i, j)];
+                let v = a[(i, j)];
                 if v != 0.0 {
                     rowval.push(r);
                     nzval.push(sign * v);

@@ -141,6 +141,32 @@ impl StateRows {
         }
     }
 
+    /// Row `r` of `A` into `out` (`6 N` entries), each entry [`StateRows::entry`] bit for bit.
+    pub fn row_into(&self, r: usize, out: &mut [f64]) {
+        let nb = self.blocks();
+        assert!(out.len() == 6 * nb);
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let row = &self.rows[r];
+        if !row.on {
+            return;
+        }
+        let sub = usize::from(row.rotational);
+        let (al, be) = (&self.alpha[sub], &self.beta[sub]);
+        for j in 0..row.step {
+            let d = row.step - 1 - j;
+            let blk = &mut out[6 * j + 3 * sub..6 * j + 3 * sub + 3];
+            for c in 0..3 {
+                blk[c] = row.scale * (al[d] * row.pq[c] + be[d] * row.pq[3 + c]);
+            }
+        }
+        if let Some((u, d)) = &row.direct {
+            let blk = &mut out[6 * u + 3 * sub..6 * u + 3 * sub + 3];
+            for c in 0..3 {
+                blk[c] += row.scale * d[c];
+            }
+        }
+    }
+
     /// Entry `(r, col)` of `A`, as the MPC writes it: `s (α_d p_c + β_d q_c)` in a block before
     /// the row's step, and the direct term added to it (`0 + s d_c` after the step).
     pub fn entry(&self, r: usize, col: usize) -> f64 {
@@ -219,13 +245,23 @@ mod tests {
     }
 
     /// An entry outside the row's subsystem, and every entry of an off row, is zero; a block
-    /// at or after the row's step holds only the direct term.
+    /// at or after the row's step holds only the direct term. A whole row is its entries bit
+    /// for bit.
     #[test]
     fn entries_have_the_structure_of_the_module_docs() {
         let mut rnd = xorshift(0x2545_f491_4f6c_dd1d);
         let nb = 6;
         let rows = random_rows(&mut rnd, nb, 60);
+        let mut whole = vec![f64::NAN; 6 * nb];
         for (r, row) in rows.rows.iter().enumerate() {
+            rows.row_into(r, &mut whole);
+            for (col, v) in whole.iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    rows.entry(r, col).to_bits(),
+                    "row {r}, column {col}"
+                );
+            }
             for col in 0..6 * nb {
                 let (j, sub) = (col / 6, (col % 6) / 3);
                 let direct = matches!(row.direct, Some((u, _)) if u == j);

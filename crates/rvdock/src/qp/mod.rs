@@ -29,6 +29,7 @@ pub use clarabel_backend::ClarabelSolver;
 pub use condensed::{StateRow, StateRows};
 pub use pattern::ColumnPattern;
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
@@ -43,17 +44,19 @@ pub struct QpProblem {
     pub h_version: u64,
     /// Linear cost `f` (n).
     pub f: DVector<f64>,
-    /// Constraint matrix `A` (m×n), one row per constraint.
+    /// Constraint matrix `A` (m×n), one row per constraint. When [`QpProblem::state_rows`]
+    /// gives the rows ([`QpProblem::given_rows`]), they are `A` and `a` need not hold it (the
+    /// MPC leaves it 0×0): read `A` through [`QpProblem::a_entry`] or [`QpProblem::dense_a`].
     pub a: DMatrix<f64>,
     /// Where `A` may be non-zero, when its owner knows (`None`: anywhere). Every entry outside
     /// the pattern must be zero; a backend may then skip them (the active set does, in its
     /// violation scan `A x`, bit for bit the dense result). A pattern of another size than `A`
     /// is ignored.
     pub pattern: Option<Arc<ColumnPattern>>,
-    /// `A` again, by its rows' coefficients on the predicted states, when its owner has them
-    /// (`None`: not given). Every entry of `a` must be [`StateRows::entry`]; a backend may
-    /// then take `A x` through the predicted states (the active set does, in its violation
-    /// scan). Rows of another count or blocks of another size than `A`'s are ignored.
+    /// `A` by its rows' coefficients on the predicted states, when its owner has them
+    /// (`None`: not given; rows of another count, or blocks of another size, than the
+    /// problem's are not given either). The active set then takes `A x` through the predicted
+    /// states and forms a row only when it enters the working set.
     pub state_rows: Option<StateRows>,
     /// Lower bounds (m); `-inf` for none.
     pub lb: DVector<f64>,
@@ -95,11 +98,43 @@ impl QpProblem {
         self.lb.len()
     }
 
+    /// The state rows, when they give this problem's `A` (`m` rows over `n = 6N` variables).
+    pub fn given_rows(&self) -> Option<&StateRows> {
+        self.state_rows
+            .as_ref()
+            .filter(|s| s.rows.len() == self.m() && 6 * s.blocks() == self.n())
+    }
+
+    /// Entry `(i, j)` of `A`.
+    pub fn a_entry(&self, i: usize, j: usize) -> f64 {
+        match self.given_rows() {
+            Some(rows) => rows.entry(i, j),
+            None => self.a[(i, j)],
+        }
+    }
+
+    /// `A` whole: `a`, or formed from the state rows when they give it.
+    pub fn dense_a(&self) -> Cow<'_, DMatrix<f64>> {
+        match self.given_rows() {
+            Some(rows) => Cow::Owned(DMatrix::from_fn(self.m(), self.n(), |i, j| {
+                rows.entry(i, j)
+            })),
+            None => Cow::Borrowed(&self.a),
+        }
+    }
+
+    /// Make `a` hold `A` whole (from the state rows when they give it), for a reader of `a`.
+    pub fn fill_dense_a(&mut self) {
+        if let Cow::Owned(a) = self.dense_a() {
+            self.a = a;
+        }
+    }
+
     /// The slack a soft row needs at `x`: how far `aᵢᵀx` lies outside `[lbᵢ, ubᵢ]` (0 inside).
     pub fn row_violation(&self, i: usize, x: &DVector<f64>) -> f64 {
         let mut ax = 0.0;
         for j in 0..x.len() {
-            ax += self.a[(i, j)] * x[j];
+            ax += self.a_entry(i, j) * x[j];
         }
         (self.lb[i] - ax).max(ax - self.ub[i]).max(0.0)
     }

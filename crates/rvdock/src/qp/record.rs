@@ -66,10 +66,13 @@ impl QpSolver for Recorder {
 
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
         let outcome = self.inner.solve(qp, x);
+        // A whole `a` in the record, for the readers of the export.
+        let mut qp = qp.clone();
+        qp.fill_dense_a();
         let rec = RecordedQp {
             servicer: self.servicer,
             step: self.step,
-            qp: qp.clone(),
+            qp,
             x: x.clone(),
             outcome,
         };

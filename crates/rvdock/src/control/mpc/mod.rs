@@ -392,9 +392,6 @@ pub struct Mpc {
     pow: Vec<Mat12>,
     /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
     markov: Vec<f64>,
-    /// When every Markov block is `[α_d I; β_d I]` per subsystem (scalar gains; docs/design.md,
-    /// § Error model): `α[s][d]`, `β[s][d]` for s = translation, rotation.
-    scalar_markov: Option<ScalarMarkov>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
     qp: QpProblem,
@@ -444,6 +441,10 @@ pub struct Mpc {
     velocity_rows_written: bool,
     /// The body-force rows of the states at steps 0 … N, then the body-torque rows.
     input_rows: Vec<[InputRow; 3]>,
+    /// Scratch of the state rows' product in the slack check.
+    predicted: Vec<[f64; 6]>,
+    /// The last QP with `A` whole, formed on the first [`Mpc::last_qp`] after a step.
+    dense: std::sync::OnceLock<QpProblem>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -534,6 +535,11 @@ impl Mpc {
         qp.state_rows = scalar_markov
             .as_ref()
             .map(|(alpha, beta)| StateRows::new(alpha.clone(), beta.clone(), rows));
+        if qp.state_rows.is_some() {
+            // The state rows are `A`; the dense matrix is formed only for a reader of
+            // `last_qp` or a backend that needs it.
+            qp.a = DMatrix::zeros(0, 0);
+        }
         for r in force_end..rows {
             qp.soft[r] = true;
         }
@@ -568,7 +574,6 @@ impl Mpc {
             layout,
             pow,
             markov,
-            scalar_markov,
             f_of_x0,
             qp,
             solver,
@@ -597,6 +602,8 @@ impl Mpc {
             row_scale,
             velocity_rows_written: false,
             input_rows: vec![[InputRow::default(); 3]; 2 * (n + 1)],
+            predicted: vec![[0.0; 6]; 2 * (n + 1)],
+            dense: std::sync::OnceLock::new(),
             setup,
         }
     }
@@ -625,9 +632,17 @@ impl Mpc {
         &self.layout
     }
 
-    /// The QP of the last step (for recording and benchmarks).
+    /// The QP of the last step (for recording and benchmarks), with `A` whole in `a` (the step
+    /// itself keeps `A` as its state rows; the first call after a step forms the matrix).
     pub fn last_qp(&self) -> &QpProblem {
-        &self.qp
+        if self.qp.given_rows().is_none() {
+            return &self.qp;
+        }
+        self.dense.get_or_init(|| {
+            let mut qp = self.qp.clone();
+            qp.fill_dense_a();
+            qp
+        })
     }
 
     /// The last solution `U` (6N).
@@ -660,6 +675,7 @@ impl Mpc {
     /// One MPC step from `input` ([`MpcInput`]).
     pub fn step(&mut self, input: &MpcInput) -> MpcOutcome {
         let x0 = input.x0;
+        self.dense.take();
         let t0 = Instant::now();
         self.assemble(input);
         let t1 = Instant::now();
@@ -714,14 +730,22 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            // The soft rows are `force_end ..`: `A x` on them only, over the pattern.
+            // The soft rows are `force_end ..`: `A x` on them only, over the pattern, or
+            // through the predicted states (on every row) when the state rows are `A`.
             let r0 = self.layout.force_end;
-            self.pattern.gemv_in_column_order(
-                self.qp.a.as_slice(),
-                self.u.as_slice(),
-                r0..self.layout.rows,
-                self.ax_buf.as_mut_slice(),
-            );
+            match self.qp.given_rows() {
+                Some(rows) => rows.mul(
+                    self.u.as_slice(),
+                    self.ax_buf.as_mut_slice(),
+                    &mut self.predicted,
+                ),
+                None => self.pattern.gemv_in_column_order(
+                    self.qp.a.as_slice(),
+                    self.u.as_slice(),
+                    r0..self.layout.rows,
+                    self.ax_buf.as_mut_slice(),
+                ),
+            }
             // Each row's slack in its own unit (a row of priority `c` is scaled by `c`).
             let mut worst: f64 = 0.0;
             for r in r0..self.layout.rows {
@@ -1359,8 +1383,7 @@ impl Mpc {
     fn off_row(&mut self, row: usize) {
         if let Some(rows) = &mut self.qp.state_rows {
             rows.rows[row] = StateRow::OFF;
-        }
-        if !self.row_off[row] {
+        } else if !self.row_off[row] {
             for c in 0..self.qp.n() {
                 self.qp.a[(row, c)] = 0.0;
             }
@@ -1370,7 +1393,16 @@ impl Mpc {
         self.qp.ub[row] = f64::INFINITY;
     }
 
-    /// Write row `row` as `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` through `X_k = A^k X_0 + Γ_k U`.
+    /// Row `row` as `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` through `X_k = A^k X_0 + Γ_k U`: its bounds, and
+    /// its coefficients on `U`. Block `j < k` of the row is `cᵀ A^{k−1−j} B`, from the Markov
+    /// parameters. The error model is block-diagonal, so translational rows touch only the
+    /// `Δα` columns and rotational rows only the `Δβ` columns; the other half of every block
+    /// is zero.
+    ///
+    /// With scalar gains (`K_p = k_p I` etc.) each Markov block is `[α_d I; β_d I]`, so with the
+    /// row's coefficients `p` (on `Δr` or `Δφ`) and `q` (on `Δṙ` or `Δω`) block `j` is
+    /// `α_d p + β_d q`: the row is kept as `(k, p, q)` in the QP's [`StateRows`], and `A` is not
+    /// formed. Otherwise the row is written into `A`.
     fn state_row(
         &mut self,
         row: usize,
@@ -1382,57 +1414,37 @@ impl Mpc {
     ) {
         self.state_bounds(row, k, coeffs, e, lb, ub);
         self.row_off[row] = false;
-        let nu = self.qp.n();
-        // Row of Γ_k combined: block j < k is cᵀ A^{k−1−j} B, read from the Markov parameters.
-        // The error model is block-diagonal, so translational rows touch only the Δα columns
-        // and rotational rows only the Δβ columns; the other half of every block stays zero.
-        let m = self.layout.rows;
         let s = self.row_scale[row];
         let rotational = coeffs.iter().any(|&(i, _)| i >= 6);
-        let kk = k.min(nu / 6);
-        if let Some((alpha, beta)) = &self.scalar_markov {
-            // K_p = k_p I etc.: each Markov block is [α_d I; β_d I], so with the row's
-            // coefficients p (on Δr or Δφ) and q (on Δṙ or Δω) block j is α_d p + β_d q.
-            let (off, sub) = if rotational { (3, 1) } else { (0, 0) };
+        if let Some(rows) = &mut self.qp.state_rows {
+            let sub = usize::from(rotational);
             let mut pq = [0.0; 6];
             for &(i, c) in coeffs {
                 pq[i - 6 * sub] += c;
             }
-            if let Some(rows) = &mut self.qp.state_rows {
-                rows.rows[row] = StateRow {
-                    on: true,
-                    step: k,
-                    rotational,
-                    scale: s,
-                    pq,
-                    direct: None,
-                };
-            }
-            let a = self.qp.a.as_mut_slice();
-            let (al_d, be_d) = (&alpha[sub][..k], &beta[sub][..k]);
-            assert!(row < m);
-            for (j, blk) in a.chunks_exact_mut(6 * m).take(kk).enumerate() {
-                let d = k - 1 - j;
-                let (al, be) = (al_d[d], be_d[d]);
-                let (c0, rest) = blk[off * m..].split_at_mut(m);
-                let (c1, rest) = rest.split_at_mut(m);
-                c0[row] = s * (al * pq[0] + be * pq[3]);
-                c1[row] = s * (al * pq[1] + be * pq[4]);
-                rest[row] = s * (al * pq[2] + be * pq[5]);
-            }
-        } else {
-            let a = self.qp.a.as_mut_slice();
-            let cols = if rotational { 3..6 } else { 0..3 };
-            for j in 0..kk {
-                let d = k - 1 - j;
-                let blk = &self.markov[d * 72..d * 72 + 72];
-                for col in cols.clone() {
-                    let mut v = 0.0;
-                    for &(i, c) in coeffs {
-                        v += c * blk[i * 6 + col];
-                    }
-                    a[(6 * j + col) * m + row] = s * v;
+            rows.rows[row] = StateRow {
+                on: true,
+                step: k,
+                rotational,
+                scale: s,
+                pq,
+                direct: None,
+            };
+            return;
+        }
+        let m = self.layout.rows;
+        let kk = k.min(self.qp.n() / 6);
+        let a = self.qp.a.as_mut_slice();
+        let cols = if rotational { 3..6 } else { 0..3 };
+        for j in 0..kk {
+            let d = k - 1 - j;
+            let blk = &self.markov[d * 72..d * 72 + 72];
+            for col in cols.clone() {
+                let mut v = 0.0;
+                for &(i, c) in coeffs {
+                    v += c * blk[i * 6 + col];
                 }
+                a[(6 * j + col) * m + row] = s * v;
             }
         }
         // Blocks k and later hold no state term. Block k holds the direct input term of a
@@ -1468,6 +1480,7 @@ impl Mpc {
     fn input_coeffs(&mut self, row: usize, ks: usize, k: usize, offset: usize, d: &Vector3<f64>) {
         if let Some(rows) = &mut self.qp.state_rows {
             rows.rows[row].direct = Some((k, *d));
+            return;
         }
         let s = self.row_scale[row];
         for i in 0..3 {
@@ -1573,7 +1586,8 @@ mod tests {
     use crate::plant::{exact_own_state, exact_target_view, Truth};
     use crate::scenario::Scenario;
 
-    /// The scalar-gain fast path of the row assembly gives the same QP as the general path.
+    /// The scalar-gain state rows give the same QP as the general path, which writes `A` from
+    /// the Markov parameters.
     #[test]
     fn scalar_markov_path_matches_general_path() {
         let sc = Scenario::paper();
@@ -1594,12 +1608,11 @@ mod tests {
         agent.plan(0.0, &slots);
         agent.plan(0.0, &slots);
         let fast = agent.mpc().last_qp().clone();
-        assert!(
-            agent.mpc().scalar_markov.is_some(),
-            "paper gains are scalar"
-        );
+        assert!(fast.given_rows().is_some(), "paper gains are scalar");
         let mut general = Agent::new(sc.agent_config(0).unwrap()).unwrap();
-        general.mpc.scalar_markov = None;
+        let (n, m) = (general.mpc.qp.n(), general.mpc.qp.m());
+        general.mpc.qp.state_rows = None;
+        general.mpc.qp.a = DMatrix::zeros(m, n);
         general.sense(0.0, &meas);
         general.plan(0.0, &slots);
         general.plan(0.0, &slots);
