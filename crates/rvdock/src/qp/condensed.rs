@@ -100,6 +100,18 @@ impl StateRows {
     /// `y = A x` (module docs), with `scratch` holding at least `2 (N + 1)` entries. `y` and
     /// `x` must have `m` and `6 N` entries.
     pub fn mul(&self, x: &[f64], y: &mut [f64], scratch: &mut [[f64; 6]]) {
+        self.mul_rows(x, 0..self.rows.len(), y, scratch);
+    }
+
+    /// `yᵣ = aᵣᵀx` for the rows `r` of `rows` only (the other entries of `y` untouched), as
+    /// [`StateRows::mul`] gives them.
+    pub fn mul_rows(
+        &self,
+        x: &[f64],
+        rows: std::ops::Range<usize>,
+        y: &mut [f64],
+        scratch: &mut [[f64; 6]],
+    ) {
         let nb = self.blocks();
         assert!(x.len() == 6 * nb && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1));
         // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ].
@@ -120,7 +132,7 @@ impl StateRows {
                 pv[k] = acc;
             }
         }
-        for (yr, row) in y.iter_mut().zip(&self.rows) {
+        for (yr, row) in y[rows.clone()].iter_mut().zip(&self.rows[rows]) {
             if !row.on {
                 *yr = 0.0;
                 continue;
@@ -229,6 +241,16 @@ mod tests {
             let mut y = vec![f64::NAN; m];
             let mut scratch = vec![[0.0; 6]; 2 * (nb + 1)];
             rows.mul(&x, &mut y, &mut scratch);
+            // A range of rows: the same values there, nothing written elsewhere.
+            let mut part = vec![f64::NAN; m];
+            rows.mul_rows(&x, m / 3..m, &mut part, &mut scratch);
+            for r in 0..m {
+                if r < m / 3 {
+                    assert!(part[r].is_nan(), "row {r} outside the range was written");
+                } else {
+                    assert_eq!(part[r].to_bits(), y[r].to_bits(), "row {r}");
+                }
+            }
             for (r, yr) in y.iter().enumerate() {
                 let (mut dense, mut mag) = (0.0, 0.0);
                 for (c, xc) in x.iter().enumerate() {

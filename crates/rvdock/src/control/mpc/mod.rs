@@ -730,12 +730,13 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            // The soft rows are `force_end ..`: `A x` on them only, over the pattern, or
-            // through the predicted states (on every row) when the state rows are `A`.
+            // The soft rows are `force_end ..`: `A x` on them only, through the predicted
+            // states when the state rows are `A`, else over the pattern.
             let r0 = self.layout.force_end;
             match self.qp.given_rows() {
-                Some(rows) => rows.mul(
+                Some(rows) => rows.mul_rows(
                     self.u.as_slice(),
+                    r0..self.layout.rows,
                     self.ax_buf.as_mut_slice(),
                     &mut self.predicted,
                 ),
