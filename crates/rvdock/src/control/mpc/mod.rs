@@ -206,18 +206,60 @@ impl NeighbourState {
     }
 }
 
-/// One body-force or body-torque row of the state at some step `k`: `Σ cᵢ X_k[i] + e` plus
-/// `dᵀ` on three components of a correction (`Δα` at `offset` 0, `Δβ` at 3).
+/// A row's coefficients on one subsystem's error state at its step `k`: `p` on the
+/// position-like components (`Δr`, or `Δφ` for a rotational row) and `q` on the rate-like ones
+/// (`Δṙ`, or `Δω`), stored as `[p; q]`. Every row of the MPC reads one subsystem only.
+#[derive(Debug, Clone, Copy, Default)]
+struct RowCoeffs {
+    /// On `[Δφ, Δω]` (components 6 … 11 of `X_k`) rather than `[Δr, Δṙ]` (0 … 5).
+    rotational: bool,
+    /// `[p; q]`.
+    pq: [f64; 6],
+}
+
+impl RowCoeffs {
+    /// `pᵀΔr_k + qᵀΔṙ_k`.
+    fn translational(p: &Vector3<f64>, q: &Vector3<f64>) -> Self {
+        Self {
+            rotational: false,
+            pq: [p.x, p.y, p.z, q.x, q.y, q.z],
+        }
+    }
+
+    /// `pᵀΔφ_k + qᵀΔω_k`.
+    fn rotational(p: &Vector3<f64>, q: &Vector3<f64>) -> Self {
+        Self {
+            rotational: true,
+            pq: [p.x, p.y, p.z, q.x, q.y, q.z],
+        }
+    }
+
+    /// `pᵀΔr_k`.
+    fn position(p: &Vector3<f64>) -> Self {
+        Self::translational(p, &Vector3::zeros())
+    }
+
+    /// The first component of `X_k` that `pq` multiplies.
+    fn first(&self) -> usize {
+        if self.rotational {
+            6
+        } else {
+            0
+        }
+    }
+}
+
+/// One body-force or body-torque row of the state at some step `k`: `pᵀ, qᵀ` on the
+/// subsystem's error state plus `e`, plus `dᵀ` on the subsystem's three components of a
+/// correction (`Δα` for a force row, `Δβ` for a torque row).
 #[derive(Debug, Clone, Copy, Default)]
 struct InputRow {
-    /// `(i, cᵢ)`.
-    coeffs: [(usize, f64); 6],
+    /// `p`, `q`.
+    coeffs: RowCoeffs,
     /// `e`, in the row's unit (N or N m).
     constant: f64,
     /// `d`.
     input: Vector3<f64>,
-    /// The first component of the correction that `d` multiplies.
-    offset: usize,
 }
 
 /// How a neighbour is predicted along the horizon (one per slot, refreshed every step).
@@ -891,16 +933,17 @@ impl Mpc {
             let kk = k - 1;
             // Velocity and body-rate rows. The velocity rows' coefficients (on `Δṙ_k`) are
             // the scenario's: after the first step only their bounds change.
+            let rd_t = v.attitude.inverse();
+            let m = rd_t.matrix();
             for a in 0..3 {
                 let row = lay.velocity + 3 * kk + a;
+                let on_rate = RowCoeffs::translational(&Vector3::zeros(), &Vector3::ith(a, 1.0));
                 if self.velocity_rows_written {
-                    self.state_bounds(row, k, &[(3 + a, 1.0)], rf.velocity_mps[a], -v_max, v_max);
+                    self.state_bounds(row, k, &on_rate, rf.velocity_mps[a], -v_max, v_max);
                 } else {
-                    self.state_row(row, k, &[(3 + a, 1.0)], rf.velocity_mps[a], -v_max, v_max);
+                    self.state_row(row, k, &on_rate, rf.velocity_mps[a], -v_max, v_max);
                 }
-                let rd_t = v.attitude.inverse();
-                let m = rd_t.matrix();
-                let coeffs = [(9, m[(a, 0)]), (10, m[(a, 1)]), (11, m[(a, 2)])];
+                let coeffs = RowCoeffs::rotational(&Vector3::zeros(), &m.row(a).transpose());
                 self.state_row(
                     lay.angular_velocity + 3 * kk + a,
                     k,
@@ -1009,14 +1052,7 @@ impl Mpc {
         let closing = (-nhat.dot(v_bar)).max(0.0);
         let tau = closing / (2.0 * a);
         let lb = (rho * rho + dn * dn) / (2.0 * dn);
-        let coeffs = [
-            (0, nhat.x),
-            (1, nhat.y),
-            (2, nhat.z),
-            (3, tau * nhat.x),
-            (4, tau * nhat.y),
-            (5, tau * nhat.z),
-        ];
+        let coeffs = RowCoeffs::translational(&nhat, &(tau * nhat));
         let e = nhat.dot(&(rf.position_m - c)) + tau * nhat.dot(&rf.velocity_mps);
         self.state_row(row, n, &coeffs, e, lb, f64::INFINITY);
     }
@@ -1049,7 +1085,7 @@ impl Mpc {
         let apex = r_ot * c.apex_m;
         for (f, nf) in c.face_normals.iter().enumerate() {
             let nk = r_ot * nf;
-            let coeffs = [(0, nk.x), (1, nk.y), (2, nk.z)];
+            let coeffs = RowCoeffs::position(&nk);
             let row = self.layout.corridor + f * n + (k - 1);
             self.state_row(
                 row,
@@ -1086,17 +1122,9 @@ impl Mpc {
             let cv = -(m_v.transpose() * c);
             let bias = inner.mass_kg * self.nav.accel_bias_body_mps2[a];
             InputRow {
-                coeffs: [
-                    (0, cr.x),
-                    (1, cr.y),
-                    (2, cr.z),
-                    (3, cv.x),
-                    (4, cv.y),
-                    (5, cv.z),
-                ],
+                coeffs: RowCoeffs::translational(&cr, &cv),
                 constant: c.dot(&ff) - bias,
                 input: c,
-                offset: 0,
             }
         })
     }
@@ -1118,17 +1146,9 @@ impl Mpc {
         let tau0 = -(l_hat * wd) + j * v.angular_acceleration_radps2
             - j * self.nav.angular_accel_bias_body_radps2;
         std::array::from_fn(|a| InputRow {
-            coeffs: [
-                (6, g_phi[(a, 0)]),
-                (7, g_phi[(a, 1)]),
-                (8, g_phi[(a, 2)]),
-                (9, g_w[(a, 0)]),
-                (10, g_w[(a, 1)]),
-                (11, g_w[(a, 2)]),
-            ],
+            coeffs: RowCoeffs::rotational(&g_phi.row(a).transpose(), &g_w.row(a).transpose()),
             constant: tau0[a],
             input: g_beta.row(a).transpose(),
-            offset: 3,
         })
     }
 
@@ -1144,7 +1164,7 @@ impl Mpc {
     ) {
         for (a, r) in rows.iter().enumerate() {
             self.state_row(row0 + a, ks, &r.coeffs, r.constant, -limit, limit);
-            self.input_coeffs(row0 + a, ks, ku, r.offset, &r.input);
+            self.input_coeffs(row0 + a, ks, ku, &r.coeffs, &r.input);
         }
     }
 
@@ -1377,8 +1397,7 @@ impl Mpc {
 
     /// `n̂ᵀ Δr_k + e ≥ lb`.
     fn keep_out_row(&mut self, row: usize, k: usize, nhat: &Vector3<f64>, e: f64, lb: f64) {
-        let coeffs = [(0, nhat.x), (1, nhat.y), (2, nhat.z)];
-        self.state_row(row, k, &coeffs, e, lb, f64::INFINITY);
+        self.state_row(row, k, &RowCoeffs::position(nhat), e, lb, f64::INFINITY);
     }
 
     fn off_row(&mut self, row: usize) {
@@ -1394,41 +1413,29 @@ impl Mpc {
         self.qp.ub[row] = f64::INFINITY;
     }
 
-    /// Row `row` as `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` through `X_k = A^k X_0 + Γ_k U`: its bounds, and
-    /// its coefficients on `U`. Block `j < k` of the row is `cᵀ A^{k−1−j} B`, from the Markov
-    /// parameters. The error model is block-diagonal, so translational rows touch only the
-    /// `Δα` columns and rotational rows only the `Δβ` columns; the other half of every block
-    /// is zero.
+    /// Row `row` as `lb ≤ pᵀx_k + qᵀy_k + e ≤ ub` through `X_k = A^k X_0 + Γ_k U`, with
+    /// `[x_k; y_k]` the subsystem's six components of `X_k` ([`RowCoeffs`]): its bounds, and
+    /// its coefficients on `U`. Block `j < k` of the row is `[p; q]ᵀ A^{k−1−j} B`, from the
+    /// Markov parameters. The error model is block-diagonal, so translational rows touch only
+    /// the `Δα` columns and rotational rows only the `Δβ` columns; the other half of every
+    /// block is zero.
     ///
-    /// With scalar gains (`K_p = k_p I` etc.) each Markov block is `[α_d I; β_d I]`, so with the
-    /// row's coefficients `p` (on `Δr` or `Δφ`) and `q` (on `Δṙ` or `Δω`) block `j` is
-    /// `α_d p + β_d q`: the row is kept as `(k, p, q)` in the QP's [`StateRows`], and `A` is not
-    /// formed. Otherwise the row is written into `A`.
-    fn state_row(
-        &mut self,
-        row: usize,
-        k: usize,
-        coeffs: &[(usize, f64)],
-        e: f64,
-        lb: f64,
-        ub: f64,
-    ) {
-        self.state_bounds(row, k, coeffs, e, lb, ub);
+    /// With scalar gains (`K_p = k_p I` etc.) each Markov block is `[α_d I; β_d I]`, so block
+    /// `j` is `α_d p + β_d q`: the row is kept as `(k, p, q)` in the QP's [`StateRows`], and
+    /// `A` is not formed. Otherwise the row is written into `A`.
+    fn state_row(&mut self, row: usize, k: usize, c: &RowCoeffs, e: f64, lb: f64, ub: f64) {
+        self.state_bounds(row, k, c, e, lb, ub);
         self.row_off[row] = false;
         let s = self.row_scale[row];
-        let rotational = coeffs.iter().any(|&(i, _)| i >= 6);
         if let Some(rows) = &mut self.qp.state_rows {
-            let sub = usize::from(rotational);
-            let mut pq = [0.0; 6];
-            for &(i, c) in coeffs {
-                pq[i - 6 * sub] += c;
-            }
             rows.rows[row] = StateRow {
                 on: true,
                 step: k,
-                rotational,
+                rotational: c.rotational,
                 scale: s,
-                pq,
+                // `0 + c`: a coefficient of −0 is stored as +0, so that `A`'s entries hold
+                // no negative zeros.
+                pq: c.pq.map(|v| 0.0 + v),
                 direct: None,
             };
             return;
@@ -1436,14 +1443,17 @@ impl Mpc {
         let m = self.layout.rows;
         let kk = k.min(self.qp.n() / 6);
         let a = self.qp.a.as_mut_slice();
-        let cols = if rotational { 3..6 } else { 0..3 };
+        let o = c.first();
+        let cols = if c.rotational { 3..6 } else { 0..3 };
         for j in 0..kk {
             let d = k - 1 - j;
             let blk = &self.markov[d * 72..d * 72 + 72];
             for col in cols.clone() {
                 let mut v = 0.0;
-                for &(i, c) in coeffs {
-                    v += c * blk[i * 6 + col];
+                for (i, &ci) in c.pq.iter().enumerate() {
+                    if ci != 0.0 {
+                        v += ci * blk[(o + i) * 6 + col];
+                    }
                 }
                 a[(6 * j + col) * m + row] = s * v;
             }
@@ -1454,36 +1464,31 @@ impl Mpc {
         // subsystem never change.
     }
 
-    /// The bounds of the row `lb ≤ Σ cᵢ X_k[i] + e ≤ ub` of [`Mpc::state_row`], whose
-    /// coefficients are already in `A`: `lb − c`, `ub − c` with `c = e + Σ cᵢ (A^k X_0)[i]`.
-    fn state_bounds(
-        &mut self,
-        row: usize,
-        k: usize,
-        coeffs: &[(usize, f64)],
-        e: f64,
-        lb: f64,
-        ub: f64,
-    ) {
+    /// The bounds of the row `lb ≤ pᵀx_k + qᵀy_k + e ≤ ub` of [`Mpc::state_row`], whose
+    /// coefficients are already in place: `lb − c`, `ub − c` with `c = e + [p; q]ᵀ [x_k; y_k]`
+    /// on the free response `A^k X_0`.
+    fn state_bounds(&mut self, row: usize, k: usize, c: &RowCoeffs, e: f64, lb: f64, ub: f64) {
+        let free = &self.free[k].as_slice()[c.first()..c.first() + 6];
         let mut constant = e;
-        for &(i, c) in coeffs {
-            constant += c * self.free[k][i];
+        for (ci, xi) in c.pq.iter().zip(free) {
+            constant += ci * xi;
         }
         let s = self.row_scale[row];
         self.qp.lb[row] = s * (lb - constant);
         self.qp.ub[row] = s * (ub - constant);
     }
 
-    /// Add `d` on `U_k[offset..offset+3]` to row `row`, whose state part at step `ks` was
-    /// just written by [`Mpc::state_row`]: for `ks > k` the entries already hold the state
-    /// term of block `k`, for `ks = k` they are set to `0 + d` (the state part has no block
-    /// `k`).
-    fn input_coeffs(&mut self, row: usize, ks: usize, k: usize, offset: usize, d: &Vector3<f64>) {
+    /// Add `d` on the subsystem's components of `U_k` to row `row`, whose state part at
+    /// step `ks` was just written by [`Mpc::state_row`]: for `ks > k` the entries already
+    /// hold the state term of block `k`, for `ks = k` they are set to `0 + d` (the state part
+    /// has no block `k`).
+    fn input_coeffs(&mut self, row: usize, ks: usize, k: usize, c: &RowCoeffs, d: &Vector3<f64>) {
         if let Some(rows) = &mut self.qp.state_rows {
             rows.rows[row].direct = Some((k, *d));
             return;
         }
         let s = self.row_scale[row];
+        let offset = c.first() / 2;
         for i in 0..3 {
             let e = &mut self.qp.a[(row, 6 * k + offset + i)];
             let base = if ks > k { *e } else { 0.0 };
