@@ -5,6 +5,7 @@ use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rvdock::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem, QpSolver, QpStatus, SolverKind,
+    StateRow, StateRows,
 };
 
 /// SplitMix64: a tiny deterministic generator, so that a failing proptest seed reproduces.
@@ -970,6 +971,118 @@ proptest! {
                 let clean = random_qp(seed, n, m, FULL);
                 prop_assert_eq!(solver.solve(&clean, &mut x).status, QpStatus::Solved);
             }
+        }
+    }
+}
+
+/// A random problem given by its state rows (`StateRows`, over `N` blocks of six), with an `H`
+/// that couples no translational variable (`6j + 0…2`) with a rotational one (`6j + 3…5`)
+/// unless `coupled`, hard rows that hold at a random point and soft rows shifted off it.
+fn random_state_row_qp(seed: u64, nb: usize, coupled: bool) -> QpProblem {
+    let mut g = Rng(seed);
+    let n = 6 * nb;
+    let m = 3 * n;
+    let mut gains = || (0..nb).map(|_| g.range(-1.0, 1.0)).collect::<Vec<_>>();
+    let alpha = [gains(), gains()];
+    let beta = [gains(), gains()];
+    let mut rows = StateRows::new(alpha, beta, m);
+    for row in rows.rows.iter_mut() {
+        *row = StateRow {
+            on: g.unif() < 0.9,
+            step: g.below(nb + 1),
+            rotational: g.unif() < 0.4,
+            scale: g.range(1.0, 10.0),
+            pq: std::array::from_fn(|_| g.range(-1.0, 1.0)),
+            direct: (g.unif() < 0.5).then(|| {
+                let d = nalgebra::Vector3::new(g.range(-1.0, 1.0), g.range(-1.0, 1.0), 0.3);
+                (g.below(nb), d)
+            }),
+        };
+    }
+    let mut qp = QpProblem::zeros(n, m);
+    qp.a = DMatrix::zeros(0, 0);
+    qp.state_rows = Some(rows);
+    let rot = |i: usize| i % 6 >= 3;
+    let b = DMatrix::from_fn(n, n, |i, j| {
+        if rot(i) == rot(j) {
+            g.range(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    });
+    qp.h = b.transpose() * &b / n as f64 + DMatrix::identity(n, n) * g.range(0.05, 1.0);
+    if coupled {
+        qp.h[(0, 3)] = 0.01;
+        qp.h[(3, 0)] = 0.01;
+    }
+    qp.h_version = seed;
+    qp.f = DVector::from_fn(n, |_, _| g.range(-2.0, 2.0));
+    let x0 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
+    let r0 = qp.dense_a().as_ref() * &x0;
+    for i in 0..m {
+        let soft = g.unif() < 0.3;
+        qp.soft[i] = soft;
+        let c = r0[i] + if soft { g.range(-0.5, 0.5) } else { 0.0 };
+        let (lo, hi) = (c - g.range(0.0, 1.0), c + g.range(0.0, 1.0));
+        match g.below(4) {
+            0 => qp.ub[i] = hi,
+            1 => qp.lb[i] = lo,
+            2 => {
+                qp.lb[i] = lo;
+                qp.ub[i] = hi;
+            }
+            _ => {}
+        }
+    }
+    qp
+}
+
+/// The same problem with `A` formed and the state rows dropped: solved whole.
+fn formed(qp: &QpProblem) -> QpProblem {
+    let mut d = qp.clone();
+    d.fill_dense_a();
+    d.state_rows = None;
+    d
+}
+
+/// A problem given by its state rows that separates by subsystem is solved as two parts
+/// (`qp::separable`): along warm-started sequences of random problems the solution is the
+/// whole problem's (solved whole, with `A` formed) and, with the parts' multipliers, meets
+/// the KKT conditions of the whole. A coupled `H` is solved whole, with the same checks.
+#[test]
+fn separable_state_row_problems_are_solved_as_two_parts() {
+    for seed in 0..24u64 {
+        let nb = 2 + (seed as usize % 10);
+        let coupled = seed % 6 == 5;
+        let mut split = ActiveSetSolver::default();
+        let mut whole = ActiveSetSolver::default();
+        let mut qp = random_state_row_qp(0xa11ce ^ seed, nb, coupled);
+        let mut g = Rng(seed);
+        for step in 0..6 {
+            let dense = formed(&qp);
+            let mut x = DVector::zeros(qp.n());
+            let out = split.solve(&qp, &mut x);
+            let mut xw = DVector::zeros(qp.n());
+            let out_w = whole.solve(&dense, &mut xw);
+            assert_eq!(out.status, QpStatus::Solved, "seed {seed} step {step}");
+            assert_eq!(out_w.status, QpStatus::Solved, "seed {seed} step {step}");
+            let dx = (&x - &xw).amax();
+            assert!(
+                dx <= 1e-9 * (1.0 + xw.amax()),
+                "seed {seed} step {step}: |dx| {dx}"
+            );
+            // The tolerance of the other KKT checks here (the solver's `primal_tol` is 1e-9).
+            let r = kkt_residual(&dense, &x, split.multipliers());
+            assert!(r <= 1e-8, "seed {seed} step {step}: KKT residual {r}");
+            // The next step: the same rows, a moved cost, and the bounds moved with the point
+            // that the hard rows hold at (so that they still do).
+            for v in qp.f.iter_mut() {
+                *v += g.range(-0.2, 0.2);
+            }
+            let delta = DVector::from_fn(qp.n(), |_, _| g.range(-0.05, 0.05));
+            let shift = dense.a * delta;
+            qp.lb += &shift;
+            qp.ub += &shift;
         }
     }
 }

@@ -105,6 +105,7 @@
 
 use nalgebra::DVector;
 
+use super::separable::Separable;
 use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
 
 /// Settings of [`ActiveSetSolver`], plain data.
@@ -179,10 +180,17 @@ impl ActiveSetSettings {
 
 /// The dense dual active-set backend (see the module docs). Holds the factor of `H`, the
 /// workspace and the last working set; allocates only when the problem size changes.
+///
+/// A problem given by its state rows whose `H` couples no translational variable with a
+/// rotational one is solved as its two parts ([`super::separable`]), each with its own
+/// factor, workspace and warm start.
 #[derive(Debug, Clone, Default)]
 pub struct ActiveSetSolver {
     settings: ActiveSetSettings,
     ws: Workspace,
+    parts: Separable,
+    /// The last solve was of the two parts.
+    split: bool,
 }
 
 impl ActiveSetSolver {
@@ -191,7 +199,7 @@ impl ActiveSetSolver {
         settings.validate()?;
         Ok(Self {
             settings,
-            ws: Workspace::default(),
+            ..Self::default()
         })
     }
 
@@ -202,19 +210,28 @@ impl ActiveSetSolver {
 
     /// Rows in the working set after the last solve (the active rows at a solution).
     pub fn active_set_size(&self) -> usize {
-        self.ws.q
+        if self.split {
+            self.parts.active_set_size()
+        } else {
+            self.ws.q
+        }
     }
 
     /// The signed multipliers of the last solve, one per row: `λᵢ > 0` upper side active,
     /// `λᵢ < 0` lower side active, so that `Hx + f + Aᵀλ = 0`; a soft row's slack is
     /// `(|λᵢ| − ρ₁)₊ / ρ₂`. Meaningful after [`QpStatus::Solved`]; empty before the first solve.
     pub fn multipliers(&self) -> &[f64] {
-        &self.ws.lam
+        if self.split {
+            &self.parts.lam
+        } else {
+            &self.ws.lam
+        }
     }
 
     /// Forget the previous working set, so that the next solve starts cold.
     pub fn reset_warm_start(&mut self) {
         self.ws.warm_valid = false;
+        self.parts.reset_warm_start();
     }
 }
 
@@ -224,6 +241,13 @@ impl QpSolver for ActiveSetSolver {
     }
 
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
+        if let Some(rows) = qp.given_rows() {
+            if let Some(out) = self.parts.solve(&self.settings, qp, rows, x) {
+                self.split = true;
+                return out;
+            }
+        }
+        self.split = false;
         let (status, iterations) = self.ws.solve(&self.settings, qp, x);
         QpOutcome { status, iterations }
     }
@@ -423,7 +447,7 @@ fn piece_limit(
 
 /// Everything sized for one `(n, m)`; see the module docs for the symbols.
 #[derive(Debug, Clone, Default)]
-struct Workspace {
+pub(super) struct Workspace {
     n: usize,
     m: usize,
     /// `h_version` that `rinv` belongs to; `None` when there is no valid factor.
@@ -466,14 +490,14 @@ struct Workspace {
     /// Scratch of [`super::StateRows::mul`]: the predicted states of both subsystems.
     predicted: Vec<[f64; 6]>,
     // The working set: rows in factor order, per-row position, side, piece, multiplier.
-    q: usize,
+    pub(super) q: usize,
     /// Rows of the working set on the hard piece.
     n_hard: usize,
     w_row: Vec<u32>,
     pos: Vec<u32>,
     sigma: Vec<f64>,
     soft_on: Vec<bool>,
-    lam: Vec<f64>,
+    pub(super) lam: Vec<f64>,
     /// Strictly lower `L` packed by rows, and `D`, of `K_W = L D Lᵀ`.
     ldl: Vec<f64>,
     dpiv: Vec<f64>,
@@ -484,7 +508,7 @@ struct Workspace {
     cvec: Vec<f64>,
     zvec: Vec<f64>,
     // The previous working set, for the warm start.
-    warm_valid: bool,
+    pub(super) warm_valid: bool,
     prev_row: Vec<u32>,
     prev_sigma: Vec<f64>,
     prev_soft: Vec<bool>,
@@ -517,7 +541,7 @@ impl Workspace {
             axu: vec![0.0; m],
             xstamp: vec![0; m],
             ax: vec![0.0; m],
-            predicted: vec![[0.0; 6]; 2 * (n / 6 + 1)],
+            predicted: vec![[0.0; 6]; 2 * (n / 3 + 1)],
             w_row: vec![NONE; m],
             pos: vec![NONE; m],
             sigma: vec![1.0; m],
@@ -1131,7 +1155,7 @@ impl Workspace {
         }
     }
 
-    fn solve(
+    pub(super) fn solve(
         &mut self,
         set: &ActiveSetSettings,
         qp: &QpProblem,

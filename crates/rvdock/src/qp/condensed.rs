@@ -65,11 +65,19 @@ impl StateRow {
 
 /// An `m × 6N` constraint matrix by its rows' coefficients on the predicted states (module
 /// docs): the scalar Markov gains `α_d`, `β_d` of each subsystem and one [`StateRow`] per row.
+///
+/// Or, [`StateRows::one_subsystem`], the `m × 3N` matrix of the rows of one subsystem `σ`
+/// over its own corrections only (column `3j + c` for the full matrix's `6j + 3σ + c`): the
+/// rows of one part of a QP that separates by subsystem ([`crate::qp`], § Separable
+/// problems).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateRows {
     /// `α[σ][d]`, `β[σ][d]`, `d = 0 … N−1`.
     alpha: [Vec<f64>; 2],
     beta: [Vec<f64>; 2],
+    /// `Some(σ)`: the variables are subsystem `σ`'s corrections only, and every row is read
+    /// as one of `σ`.
+    only: Option<bool>,
     /// The rows.
     pub rows: Vec<StateRow>,
 }
@@ -88,8 +96,25 @@ impl StateRows {
         Self {
             alpha,
             beta,
+            only: None,
             rows: vec![StateRow::OFF; m],
         }
+    }
+
+    /// `m` rows, all off, of subsystem `σ` (`rotational`) alone over its `3N` corrections,
+    /// with the gains of `self`.
+    pub fn one_subsystem(&self, rotational: bool, m: usize) -> Self {
+        Self {
+            alpha: self.alpha.clone(),
+            beta: self.beta.clone(),
+            only: Some(rotational),
+            rows: vec![StateRow::OFF; m],
+        }
+    }
+
+    /// The same gains (and so the same Markov blocks) as `other`.
+    pub fn same_gains(&self, other: &StateRows) -> bool {
+        self.alpha == other.alpha && self.beta == other.beta
     }
 
     /// `N`, the number of blocks.
@@ -97,8 +122,38 @@ impl StateRows {
         self.alpha[0].len()
     }
 
+    /// The number of variables: `6N`, or `3N` for one subsystem.
+    pub fn cols(&self) -> usize {
+        self.stride() * self.blocks()
+    }
+
+    /// The subsystem that every row is read as, for one subsystem's rows.
+    pub fn only(&self) -> Option<bool> {
+        self.only
+    }
+
+    fn stride(&self) -> usize {
+        if self.only.is_some() {
+            3
+        } else {
+            6
+        }
+    }
+
+    /// The subsystem of row `row` and the index of its first component in block `j`.
+    #[inline]
+    fn sub_start(&self, row: &StateRow, j: usize) -> (usize, usize) {
+        match self.only {
+            Some(rot) => (usize::from(rot), 3 * j),
+            None => {
+                let sub = usize::from(row.rotational);
+                (sub, 6 * j + 3 * sub)
+            }
+        }
+    }
+
     /// `y = A x` (module docs), with `scratch` holding at least `2 (N + 1)` entries. `y` and
-    /// `x` must have `m` and `6 N` entries.
+    /// `x` must have `m` and [`StateRows::cols`] entries.
     pub fn mul(&self, x: &[f64], y: &mut [f64], scratch: &mut [[f64; 6]]) {
         self.mul_rows(x, 0..self.rows.len(), y, scratch);
     }
@@ -113,9 +168,17 @@ impl StateRows {
         scratch: &mut [[f64; 6]],
     ) {
         let nb = self.blocks();
-        assert!(x.len() == 6 * nb && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1));
-        // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ].
+        let stride = self.stride();
+        assert!(
+            x.len() == self.cols() && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1)
+        );
+        // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ], for the subsystems present.
         for sub in 0..2 {
+            let start = match self.only {
+                Some(rot) if usize::from(rot) != sub => continue,
+                Some(_) => 0,
+                None => 3 * sub,
+            };
             let (al, be) = (&self.alpha[sub], &self.beta[sub]);
             let pv = &mut scratch[sub * (nb + 1)..(sub + 1) * (nb + 1)];
             pv[0] = [0.0; 6];
@@ -123,7 +186,7 @@ impl StateRows {
                 let mut acc = [0.0; 6];
                 for j in 0..k {
                     let d = k - 1 - j;
-                    let xj = &x[6 * j + 3 * sub..6 * j + 3 * sub + 3];
+                    let xj = &x[stride * j + start..stride * j + start + 3];
                     for c in 0..3 {
                         acc[c] += al[d] * xj[c];
                         acc[3 + c] += be[d] * xj[c];
@@ -138,7 +201,7 @@ impl StateRows {
                 continue;
             }
             debug_assert!(row.step <= nb, "a row reads a step of the horizon");
-            let sub = usize::from(row.rotational);
+            let (sub, _) = self.sub_start(row, 0);
             let pv = &scratch[sub * (nb + 1) + row.step];
             let mut v = 0.0;
             for c in 0..6 {
@@ -146,33 +209,36 @@ impl StateRows {
             }
             let mut v = row.scale * v;
             if let Some((u, d)) = &row.direct {
-                let xu = &x[6 * u + 3 * sub..6 * u + 3 * sub + 3];
+                let (_, at) = self.sub_start(row, *u);
+                let xu = &x[at..at + 3];
                 v += row.scale * (d[0] * xu[0] + d[1] * xu[1] + d[2] * xu[2]);
             }
             *yr = v;
         }
     }
 
-    /// Row `r` of `A` into `out` (`6 N` entries), each entry [`StateRows::entry`] bit for bit.
+    /// Row `r` of `A` into `out` ([`StateRows::cols`] entries), each entry
+    /// [`StateRows::entry`] bit for bit.
     pub fn row_into(&self, r: usize, out: &mut [f64]) {
-        let nb = self.blocks();
-        assert!(out.len() == 6 * nb);
+        assert!(out.len() == self.cols());
         out.iter_mut().for_each(|v| *v = 0.0);
         let row = &self.rows[r];
         if !row.on {
             return;
         }
-        let sub = usize::from(row.rotational);
+        let (sub, _) = self.sub_start(row, 0);
         let (al, be) = (&self.alpha[sub], &self.beta[sub]);
         for j in 0..row.step {
             let d = row.step - 1 - j;
-            let blk = &mut out[6 * j + 3 * sub..6 * j + 3 * sub + 3];
+            let (_, at) = self.sub_start(row, j);
+            let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] = row.scale * (al[d] * row.pq[c] + be[d] * row.pq[3 + c]);
             }
         }
         if let Some((u, d)) = &row.direct {
-            let blk = &mut out[6 * u + 3 * sub..6 * u + 3 * sub + 3];
+            let (_, at) = self.sub_start(row, *u);
+            let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] += row.scale * d[c];
             }
@@ -183,8 +249,11 @@ impl StateRows {
     /// the row's step, and the direct term added to it (`0 + s d_c` after the step).
     pub fn entry(&self, r: usize, col: usize) -> f64 {
         let row = &self.rows[r];
-        let (j, sub, c) = (col / 6, (col % 6) / 3, col % 3);
-        if !row.on || sub != usize::from(row.rotational) {
+        let (j, sub, c) = match self.only {
+            Some(rot) => (col / 3, usize::from(rot), col % 3),
+            None => (col / 6, (col % 6) / 3, col % 3),
+        };
+        if !row.on || sub != self.sub_start(row, 0).0 {
             return 0.0;
         }
         let state = if j < row.step {
@@ -290,6 +359,51 @@ mod tests {
                 let may = row.on && sub == usize::from(row.rotational) && (j < row.step || direct);
                 if !may {
                     assert_eq!(rows.entry(r, col), 0.0, "row {r}, column {col}");
+                }
+            }
+        }
+    }
+
+    /// One subsystem's rows over its own corrections ([`StateRows::one_subsystem`]) are the
+    /// whole matrix's rows restricted to that subsystem's columns, bit for bit: the product
+    /// with the part of `x`, each row and each entry.
+    #[test]
+    fn one_subsystem_is_the_whole_restricted_to_its_columns() {
+        let mut rnd = xorshift(0x1b87_3593_c2b2_ae35);
+        for &(nb, m) in &[(1, 7), (4, 30), (11, 80)] {
+            let whole = random_rows(&mut rnd, nb, m);
+            for rot in [false, true] {
+                let sub = usize::from(rot);
+                let mut part = whole.one_subsystem(rot, m);
+                for (p, w) in part.rows.iter_mut().zip(&whole.rows) {
+                    *p = StateRow {
+                        rotational: rot,
+                        ..*w
+                    };
+                }
+                let mut whole_of_sub = whole.clone();
+                for w in whole_of_sub.rows.iter_mut() {
+                    w.rotational = rot;
+                }
+                let xp: Vec<f64> = (0..3 * nb).map(|_| 4.0 * rnd()).collect();
+                let mut xw = vec![0.0; 6 * nb];
+                for (i, v) in xp.iter().enumerate() {
+                    xw[6 * (i / 3) + 3 * sub + i % 3] = *v;
+                }
+                let mut scratch = vec![[0.0; 6]; 2 * (nb + 1)];
+                let (mut yp, mut yw) = (vec![f64::NAN; m], vec![f64::NAN; m]);
+                part.mul(&xp, &mut yp, &mut scratch);
+                whole_of_sub.mul(&xw, &mut yw, &mut scratch);
+                let (mut rp, mut rw) = (vec![0.0; 3 * nb], vec![0.0; 6 * nb]);
+                for r in 0..m {
+                    assert_eq!(yp[r].to_bits(), yw[r].to_bits(), "N {nb}, row {r}");
+                    part.row_into(r, &mut rp);
+                    whole_of_sub.row_into(r, &mut rw);
+                    for (i, v) in rp.iter().enumerate() {
+                        let col = 6 * (i / 3) + 3 * sub + i % 3;
+                        assert_eq!(v.to_bits(), rw[col].to_bits(), "N {nb}, row {r}, col {i}");
+                        assert_eq!(v.to_bits(), part.entry(r, i).to_bits());
+                    }
                 }
             }
         }

@@ -23,6 +23,7 @@ mod clarabel_backend;
 mod condensed;
 mod pattern;
 pub mod record;
+mod separable;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
@@ -98,11 +99,12 @@ impl QpProblem {
         self.lb.len()
     }
 
-    /// The state rows, when they give this problem's `A` (`m` rows over `n = 6N` variables).
+    /// The state rows, when they give this problem's `A` (`m` rows over its `n` variables:
+    /// `6N`, or `3N` for one subsystem's).
     pub fn given_rows(&self) -> Option<&StateRows> {
         self.state_rows
             .as_ref()
-            .filter(|s| s.rows.len() == self.m() && 6 * s.blocks() == self.n())
+            .filter(|s| s.rows.len() == self.m() && s.cols() == self.n())
     }
 
     /// Entry `(i, j)` of `A`.

@@ -1,0 +1,203 @@
+//! A QP that separates by subsystem, solved by the active set as two.
+//!
+//! With scalar gains the condensed MPC's QP separates exactly. The error model is
+//! block-diagonal and the cost is diagonal per subsystem (`docs/design.md`, § Error model), so
+//! `H` couples no translational correction `Δα_j` with a rotational one `Δβ_l`; and every row
+//! reads one subsystem ([`StateRows`]). The QP is then two independent QPs:
+//!
+//! ```text
+//!   min ½ αᵀH_α α + f_αᵀα + (soft terms)   s.t. the translational rows, on the 3N Δα,
+//!   min ½ βᵀH_β β + f_βᵀβ + (soft terms)   s.t. the rotational rows, on the 3N Δβ,
+//! ```
+//!
+//! and the solution of the whole is the two side by side, its multipliers theirs (the KKT
+//! conditions of the whole are those of the two parts, row by row). Solving the parts apart
+//! costs a quarter of the dense work per iteration: each iteration of a part forms its
+//! iterate `x = R⁻¹u` on `3N` variables instead of `6N`, transforms an entering row with a
+//! `3N × 3N` factor, and takes `A x` over its own rows only; the iterations are shared out
+//! between the parts rather than added.
+//!
+//! The parts are gathered from the whole problem at every solve (`f`, the bounds and the
+//! rows; `H` when its version changes) into storage that is sized once, and each part keeps
+//! its own warm start. A row that is off (all zero) goes with the translational part, so a
+//! row keeps its part while the MPC switches it on and off.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::active_set::{ActiveSetSettings, Workspace};
+use super::{QpOutcome, QpProblem, QpStatus, StateRows};
+
+/// The two parts and the multipliers of the whole.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Separable {
+    /// The `h_version` of the whole that [`Separable::separable`] and the parts' `H` are of.
+    h_version: Option<u64>,
+    /// `H` couples no translational variable with a rotational one.
+    separable: bool,
+    /// Translational, rotational.
+    parts: [Part; 2],
+    /// The signed multipliers of the whole, by row, after the last solve.
+    pub(super) lam: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Part {
+    /// Sized on first use.
+    qp: QpProblem,
+    /// The whole problem's row of each of the part's rows.
+    rows: Vec<usize>,
+    ws: Workspace,
+    x: DVector<f64>,
+}
+
+impl Default for Part {
+    fn default() -> Self {
+        Self {
+            qp: QpProblem::zeros(0, 0),
+            rows: Vec::new(),
+            ws: Workspace::default(),
+            x: DVector::zeros(0),
+        }
+    }
+}
+
+/// Variable `i` of the whole (`6j + 3σ + c`) is rotational (`σ = 1`).
+fn rotational(i: usize) -> bool {
+    i % 6 >= 3
+}
+
+/// Variable `3j + c` of part `σ` in the whole.
+fn whole(sub: usize, i: usize) -> usize {
+    6 * (i / 3) + 3 * sub + i % 3
+}
+
+/// How bad a status is, for the whole's status: the worse of the parts'.
+fn severity(s: QpStatus) -> u8 {
+    match s {
+        QpStatus::Solved => 0,
+        QpStatus::MaxIterations => 1,
+        QpStatus::Infeasible => 2,
+        QpStatus::NumericalError => 3,
+    }
+}
+
+impl Separable {
+    /// Rows in the working sets after the last solve.
+    pub(super) fn active_set_size(&self) -> usize {
+        self.parts.iter().map(|p| p.ws.q).sum()
+    }
+
+    /// Forget both warm starts.
+    pub(super) fn reset_warm_start(&mut self) {
+        for p in &mut self.parts {
+            p.ws.warm_valid = false;
+        }
+    }
+
+    /// Solves `qp`, whose `A` is `rows` over `6N` variables, as its two parts; `None` (nothing
+    /// written) when `H` couples the subsystems or its size is not `qp`'s, so that the whole
+    /// is solved instead.
+    pub(super) fn solve(
+        &mut self,
+        set: &ActiveSetSettings,
+        qp: &QpProblem,
+        rows: &StateRows,
+        x: &mut DVector<f64>,
+    ) -> Option<QpOutcome> {
+        let n = qp.n();
+        if qp.h.nrows() != n || qp.h.ncols() != n || x.len() != n || rows.only().is_some() {
+            return None;
+        }
+        let fresh_h = self.h_version != Some(qp.h_version);
+        if fresh_h {
+            self.h_version = Some(qp.h_version);
+            let h = &qp.h;
+            self.separable =
+                (0..n).all(|j| (0..n).all(|i| rotational(i) == rotational(j) || h[(i, j)] == 0.0));
+        }
+        if !self.separable {
+            return None;
+        }
+        // The rows of each part: the same as at the last solve unless a row changed its
+        // subsystem (then taken again, which costs the parts their warm start only if their
+        // sizes change).
+        let [t, r] = &mut self.parts;
+        let same = t.rows.len() + r.rows.len() == rows.rows.len()
+            && t.rows
+                .iter()
+                .all(|&i| !(rows.rows[i].on && rows.rows[i].rotational))
+            && r.rows
+                .iter()
+                .all(|&i| rows.rows[i].on && rows.rows[i].rotational);
+        if !same {
+            t.rows.clear();
+            r.rows.clear();
+            for (i, row) in rows.rows.iter().enumerate() {
+                if row.on && row.rotational {
+                    r.rows.push(i);
+                } else {
+                    t.rows.push(i);
+                }
+            }
+        }
+        let nb = rows.blocks();
+        let mut status = QpStatus::Solved;
+        let mut iterations = 0;
+        self.lam.resize(qp.m(), 0.0);
+        for (sub, part) in self.parts.iter_mut().enumerate() {
+            let m = part.rows.len();
+            let p = &mut part.qp;
+            let fits =
+                p.m() == m && p.n() == 3 * nb && p.given_rows().is_some_and(|s| s.same_gains(rows));
+            if !fits {
+                *p = QpProblem::zeros(3 * nb, m);
+                p.a = DMatrix::zeros(0, 0);
+                p.state_rows = Some(rows.one_subsystem(sub == 1, m));
+                part.x = DVector::zeros(3 * nb);
+            }
+            if fresh_h || !fits {
+                for j in 0..3 * nb {
+                    for i in 0..3 * nb {
+                        p.h[(i, j)] = qp.h[(whole(sub, i), whole(sub, j))];
+                    }
+                }
+                p.h_version = qp.h_version;
+            }
+            let f = qp.f.as_slice();
+            for (i, v) in p.f.as_mut_slice().iter_mut().enumerate() {
+                *v = f[whole(sub, i)];
+            }
+            p.soft_l1_weight = qp.soft_l1_weight;
+            p.soft_l2_weight = qp.soft_l2_weight;
+            // The part's rows are its state rows (set when it was sized).
+            if let Some(prows) = p.state_rows.as_mut() {
+                let (lb, ub) = (qp.lb.as_slice(), qp.ub.as_slice());
+                let gathered =
+                    p.lb.as_mut_slice()
+                        .iter_mut()
+                        .zip(p.ub.as_mut_slice())
+                        .zip(&mut p.soft)
+                        .zip(&mut prows.rows);
+                for ((((lo, hi), soft), row), &r) in gathered.zip(&part.rows) {
+                    *lo = lb[r];
+                    *hi = ub[r];
+                    *soft = qp.soft[r];
+                    *row = rows.rows[r];
+                }
+            }
+            let (s, it) = part.ws.solve(set, p, &mut part.x);
+            iterations += it;
+            if severity(s) > severity(status) {
+                status = s;
+            }
+            let xs = x.as_mut_slice();
+            for (i, v) in part.x.iter().enumerate() {
+                xs[whole(sub, i)] = *v;
+            }
+            for (l, &r) in part.rows.iter().enumerate() {
+                self.lam[r] = part.ws.lam[l];
+            }
+        }
+        Some(QpOutcome { status, iterations })
+    }
+}
