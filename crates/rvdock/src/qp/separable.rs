@@ -18,9 +18,9 @@
 //! between the parts rather than added.
 //!
 //! The parts are gathered from the whole problem at every solve (`f`, the bounds and the
-//! rows; `H` when its version changes) into storage that is sized once, and each part keeps
-//! its own warm start. A row that is off (all zero) goes with the translational part, so a
-//! row keeps its part while the MPC switches it on and off.
+//! rows, a run of consecutive rows at a time; `H` when its version changes) into storage that
+//! is sized once, and each part keeps its own warm start. A row that is off (all zero) goes
+//! with the translational part, so a row keeps its part while the MPC switches it on and off.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -44,8 +44,12 @@ pub(super) struct Separable {
 struct Part {
     /// Sized on first use.
     qp: QpProblem,
-    /// The whole problem's row of each of the part's rows.
-    rows: Vec<usize>,
+    /// The whole problem's rows that the part's rows are, in order, as runs `(first, count)`
+    /// of consecutive rows (the MPC's rows come in blocks of one subsystem, so there are a
+    /// few): gathered and scattered a run at a time.
+    runs: Vec<(usize, usize)>,
+    /// The number of the part's rows.
+    m: usize,
     ws: Workspace,
     x: DVector<f64>,
 }
@@ -54,7 +58,8 @@ impl Default for Part {
     fn default() -> Self {
         Self {
             qp: QpProblem::zeros(0, 0),
-            rows: Vec::new(),
+            runs: Vec::new(),
+            m: 0,
             ws: Workspace::default(),
             x: DVector::zeros(0),
         }
@@ -118,26 +123,19 @@ impl Separable {
         if !self.separable {
             return None;
         }
-        // The rows of each part: the same as at the last solve unless a row changed its
-        // subsystem (then taken again, which costs the parts their warm start only if their
-        // sizes change).
-        let [t, r] = &mut self.parts;
-        let same = t.rows.len() + r.rows.len() == rows.rows.len()
-            && t.rows
-                .iter()
-                .all(|&i| !(rows.rows[i].on && rows.rows[i].rotational))
-            && r.rows
-                .iter()
-                .all(|&i| rows.rows[i].on && rows.rows[i].rotational);
-        if !same {
-            t.rows.clear();
-            r.rows.clear();
-            for (i, row) in rows.rows.iter().enumerate() {
-                if row.on && row.rotational {
-                    r.rows.push(i);
-                } else {
-                    t.rows.push(i);
-                }
+        // The rows of each part, as runs of consecutive rows of the whole.
+        for p in &mut self.parts {
+            p.runs.clear();
+            p.m = 0;
+        }
+        let mut start = 0;
+        for i in 1..=rows.rows.len() {
+            let part = |r: &super::StateRow| usize::from(r.on && r.rotational);
+            if i == rows.rows.len() || part(&rows.rows[i]) != part(&rows.rows[start]) {
+                let p = &mut self.parts[part(&rows.rows[start])];
+                p.runs.push((start, i - start));
+                p.m += i - start;
+                start = i;
             }
         }
         let nb = rows.blocks();
@@ -145,7 +143,7 @@ impl Separable {
         let mut iterations = 0;
         self.lam.resize(qp.m(), 0.0);
         for (sub, part) in self.parts.iter_mut().enumerate() {
-            let m = part.rows.len();
+            let m = part.m;
             let p = &mut part.qp;
             let fits =
                 p.m() == m && p.n() == 3 * nb && p.given_rows().is_some_and(|s| s.same_gains(rows));
@@ -171,18 +169,16 @@ impl Separable {
             p.soft_l2_weight = qp.soft_l2_weight;
             // The part's rows are its state rows (set when it was sized).
             if let Some(prows) = p.state_rows.as_mut() {
-                let (lb, ub) = (qp.lb.as_slice(), qp.ub.as_slice());
-                let gathered =
-                    p.lb.as_mut_slice()
-                        .iter_mut()
-                        .zip(p.ub.as_mut_slice())
-                        .zip(&mut p.soft)
-                        .zip(&mut prows.rows);
-                for ((((lo, hi), soft), row), &r) in gathered.zip(&part.rows) {
-                    *lo = lb[r];
-                    *hi = ub[r];
-                    *soft = qp.soft[r];
-                    *row = rows.rows[r];
+                let mut l = 0;
+                for &(r, len) in &part.runs {
+                    let (src, dst) = (r..r + len, l..l + len);
+                    p.lb.as_mut_slice()[dst.clone()]
+                        .copy_from_slice(&qp.lb.as_slice()[src.clone()]);
+                    p.ub.as_mut_slice()[dst.clone()]
+                        .copy_from_slice(&qp.ub.as_slice()[src.clone()]);
+                    p.soft[dst.clone()].copy_from_slice(&qp.soft[src.clone()]);
+                    prows.rows[dst].copy_from_slice(&rows.rows[src]);
+                    l += len;
                 }
             }
             let (s, it) = part.ws.solve(set, p, &mut part.x);
@@ -194,8 +190,10 @@ impl Separable {
             for (i, v) in part.x.iter().enumerate() {
                 xs[whole(sub, i)] = *v;
             }
-            for (l, &r) in part.rows.iter().enumerate() {
-                self.lam[r] = part.ws.lam[l];
+            let mut l = 0;
+            for &(r, len) in &part.runs {
+                self.lam[r..r + len].copy_from_slice(&part.ws.lam[l..l + len]);
+                l += len;
             }
         }
         Some(QpOutcome { status, iterations })
