@@ -1017,22 +1017,26 @@ fn random_state_row_qp(seed: u64, nb: usize, coupled: bool) -> QpProblem {
     }
     qp.h_version = seed;
     qp.f = DVector::from_fn(n, |_, _| g.range(-2.0, 2.0));
-    let x0 = DVector::from_fn(n, |_, _| g.range(-1.0, 1.0));
+    random_state_row_bounds(qp, seed ^ 0xb0)
+}
+
+/// Bounds for the rows of `qp`: hard rows that hold at a random point, soft rows shifted off
+/// it, some rows one-sided, some unbounded.
+fn random_state_row_bounds(mut qp: QpProblem, seed: u64) -> QpProblem {
+    let mut g = Rng(seed);
+    let x0 = DVector::from_fn(qp.n(), |_, _| g.range(-1.0, 1.0));
     let r0 = qp.dense_a().as_ref() * &x0;
-    for i in 0..m {
+    for i in 0..qp.m() {
         let soft = g.unif() < 0.3;
         qp.soft[i] = soft;
         let c = r0[i] + if soft { g.range(-0.5, 0.5) } else { 0.0 };
         let (lo, hi) = (c - g.range(0.0, 1.0), c + g.range(0.0, 1.0));
-        match g.below(4) {
-            0 => qp.ub[i] = hi,
-            1 => qp.lb[i] = lo,
-            2 => {
-                qp.lb[i] = lo;
-                qp.ub[i] = hi;
-            }
-            _ => {}
-        }
+        (qp.lb[i], qp.ub[i]) = match g.below(4) {
+            0 => (f64::NEG_INFINITY, hi),
+            1 => (lo, f64::INFINITY),
+            2 => (lo, hi),
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        };
     }
     qp
 }
@@ -1048,7 +1052,8 @@ fn formed(qp: &QpProblem) -> QpProblem {
 /// A problem given by its state rows that separates by subsystem is solved as two parts
 /// (`qp::separable`): along warm-started sequences of random problems the solution is the
 /// whole problem's (solved whole, with `A` formed) and, with the parts' multipliers, meets
-/// the KKT conditions of the whole. A coupled `H` is solved whole, with the same checks.
+/// the KKT conditions of the whole, also when one part has no rows. A coupled `H` is solved
+/// whole, with the same checks.
 #[test]
 fn separable_state_row_problems_are_solved_as_two_parts() {
     for seed in 0..24u64 {
@@ -1057,6 +1062,13 @@ fn separable_state_row_problems_are_solved_as_two_parts() {
         let mut split = ActiveSetSolver::default();
         let mut whole = ActiveSetSolver::default();
         let mut qp = random_state_row_qp(0xa11ce ^ seed, nb, coupled);
+        if seed % 6 == 2 {
+            // No rotational row: the rotational part has no rows.
+            if let Some(rows) = qp.state_rows.as_mut() {
+                rows.rows.iter_mut().for_each(|r| r.rotational = false);
+            }
+            qp = random_state_row_bounds(qp, seed);
+        }
         let mut g = Rng(seed);
         for step in 0..6 {
             let dense = formed(&qp);

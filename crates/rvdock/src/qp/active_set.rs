@@ -182,7 +182,7 @@ impl ActiveSetSettings {
 /// workspace and the last working set; allocates only when the problem size changes.
 ///
 /// A problem given by its state rows whose `H` couples no translational variable with a
-/// rotational one is solved as its two parts ([`super::separable`]), each with its own
+/// rotational one is solved as its two parts (`qp/separable.rs`), each with its own
 /// factor, workspace and warm start.
 #[derive(Debug, Clone, Default)]
 pub struct ActiveSetSolver {

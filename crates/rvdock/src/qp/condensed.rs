@@ -68,8 +68,8 @@ impl StateRow {
 ///
 /// Or, [`StateRows::one_subsystem`], the `m × 3N` matrix of the rows of one subsystem `σ`
 /// over its own corrections only (column `3j + c` for the full matrix's `6j + 3σ + c`): the
-/// rows of one part of a QP that separates by subsystem ([`crate::qp`], § Separable
-/// problems).
+/// rows of one part of a QP that separates by subsystem, which the active set solves apart
+/// ([`super::ActiveSetSolver`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateRows {
     /// `α[σ][d]`, `β[σ][d]`, `d = 0 … N−1`.
