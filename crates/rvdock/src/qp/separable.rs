@@ -128,9 +128,9 @@ impl Separable {
             p.runs.clear();
             p.m = 0;
         }
+        let part = |r: &super::StateRow| usize::from(r.on && r.rotational);
         let mut start = 0;
         for i in 1..=rows.rows.len() {
-            let part = |r: &super::StateRow| usize::from(r.on && r.rotational);
             if i == rows.rows.len() || part(&rows.rows[i]) != part(&rows.rows[start]) {
                 let p = &mut self.parts[part(&rows.rows[start])];
                 p.runs.push((start, i - start));

@@ -1488,7 +1488,8 @@ impl Mpc {
             return;
         }
         let s = self.row_scale[row];
-        let offset = c.first() / 2;
+        // The subsystem's three components of `U_k`: `Δα` (0 … 2) or `Δβ` (3 … 5).
+        let offset = if c.rotational { 3 } else { 0 };
         for i in 0..3 {
             let e = &mut self.qp.a[(row, 6 * k + offset + i)];
             let base = if ks > k { *e } else { 0.0 };
