@@ -140,15 +140,18 @@ impl StateRows {
         }
     }
 
-    /// The subsystem of row `row` and the index of its first component in block `j`.
+    /// The subsystem that row `row` is read as.
     #[inline]
-    fn sub_start(&self, row: &StateRow, j: usize) -> (usize, usize) {
+    fn sub(&self, row: &StateRow) -> usize {
+        usize::from(self.only.unwrap_or(row.rotational))
+    }
+
+    /// The index of subsystem `sub`'s first component in block `j` of `x`.
+    #[inline]
+    fn start(&self, sub: usize, j: usize) -> usize {
         match self.only {
-            Some(rot) => (usize::from(rot), 3 * j),
-            None => {
-                let sub = usize::from(row.rotational);
-                (sub, 6 * j + 3 * sub)
-            }
+            Some(_) => 3 * j,
+            None => 6 * j + 3 * sub,
         }
     }
 
@@ -168,17 +171,14 @@ impl StateRows {
         scratch: &mut [[f64; 6]],
     ) {
         let nb = self.blocks();
-        let stride = self.stride();
         assert!(
             x.len() == self.cols() && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1)
         );
         // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ], for the subsystems present.
         for sub in 0..2 {
-            let start = match self.only {
-                Some(rot) if usize::from(rot) != sub => continue,
-                Some(_) => 0,
-                None => 3 * sub,
-            };
+            if self.only.is_some_and(|rot| usize::from(rot) != sub) {
+                continue;
+            }
             let (al, be) = (&self.alpha[sub], &self.beta[sub]);
             let pv = &mut scratch[sub * (nb + 1)..(sub + 1) * (nb + 1)];
             pv[0] = [0.0; 6];
@@ -186,7 +186,8 @@ impl StateRows {
                 let mut acc = [0.0; 6];
                 for j in 0..k {
                     let d = k - 1 - j;
-                    let xj = &x[stride * j + start..stride * j + start + 3];
+                    let at = self.start(sub, j);
+                    let xj = &x[at..at + 3];
                     for c in 0..3 {
                         acc[c] += al[d] * xj[c];
                         acc[3 + c] += be[d] * xj[c];
@@ -201,7 +202,7 @@ impl StateRows {
                 continue;
             }
             debug_assert!(row.step <= nb, "a row reads a step of the horizon");
-            let (sub, _) = self.sub_start(row, 0);
+            let sub = self.sub(row);
             let pv = &scratch[sub * (nb + 1) + row.step];
             let mut v = 0.0;
             for c in 0..6 {
@@ -209,7 +210,7 @@ impl StateRows {
             }
             let mut v = row.scale * v;
             if let Some((u, d)) = &row.direct {
-                let (_, at) = self.sub_start(row, *u);
+                let at = self.start(sub, *u);
                 let xu = &x[at..at + 3];
                 v += row.scale * (d[0] * xu[0] + d[1] * xu[1] + d[2] * xu[2]);
             }
@@ -226,18 +227,18 @@ impl StateRows {
         if !row.on {
             return;
         }
-        let (sub, _) = self.sub_start(row, 0);
+        let sub = self.sub(row);
         let (al, be) = (&self.alpha[sub], &self.beta[sub]);
         for j in 0..row.step {
             let d = row.step - 1 - j;
-            let (_, at) = self.sub_start(row, j);
+            let at = self.start(sub, j);
             let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] = row.scale * (al[d] * row.pq[c] + be[d] * row.pq[3 + c]);
             }
         }
         if let Some((u, d)) = &row.direct {
-            let (_, at) = self.sub_start(row, *u);
+            let at = self.start(sub, *u);
             let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] += row.scale * d[c];
@@ -253,7 +254,7 @@ impl StateRows {
             Some(rot) => (col / 3, usize::from(rot), col % 3),
             None => (col / 6, (col % 6) / 3, col % 3),
         };
-        if !row.on || sub != self.sub_start(row, 0).0 {
+        if !row.on || sub != self.sub(row) {
             return 0.0;
         }
         let state = if j < row.step {
