@@ -179,7 +179,24 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
             p[(i, j)] = v + q[(i, j)];
         }
     }
-    symmetrize(p);
+    // Only `P_cc` can come out unsymmetric: the two `P_cp` blocks are written from the same
+    // sums and `P_pp` is kept, so with `P` and `Q` exactly symmetric (every update of the
+    // filters leaves `P` so) they are already mirror images, and averaging them would
+    // change no bit.
+    debug_assert!(is_symmetric(p), "the propagated covariance is not symmetric");
+    for i in 0..6 {
+        for j in i + 1..6 {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
+        }
+    }
+}
+
+/// Every entry equal to its mirror image (the bits, not to a tolerance), outside the leading
+/// 6×6 block.
+fn is_symmetric<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
+    (0..N).all(|i| (6.max(i + 1)..N).all(|j| p[(i, j)].to_bits() == p[(j, i)].to_bits()))
 }
 
 /// `P ← G P Gᵀ` for `G = [[G₃, 0], [0, I]]` (the reset Jacobian of a multiplicative attitude
@@ -187,16 +204,18 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
 /// operations instead of the `2 N³` of the dense product, each entry the dense product's sum
 /// in the same order without its zero terms (bit for bit the same).
 pub(crate) fn reset_leading_block<const N: usize>(p: &mut SMatrix<f64, N, N>, g3: &Matrix3<f64>) {
-    let mut a = *p;
-    for i in 0..3 {
-        for j in 0..N {
-            a[(i, j)] = g3[(i, 0)] * p[(0, j)] + g3[(i, 1)] * p[(1, j)] + g3[(i, 2)] * p[(2, j)];
+    // `A = G P` changes rows 0..3 only: in place, one column at a time.
+    for j in 0..N {
+        let c = [p[(0, j)], p[(1, j)], p[(2, j)]];
+        for i in 0..3 {
+            p[(i, j)] = g3[(i, 0)] * c[0] + g3[(i, 1)] * c[1] + g3[(i, 2)] * c[2];
         }
     }
-    *p = a;
-    for j in 0..3 {
-        for i in 0..N {
-            p[(i, j)] = a[(i, 0)] * g3[(j, 0)] + a[(i, 1)] * g3[(j, 1)] + a[(i, 2)] * g3[(j, 2)];
+    // `A Gᵀ` changes columns 0..3 only: in place, one row at a time.
+    for i in 0..N {
+        let r = [p[(i, 0)], p[(i, 1)], p[(i, 2)]];
+        for j in 0..3 {
+            p[(i, j)] = r[0] * g3[(j, 0)] + r[1] * g3[(j, 1)] + r[2] * g3[(j, 2)];
         }
     }
 }
@@ -236,11 +255,19 @@ pub(crate) const GATE: [f64; 6] = [
 /// longer trust, and so that the parameters (biases, scale factors) can move again. The NIS
 /// returned is the one before the inflation.
 ///
-/// **Cost.** `H` is a selection, so `P Hᵀ` is `M` columns of `P` and a row `i` of `I − K H`
-/// has at most `M + 1` non-zero entries (`i` and the selected columns): both products of the
-/// Joseph form cost `N² (M + 1)` instead of `N³`. Each entry is the same sum, in the same
-/// order, as the dense product's without its zero terms, so the result is the dense
-/// formula's bit for bit ([`joseph_update_dense`] in the tests).
+/// **Form.** `H` is a selection, so `P Hᵀ` is `M` columns of `P` and `H P` their
+/// transpose. The Joseph form is evaluated expanded, for any gain `K`:
+///
+/// ```text
+///   (I − K H) P (I − K H)ᵀ + K R Kᵀ = P − K (H P) − W Kᵀ,    W = P Hᵀ − K S
+/// ```
+///
+/// on the lower triangle, mirrored (so `P` stays exactly symmetric): `N (N + 1) M` products
+/// instead of the `N² (3M + 2)` of the two products of the factored form. It is the same
+/// function of `K`, so it keeps the Joseph form's insensitivity to an error `δK` of the
+/// gain (the result moves by `δK S δKᵀ`, second order); `W`, zero for the exact gain, holds
+/// the gain's rounding. The dense factored form is the test's reference
+/// (`joseph_update_dense`).
 pub(crate) fn joseph_update<const N: usize, const M: usize>(
     dx: &mut SVector<f64, N>,
     p: &mut SMatrix<f64, N, N>,
@@ -260,84 +287,31 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
     // K = P Hᵀ S⁻¹, i.e. Kᵀ = S⁻¹ H P (S and P symmetric).
     let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
     *dx += k * y;
-    // Row `i` of `I − K H` has the entry `ikh[(i, i)] = 1` (when `i` is not selected) and
-    // `ikh[(i, off + c)] = δ − k[(i, c)]`: column `c` of `g` holds the latter for every `i`.
-    let g = SMatrix::<f64, N, M>::from_fn(|i, c| {
-        let one = if i == off + c { 1.0 } else { 0.0 };
-        one - k[(i, c)]
-    });
-    let g = g.as_slice();
-    let sel = off..off + M;
-    // A = (I − K H) P, one column at a time: each entry the sum over its row's non-zero
-    // entries in ascending column order, the leading `1 · P` term written as `P`.
-    // `from_fn` fills the matrix in column order without zeroing it first.
-    let a = {
-        let ps = p.as_slice();
-        SMatrix::<f64, N, N>::from_fn(|i, j| {
-            let pj = &ps[j * N..(j + 1) * N];
-            let s = &pj[sel.clone()];
-            if i < off {
-                let mut acc = pj[i];
-                for c in 0..M {
-                    acc += g[c * N + i] * s[c];
-                }
-                acc
-            } else {
-                let mut acc = g[i] * s[0];
-                for c in 1..M {
-                    acc += g[c * N + i] * s[c];
-                }
-                if i >= off + M {
-                    acc += pj[i];
-                }
-                acc
+    let s = pht.fixed_rows::<M>(off) + r;
+    joseph_covariance(p, &pht, &k, &s);
+    Some(nis)
+}
+
+/// `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ` for any gain `K`, given `P Hᵀ` and `S = H P Hᵀ + R`
+/// of a selection `H` ([`joseph_update`], § Form): `P − K (P Hᵀ)ᵀ − W Kᵀ` with
+/// `W = P Hᵀ − K S`, on the lower triangle, mirrored.
+fn joseph_covariance<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    pht: &SMatrix<f64, N, M>,
+    k: &SMatrix<f64, N, M>,
+    s: &SMatrix<f64, M, M>,
+) {
+    let w = pht - k * s;
+    for j in 0..N {
+        for i in j..N {
+            let mut acc = p[(i, j)];
+            for c in 0..M {
+                acc -= k[(i, c)] * pht[(j, c)] + w[(i, c)] * k[(j, c)];
             }
-        })
-    };
-    // P = A (I − K H)ᵀ + K R Kᵀ, one column `j` at a time: the columns of `A` that row `j`
-    // of `I − K H` selects, in ascending order.
-    let krk = k * r * k.transpose();
-    {
-        let av = a.as_slice();
-        let kv = krk.as_slice();
-        let pv = p.as_mut_slice();
-        for j in 0..N {
-            let pj = &mut pv[j * N..(j + 1) * N];
-            let kj = &kv[j * N..(j + 1) * N];
-            let aoff = &av[off * N..(off + M) * N];
-            let coef = |c: usize| g[c * N + j];
-            if j < off {
-                let a_j = &av[j * N..(j + 1) * N];
-                for i in 0..N {
-                    let mut acc = a_j[i];
-                    for c in 0..M {
-                        acc += aoff[c * N + i] * coef(c);
-                    }
-                    pj[i] = acc + kj[i];
-                }
-            } else if j < off + M {
-                for i in 0..N {
-                    let mut acc = aoff[i] * coef(0);
-                    for c in 1..M {
-                        acc += aoff[c * N + i] * coef(c);
-                    }
-                    pj[i] = acc + kj[i];
-                }
-            } else {
-                let a_j = &av[j * N..(j + 1) * N];
-                for i in 0..N {
-                    let mut acc = aoff[i] * coef(0);
-                    for c in 1..M {
-                        acc += aoff[c * N + i] * coef(c);
-                    }
-                    acc += a_j[i];
-                    pj[i] = acc + kj[i];
-                }
-            }
+            p[(i, j)] = acc;
+            p[(j, i)] = acc;
         }
     }
-    symmetrize(p);
-    Some(nis)
 }
 
 /// The 1-σ of a 3×3 covariance block along its worst direction: `sqrt(λ_max)`. A sphere of
@@ -542,8 +516,8 @@ mod tests {
         Some(nis)
     }
 
-    /// `joseph_update::<N, M>` against the dense update on random covariances, for every
-    /// position of the selected rows, with and without the gate.
+    /// `joseph_update::<N, M>` against the dense factored update on random covariances, for
+    /// every position of the selected rows, with and without the gate.
     fn check_joseph_against_dense<const N: usize, const M: usize>(rnd: &mut impl FnMut() -> f64) {
         for trial in 0..40 {
             let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
@@ -564,20 +538,32 @@ mod tests {
                     .iter()
                     .zip(dx2.iter())
                     .all(|(a, b)| a.to_bits() == b.to_bits()));
+                // The two forms round differently: to a few ulps of the largest entry.
+                let tol = 1e-13 * p0.amax() * nis_scale(n1, M);
                 assert!(
-                    p1.iter().zip(p2.iter()).all(|(a, b)| a == b),
-                    "N {N} M {M} trial {trial} off {off}: {:e}",
+                    (p1 - p2).amax() <= tol,
+                    "N {N} M {M} trial {trial} off {off}: {:e} > {tol:e}",
                     (p1 - p2).amax()
                 );
+                assert_eq!(p1, p1.transpose(), "exactly symmetric");
             }
         }
     }
 
-    /// The structured update is the dense one bit for bit, at the sizes the filters use
-    /// (the target's 9 states, the translation's 15 with 6 or 3 measured, the attitude's
-    /// 18) and a few others.
+    /// The gate's inflation of `P` (by `NIS/M` beyond the gate) scales the rounding too.
+    fn nis_scale(nis: f64, m: usize) -> f64 {
+        if m <= GATE.len() && nis > GATE[m - 1] {
+            nis / m as f64
+        } else {
+            1.0
+        }
+    }
+
+    /// The expanded update is the dense factored one to rounding, with the same gain, step
+    /// and NIS bit for bit, at the sizes the filters use (the target's 9 states, the
+    /// translation's 15 with 6 or 3 measured, the attitude's 18) and a few others.
     #[test]
-    fn structured_joseph_update_is_the_dense_one_bit_for_bit() {
+    fn structured_joseph_update_is_the_dense_one() {
         let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15_u64);
         check_joseph_against_dense::<9, 3>(&mut rnd);
         check_joseph_against_dense::<15, 6>(&mut rnd);
@@ -585,6 +571,39 @@ mod tests {
         check_joseph_against_dense::<18, 3>(&mut rnd);
         check_joseph_against_dense::<4, 1>(&mut rnd);
         check_joseph_against_dense::<5, 5>(&mut rnd);
+    }
+
+    /// The expanded covariance update is the factored Joseph form for any gain, not only
+    /// the optimal one (where every form agrees): random suboptimal gains at every position
+    /// of the selected rows.
+    #[test]
+    fn expanded_joseph_form_holds_for_any_gain() {
+        let mut rnd = xorshift(0x51_7cc1_b727_220a_u64);
+        const N: usize = 12;
+        const M: usize = 3;
+        for trial in 0..30 {
+            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let r = SMatrix::<f64, M, M>::from_diagonal_element(0.1 + rnd().abs());
+            let k = SMatrix::<f64, N, M>::from_fn(|_, _| rnd());
+            for off in 0..=N - M {
+                let mut h = SMatrix::<f64, M, N>::zeros();
+                h.fixed_view_mut::<M, M>(0, off)
+                    .copy_from(&SMatrix::<f64, M, M>::identity());
+                let ikh = SMatrix::<f64, N, N>::identity() - k * h;
+                let want = ikh * p0 * ikh.transpose() + k * r * k.transpose();
+                let pht: SMatrix<f64, N, M> = p0.fixed_columns::<M>(off).into_owned();
+                let s = pht.fixed_rows::<M>(off) + r;
+                let mut p = p0;
+                joseph_covariance(&mut p, &pht, &k, &s);
+                let tol = 1e-12 * want.amax();
+                assert!(
+                    (p - want).amax() <= tol,
+                    "trial {trial} off {off}: {:e}",
+                    (p - want).amax()
+                );
+            }
+        }
     }
 
     /// The structured reset is the dense `G P Gᵀ` bit for bit.
