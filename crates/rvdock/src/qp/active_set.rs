@@ -106,7 +106,7 @@
 use nalgebra::DVector;
 
 use super::separable::Separable;
-use super::{QpOutcome, QpProblem, QpSolver, QpStatus};
+use super::{QpOutcome, QpProblem, QpSolver, QpStatus, SubsystemRows};
 
 /// Settings of [`ActiveSetSolver`], plain data.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -248,9 +248,20 @@ impl QpSolver for ActiveSetSolver {
             }
         }
         self.split = false;
-        let (status, iterations) = self.ws.solve(&self.settings, qp, x);
+        let (status, iterations) = self.ws.solve(&self.settings, qp, Rows::Own, x);
         QpOutcome { status, iterations }
     }
+}
+
+/// Where a [`Workspace`] solve reads the rows of its constraint matrix from.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Rows<'a> {
+    /// The problem's own: [`QpProblem::given_rows`] when it gives them, else `A` (over its
+    /// pattern when it has one).
+    Own,
+    /// One subsystem's rows of a larger problem (a part of a separable QP); the problem's
+    /// `a` and `state_rows` are not read.
+    Part(SubsystemRows<'a>),
 }
 
 /// Why a solve stopped early.
@@ -627,14 +638,15 @@ impl Workspace {
     }
 
     /// Makes `mᵢ` and `aᵢᵀx_u` current; true if `mᵢ` had to be recomputed.
-    fn load_row(&mut self, qp: &QpProblem, i: usize) -> bool {
+    fn load_row(&mut self, qp: &QpProblem, rows: Rows<'_>, i: usize) -> bool {
         if self.xstamp[i] == self.solve_epoch && self.mstamp[i] == self.fac_epoch {
             return false;
         }
         let (n, m) = (self.n, self.m);
-        match qp.given_rows() {
-            Some(rows) => rows.row_into(i, &mut self.arow[..n]),
-            None => {
+        match (rows, qp.given_rows()) {
+            (Rows::Part(part), _) => part.row_into(i, &mut self.arow[..n]),
+            (Rows::Own, Some(rows)) => rows.row_into(i, &mut self.arow[..n]),
+            (Rows::Own, None) => {
                 let a = qp.a.as_slice();
                 for k in 0..n {
                     self.arow[k] = a[k * m + i];
@@ -806,7 +818,7 @@ impl Workspace {
     /// `x = x_u + R⁻¹u = R⁻¹(u − w)` with `u = −M_Wᵀλ_W`, and `ax = A x` (through the
     /// predicted states when the problem gives its state rows, else over the pattern of `A`
     /// when it has one); false if `x` or `Ax` is not finite.
-    fn primal(&mut self, qp: &QpProblem) -> bool {
+    fn primal(&mut self, qp: &QpProblem, rows: Rows<'_>) -> bool {
         let (n, m) = (self.n, self.m);
         self.u.iter_mut().for_each(|v| *v = 0.0);
         for r in 0..self.q {
@@ -818,9 +830,10 @@ impl Workspace {
         }
         self.x.iter_mut().for_each(|v| *v = 0.0);
         gemv_cols(&self.rinv, n, &self.u, &mut self.x, true);
-        match (qp.given_rows(), &qp.pattern) {
-            (Some(s), _) => s.mul(&self.x, &mut self.ax, &mut self.predicted),
-            (_, Some(p)) if p.rows() == m && p.cols() == n => {
+        match (rows, qp.given_rows(), &qp.pattern) {
+            (Rows::Part(part), _, _) => part.mul(&self.x, &mut self.ax, &mut self.predicted),
+            (Rows::Own, Some(s), _) => s.mul(&self.x, &mut self.ax, &mut self.predicted),
+            (Rows::Own, None, Some(p)) if p.rows() == m && p.cols() == n => {
                 self.ax.iter_mut().for_each(|v| *v = 0.0);
                 p.gemv(qp.a.as_slice(), &self.x, &mut self.ax)
             }
@@ -1111,7 +1124,7 @@ impl Workspace {
     /// Carries the previous working set over to the new data (module docs, warm start).
     /// Rows whose `aᵢ` and piece are unchanged keep their part of the factor (`full` = false:
     /// same `H` and `ρ₂`); the others are taken out and appended again with the new data.
-    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem, full: bool) {
+    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem, rows: Rows<'_>, full: bool) {
         let q0 = self.q;
         for r in 0..q0 {
             let i = self.w_row[r] as usize;
@@ -1126,7 +1139,7 @@ impl Workspace {
             // Back to front, so that removals leave the earlier positions in place.
             for r in (0..q0).rev() {
                 let i = self.w_row[r] as usize;
-                let changed = self.load_row(qp, i);
+                let changed = self.load_row(qp, rows, i);
                 match self.warm_row(r) {
                     Some((sg, lam, soft)) if !changed && soft == self.soft_on[i] => {
                         self.sigma[i] = sg;
@@ -1148,7 +1161,7 @@ impl Workspace {
                 continue;
             };
             self.sigma[i] = sg;
-            self.load_row(qp, i);
+            self.load_row(qp, rows, i);
             if self.append(i, soft, set.singular_tol) {
                 self.lam[i] = lam;
             }
@@ -1159,12 +1172,18 @@ impl Workspace {
         &mut self,
         set: &ActiveSetSettings,
         qp: &QpProblem,
+        rows: Rows<'_>,
         xout: &mut DVector<f64>,
     ) -> (QpStatus, u32) {
         let (n, m) = (qp.f.len(), qp.lb.len());
+        let rows_fit = match (rows, qp.given_rows()) {
+            (Rows::Part(part), _) => part.len() == m && part.cols() == n,
+            (Rows::Own, Some(_)) => true,
+            (Rows::Own, None) => qp.a.nrows() == m && qp.a.ncols() == n,
+        };
         if qp.h.nrows() != n
             || qp.h.ncols() != n
-            || ((qp.a.nrows() != m || qp.a.ncols() != n) && qp.given_rows().is_none())
+            || !rows_fit
             || qp.ub.len() != m
             || qp.soft.len() != m
             || xout.len() != n
@@ -1209,17 +1228,17 @@ impl Workspace {
         self.solve_epoch += 1;
         if warm {
             let full = refactored || self.fac_rho2 != self.rho2;
-            self.warm_start(set, qp, full);
+            self.warm_start(set, qp, rows, full);
         } else {
             self.clear_working_set();
         }
         self.fac_rho2 = self.rho2;
 
         let mut iter = 0u32;
-        let result = self.iterate(set, qp, &mut iter);
+        let result = self.iterate(set, qp, rows, &mut iter);
         match result {
             Ok(()) | Err(Stop::MaxIter) => {
-                if result.is_err() && !self.primal(qp) {
+                if result.is_err() && !self.primal(qp, rows) {
                     return (QpStatus::NumericalError, iter);
                 }
                 xout.as_mut_slice().copy_from_slice(&self.x);
@@ -1259,6 +1278,7 @@ impl Workspace {
         &mut self,
         set: &ActiveSetSettings,
         qp: &QpProblem,
+        rows: Rows<'_>,
         iter: &mut u32,
     ) -> Result<(), Stop> {
         let mut refactors = 0;
@@ -1314,7 +1334,7 @@ impl Workspace {
                 }
             }
             // 2. The primal iterate and the most violated row outside W.
-            if !self.primal(qp) {
+            if !self.primal(qp, rows) {
                 return Err(Stop::Numerical);
             }
             let mut worst = set.primal_tol;
@@ -1348,7 +1368,7 @@ impl Workspace {
             let j = jbest as usize;
             self.sigma[j] = side;
             self.lam[j] = 0.0;
-            self.load_row(qp, j);
+            self.load_row(qp, rows, j);
             if self.flags[j] & SOFT != 0 && self.rho1[j] == 0.0 {
                 if !self.append(j, true, set.singular_tol) {
                     return Err(Stop::Numerical);
@@ -1416,7 +1436,7 @@ mod tests {
         ws.rho2 = 0.5;
         ws.solve_epoch = 1;
         for i in 0..m {
-            ws.load_row(&qp, i);
+            ws.load_row(&qp, Rows::Own, i);
         }
         for i in 0..5 {
             assert!(ws.append(i, i % 2 == 1, 1e-12));

@@ -65,21 +65,58 @@ impl StateRow {
 
 /// An `m × 6N` constraint matrix by its rows' coefficients on the predicted states (module
 /// docs): the scalar Markov gains `α_d`, `β_d` of each subsystem and one [`StateRow`] per row.
-///
-/// Or, [`StateRows::one_subsystem`], the `m × 3N` matrix of the rows of one subsystem `σ`
-/// over its own corrections only (column `3j + c` for the full matrix's `6j + 3σ + c`): the
-/// rows of one part of a QP that separates by subsystem, which the active set solves apart
-/// ([`super::ActiveSetSolver`]).
+/// [`SubsystemRows`] reads the rows of one subsystem over that subsystem's own corrections.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateRows {
     /// `α[σ][d]`, `β[σ][d]`, `d = 0 … N−1`.
     alpha: [Vec<f64>; 2],
     beta: [Vec<f64>; 2],
-    /// `Some(σ)`: the variables are subsystem `σ`'s corrections only, and every row is read
-    /// as one of `σ`.
-    only: Option<bool>,
     /// The rows.
     pub rows: Vec<StateRow>,
+}
+
+/// Where the corrections of a product sit in `x`: every block of six (the whole matrix), or
+/// one subsystem's three per block (its rows over its own corrections).
+#[derive(Debug, Clone, Copy)]
+enum Layout {
+    Whole,
+    One(usize),
+}
+
+impl Layout {
+    /// The subsystem that `row` is read as.
+    #[inline]
+    fn sub(self, row: &StateRow) -> usize {
+        match self {
+            Layout::Whole => usize::from(row.rotational),
+            Layout::One(sub) => sub,
+        }
+    }
+
+    /// The index of subsystem `sub`'s first component in block `j` of `x`.
+    #[inline]
+    fn start(self, sub: usize, j: usize) -> usize {
+        match self {
+            Layout::Whole => 6 * j + 3 * sub,
+            Layout::One(_) => 3 * j,
+        }
+    }
+
+    /// The number of variables of `nb` blocks.
+    fn cols(self, nb: usize) -> usize {
+        match self {
+            Layout::Whole => 6 * nb,
+            Layout::One(_) => 3 * nb,
+        }
+    }
+
+    /// Subsystem `sub` has corrections in `x`.
+    fn has(self, sub: usize) -> bool {
+        match self {
+            Layout::Whole => true,
+            Layout::One(s) => s == sub,
+        }
+    }
 }
 
 impl StateRows {
@@ -96,25 +133,8 @@ impl StateRows {
         Self {
             alpha,
             beta,
-            only: None,
             rows: vec![StateRow::OFF; m],
         }
-    }
-
-    /// `m` rows, all off, of subsystem `σ` (`rotational`) alone over its `3N` corrections,
-    /// with the gains of `self`.
-    pub fn one_subsystem(&self, rotational: bool, m: usize) -> Self {
-        Self {
-            alpha: self.alpha.clone(),
-            beta: self.beta.clone(),
-            only: Some(rotational),
-            rows: vec![StateRow::OFF; m],
-        }
-    }
-
-    /// The same gains (and so the same Markov blocks) as `other`.
-    pub fn same_gains(&self, other: &StateRows) -> bool {
-        self.alpha == other.alpha && self.beta == other.beta
     }
 
     /// `N`, the number of blocks.
@@ -122,37 +142,9 @@ impl StateRows {
         self.alpha[0].len()
     }
 
-    /// The number of variables: `6N`, or `3N` for one subsystem.
+    /// The number of variables, `6N`.
     pub fn cols(&self) -> usize {
-        self.stride() * self.blocks()
-    }
-
-    /// The subsystem that every row is read as, for one subsystem's rows.
-    pub fn only(&self) -> Option<bool> {
-        self.only
-    }
-
-    fn stride(&self) -> usize {
-        if self.only.is_some() {
-            3
-        } else {
-            6
-        }
-    }
-
-    /// The subsystem that row `row` is read as.
-    #[inline]
-    fn sub(&self, row: &StateRow) -> usize {
-        usize::from(self.only.unwrap_or(row.rotational))
-    }
-
-    /// The index of subsystem `sub`'s first component in block `j` of `x`.
-    #[inline]
-    fn start(&self, sub: usize, j: usize) -> usize {
-        match self.only {
-            Some(_) => 3 * j,
-            None => 6 * j + 3 * sub,
-        }
+        6 * self.blocks()
     }
 
     /// `y = A x` (module docs), with `scratch` holding at least `2 (N + 1)` entries. `y` and
@@ -170,15 +162,18 @@ impl StateRows {
         y: &mut [f64],
         scratch: &mut [[f64; 6]],
     ) {
+        assert!(y.len() == self.rows.len());
+        self.predict(Layout::Whole, x, scratch);
+        for (yr, row) in y[rows.clone()].iter_mut().zip(&self.rows[rows]) {
+            *yr = self.value(Layout::Whole, row, x, scratch);
+        }
+    }
+
+    /// `scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ]` of `x`, for the subsystems `layout` has.
+    fn predict(&self, layout: Layout, x: &[f64], scratch: &mut [[f64; 6]]) {
         let nb = self.blocks();
-        assert!(
-            x.len() == self.cols() && y.len() == self.rows.len() && scratch.len() >= 2 * (nb + 1)
-        );
-        // scratch[σ (N + 1) + k] = [P_k^σ; V_k^σ], for the subsystems present.
-        for sub in 0..2 {
-            if self.only.is_some_and(|rot| usize::from(rot) != sub) {
-                continue;
-            }
+        assert!(x.len() == layout.cols(nb) && scratch.len() >= 2 * (nb + 1));
+        for sub in (0..2).filter(|&s| layout.has(s)) {
             let (al, be) = (&self.alpha[sub], &self.beta[sub]);
             let pv = &mut scratch[sub * (nb + 1)..(sub + 1) * (nb + 1)];
             pv[0] = [0.0; 6];
@@ -186,7 +181,7 @@ impl StateRows {
                 let mut acc = [0.0; 6];
                 for j in 0..k {
                     let d = k - 1 - j;
-                    let at = self.start(sub, j);
+                    let at = layout.start(sub, j);
                     let xj = &x[at..at + 3];
                     for c in 0..3 {
                         acc[c] += al[d] * xj[c];
@@ -196,49 +191,57 @@ impl StateRows {
                 pv[k] = acc;
             }
         }
-        for (yr, row) in y[rows.clone()].iter_mut().zip(&self.rows[rows]) {
-            if !row.on {
-                *yr = 0.0;
-                continue;
-            }
-            debug_assert!(row.step <= nb, "a row reads a step of the horizon");
-            let sub = self.sub(row);
-            let pv = &scratch[sub * (nb + 1) + row.step];
-            let mut v = 0.0;
-            for c in 0..6 {
-                v += row.pq[c] * pv[c];
-            }
-            let mut v = row.scale * v;
-            if let Some((u, d)) = &row.direct {
-                let at = self.start(sub, *u);
-                let xu = &x[at..at + 3];
-                v += row.scale * (d[0] * xu[0] + d[1] * xu[1] + d[2] * xu[2]);
-            }
-            *yr = v;
+    }
+
+    /// `aᵣᵀx` of `row` from the predicted states of [`StateRows::predict`] (inlined into the
+    /// loops over the rows: it is most of a product's work).
+    #[inline(always)]
+    fn value(&self, layout: Layout, row: &StateRow, x: &[f64], scratch: &[[f64; 6]]) -> f64 {
+        if !row.on {
+            return 0.0;
         }
+        let nb = self.blocks();
+        debug_assert!(row.step <= nb, "a row reads a step of the horizon");
+        let sub = layout.sub(row);
+        let pv = &scratch[sub * (nb + 1) + row.step];
+        let mut v = 0.0;
+        for c in 0..6 {
+            v += row.pq[c] * pv[c];
+        }
+        let mut v = row.scale * v;
+        if let Some((u, d)) = &row.direct {
+            let at = layout.start(sub, *u);
+            let xu = &x[at..at + 3];
+            v += row.scale * (d[0] * xu[0] + d[1] * xu[1] + d[2] * xu[2]);
+        }
+        v
     }
 
     /// Row `r` of `A` into `out` ([`StateRows::cols`] entries), each entry
     /// [`StateRows::entry`] bit for bit.
     pub fn row_into(&self, r: usize, out: &mut [f64]) {
         assert!(out.len() == self.cols());
+        self.write_row(Layout::Whole, &self.rows[r], out);
+    }
+
+    /// The entries of `row` into `out`, zero outside its subsystem's columns.
+    fn write_row(&self, layout: Layout, row: &StateRow, out: &mut [f64]) {
         out.iter_mut().for_each(|v| *v = 0.0);
-        let row = &self.rows[r];
         if !row.on {
             return;
         }
-        let sub = self.sub(row);
+        let sub = layout.sub(row);
         let (al, be) = (&self.alpha[sub], &self.beta[sub]);
         for j in 0..row.step {
             let d = row.step - 1 - j;
-            let at = self.start(sub, j);
+            let at = layout.start(sub, j);
             let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] = row.scale * (al[d] * row.pq[c] + be[d] * row.pq[3 + c]);
             }
         }
         if let Some((u, d)) = &row.direct {
-            let at = self.start(sub, *u);
+            let at = layout.start(sub, *u);
             let blk = &mut out[at..at + 3];
             for c in 0..3 {
                 blk[c] += row.scale * d[c];
@@ -250,11 +253,8 @@ impl StateRows {
     /// the row's step, and the direct term added to it (`0 + s d_c` after the step).
     pub fn entry(&self, r: usize, col: usize) -> f64 {
         let row = &self.rows[r];
-        let (j, sub, c) = match self.only {
-            Some(rot) => (col / 3, usize::from(rot), col % 3),
-            None => (col / 6, (col % 6) / 3, col % 3),
-        };
-        if !row.on || sub != self.sub(row) {
+        let (j, sub, c) = (col / 6, (col % 6) / 3, col % 3);
+        if !row.on || sub != usize::from(row.rotational) {
             return 0.0;
         }
         let state = if j < row.step {
@@ -268,6 +268,65 @@ impl StateRows {
             Some((u, d)) if *u == j => state + row.scale * d[c],
             _ => state,
         }
+    }
+}
+
+/// Some rows of a [`StateRows`] read as rows of one subsystem `σ` over its own `3N`
+/// corrections (column `3j + c` for the whole matrix's `6j + 3σ + c`): the rows of one part
+/// of a QP that separates by subsystem, which the active set solves apart
+/// ([`super::ActiveSetSolver`]). It borrows the whole's rows, so a part costs no copy of
+/// them; its row `l` is row `map[l]` of the whole, and its products and entries are the
+/// whole's restricted to `σ`'s columns, bit for bit.
+#[derive(Debug, Clone, Copy)]
+pub struct SubsystemRows<'a> {
+    whole: &'a StateRows,
+    layout: Layout,
+    map: &'a [u32],
+}
+
+impl<'a> SubsystemRows<'a> {
+    /// The rows `map` of `whole`, read as rows of the rotational subsystem (`rotational`) or
+    /// of the translational one. (A product or a row panics on a row of `map` that `whole`
+    /// does not have.)
+    pub fn new(whole: &'a StateRows, rotational: bool, map: &'a [u32]) -> Self {
+        Self {
+            whole,
+            layout: Layout::One(usize::from(rotational)),
+            map,
+        }
+    }
+
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.map.len()
+    }
+
+    /// No rows.
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+
+    /// The number of variables, `3N`.
+    pub fn cols(&self) -> usize {
+        3 * self.whole.blocks()
+    }
+
+    /// `y = A x` over the subsystem's corrections ([`StateRows::mul`]).
+    pub fn mul(&self, x: &[f64], y: &mut [f64], scratch: &mut [[f64; 6]]) {
+        assert!(y.len() == self.map.len());
+        self.whole.predict(self.layout, x, scratch);
+        for (yr, &r) in y.iter_mut().zip(self.map) {
+            *yr = self
+                .whole
+                .value(self.layout, &self.whole.rows[r as usize], x, scratch);
+        }
+    }
+
+    /// Row `l` into `out` ([`SubsystemRows::cols`] entries).
+    pub fn row_into(&self, l: usize, out: &mut [f64]) {
+        assert!(out.len() == self.cols());
+        let row = &self.whole.rows[self.map[l] as usize];
+        self.whole.write_row(self.layout, row, out);
     }
 }
 
@@ -365,23 +424,19 @@ mod tests {
         }
     }
 
-    /// One subsystem's rows over its own corrections ([`StateRows::one_subsystem`]) are the
-    /// whole matrix's rows restricted to that subsystem's columns, bit for bit: the product
-    /// with the part of `x`, each row and each entry.
+    /// One subsystem's rows over its own corrections ([`SubsystemRows`]) are the whole
+    /// matrix's rows restricted to that subsystem's columns, bit for bit: the product with
+    /// the part of `x` and each row, for rows picked in any order.
     #[test]
-    fn one_subsystem_is_the_whole_restricted_to_its_columns() {
+    fn subsystem_rows_are_the_whole_restricted_to_its_columns() {
         let mut rnd = xorshift(0x1b87_3593_c2b2_ae35);
         for &(nb, m) in &[(1, 7), (4, 30), (11, 80)] {
             let whole = random_rows(&mut rnd, nb, m);
             for rot in [false, true] {
                 let sub = usize::from(rot);
-                let mut part = whole.one_subsystem(rot, m);
-                for (p, w) in part.rows.iter_mut().zip(&whole.rows) {
-                    *p = StateRow {
-                        rotational: rot,
-                        ..*w
-                    };
-                }
+                // Every other row, backwards: the view must follow its map.
+                let map: Vec<u32> = (0..m as u32).rev().step_by(2).collect();
+                let part = SubsystemRows::new(&whole, rot, &map);
                 let mut whole_of_sub = whole.clone();
                 for w in whole_of_sub.rows.iter_mut() {
                     w.rotational = rot;
@@ -392,18 +447,18 @@ mod tests {
                     xw[6 * (i / 3) + 3 * sub + i % 3] = *v;
                 }
                 let mut scratch = vec![[0.0; 6]; 2 * (nb + 1)];
-                let (mut yp, mut yw) = (vec![f64::NAN; m], vec![f64::NAN; m]);
+                let (mut yp, mut yw) = (vec![f64::NAN; map.len()], vec![f64::NAN; m]);
                 part.mul(&xp, &mut yp, &mut scratch);
                 whole_of_sub.mul(&xw, &mut yw, &mut scratch);
                 let (mut rp, mut rw) = (vec![0.0; 3 * nb], vec![0.0; 6 * nb]);
-                for r in 0..m {
-                    assert_eq!(yp[r].to_bits(), yw[r].to_bits(), "N {nb}, row {r}");
-                    part.row_into(r, &mut rp);
+                for (l, &r) in map.iter().enumerate() {
+                    let r = r as usize;
+                    assert_eq!(yp[l].to_bits(), yw[r].to_bits(), "N {nb}, row {r}");
+                    part.row_into(l, &mut rp);
                     whole_of_sub.row_into(r, &mut rw);
                     for (i, v) in rp.iter().enumerate() {
                         let col = 6 * (i / 3) + 3 * sub + i % 3;
                         assert_eq!(v.to_bits(), rw[col].to_bits(), "N {nb}, row {r}, col {i}");
-                        assert_eq!(v.to_bits(), part.entry(r, i).to_bits());
                     }
                 }
             }

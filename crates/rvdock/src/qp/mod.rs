@@ -27,7 +27,7 @@ mod separable;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
 pub use clarabel_backend::ClarabelSolver;
-pub use condensed::{StateRow, StateRows};
+pub use condensed::{StateRow, StateRows, SubsystemRows};
 pub use pattern::ColumnPattern;
 
 use std::borrow::Cow;

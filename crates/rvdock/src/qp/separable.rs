@@ -17,15 +17,17 @@
 //! `3N × 3N` factor, and takes `A x` over its own rows only; the iterations are shared out
 //! between the parts rather than added.
 //!
-//! The parts are gathered from the whole problem at every solve (`f`, the bounds and the
-//! rows, a run of consecutive rows at a time; `H` when its version changes) into storage that
-//! is sized once, and each part keeps its own warm start. A row that is off (all zero) goes
-//! with the translational part, so a row keeps its part while the MPC switches it on and off.
+//! A part reads its rows in the whole problem's state rows through a row map
+//! ([`SubsystemRows`]), without copying them. Its `f` and bounds are gathered from the whole
+//! at every solve (the bounds a run of consecutive rows at a time; `H` when its version
+//! changes) into storage that is sized once, and each part keeps its own warm start. A row
+//! that is off (all zero) goes with the translational part, so a row keeps its part while the
+//! MPC switches it on and off.
 
 use nalgebra::{DMatrix, DVector};
 
-use super::active_set::{ActiveSetSettings, Workspace};
-use super::{QpOutcome, QpProblem, QpStatus, StateRows};
+use super::active_set::{ActiveSetSettings, Rows, Workspace};
+use super::{QpOutcome, QpProblem, QpStatus, StateRows, SubsystemRows};
 
 /// The two parts and the multipliers of the whole.
 #[derive(Debug, Clone, Default)]
@@ -42,14 +44,15 @@ pub(super) struct Separable {
 
 #[derive(Debug, Clone)]
 struct Part {
-    /// Sized on first use.
+    /// Sized on first use; its rows are read in the whole's ([`Part::map`]), so its `a` is
+    /// empty and it has no state rows of its own.
     qp: QpProblem,
     /// The whole problem's rows that the part's rows are, in order, as runs `(first, count)`
     /// of consecutive rows (the MPC's rows come in blocks of one subsystem, so there are a
     /// few): gathered and scattered a run at a time.
     runs: Vec<(usize, usize)>,
-    /// The number of the part's rows.
-    m: usize,
+    /// The whole problem's row of each of the part's rows.
+    map: Vec<u32>,
     ws: Workspace,
     x: DVector<f64>,
 }
@@ -59,7 +62,7 @@ impl Default for Part {
         Self {
             qp: QpProblem::zeros(0, 0),
             runs: Vec::new(),
-            m: 0,
+            map: Vec::new(),
             ws: Workspace::default(),
             x: DVector::zeros(0),
         }
@@ -110,7 +113,7 @@ impl Separable {
         x: &mut DVector<f64>,
     ) -> Option<QpOutcome> {
         let n = qp.n();
-        if qp.h.nrows() != n || qp.h.ncols() != n || x.len() != n || rows.only().is_some() {
+        if qp.h.nrows() != n || qp.h.ncols() != n || x.len() != n || rows.cols() != n {
             return None;
         }
         let fresh_h = self.h_version != Some(qp.h_version);
@@ -126,7 +129,7 @@ impl Separable {
         // The rows of each part, as runs of consecutive rows of the whole.
         for p in &mut self.parts {
             p.runs.clear();
-            p.m = 0;
+            p.map.clear();
         }
         let part = |r: &super::StateRow| usize::from(r.on && r.rotational);
         let mut start = 0;
@@ -134,7 +137,7 @@ impl Separable {
             if i == rows.rows.len() || part(&rows.rows[i]) != part(&rows.rows[start]) {
                 let p = &mut self.parts[part(&rows.rows[start])];
                 p.runs.push((start, i - start));
-                p.m += i - start;
+                p.map.extend(start as u32..i as u32);
                 start = i;
             }
         }
@@ -143,14 +146,12 @@ impl Separable {
         let mut iterations = 0;
         self.lam.resize(qp.m(), 0.0);
         for (sub, part) in self.parts.iter_mut().enumerate() {
-            let m = part.m;
+            let m = part.map.len();
             let p = &mut part.qp;
-            let fits =
-                p.m() == m && p.n() == 3 * nb && p.given_rows().is_some_and(|s| s.same_gains(rows));
+            let fits = p.m() == m && p.n() == 3 * nb;
             if !fits {
                 *p = QpProblem::zeros(3 * nb, m);
                 p.a = DMatrix::zeros(0, 0);
-                p.state_rows = Some(rows.one_subsystem(sub == 1, m));
                 part.x = DVector::zeros(3 * nb);
             }
             if fresh_h || !fits {
@@ -167,21 +168,16 @@ impl Separable {
             }
             p.soft_l1_weight = qp.soft_l1_weight;
             p.soft_l2_weight = qp.soft_l2_weight;
-            // The part's rows are its state rows (set when it was sized).
-            if let Some(prows) = p.state_rows.as_mut() {
-                let mut l = 0;
-                for &(r, len) in &part.runs {
-                    let (src, dst) = (r..r + len, l..l + len);
-                    p.lb.as_mut_slice()[dst.clone()]
-                        .copy_from_slice(&qp.lb.as_slice()[src.clone()]);
-                    p.ub.as_mut_slice()[dst.clone()]
-                        .copy_from_slice(&qp.ub.as_slice()[src.clone()]);
-                    p.soft[dst.clone()].copy_from_slice(&qp.soft[src.clone()]);
-                    prows.rows[dst].copy_from_slice(&rows.rows[src]);
-                    l += len;
-                }
+            let mut l = 0;
+            for &(r, len) in &part.runs {
+                let (src, dst) = (r..r + len, l..l + len);
+                p.lb.as_mut_slice()[dst.clone()].copy_from_slice(&qp.lb.as_slice()[src.clone()]);
+                p.ub.as_mut_slice()[dst.clone()].copy_from_slice(&qp.ub.as_slice()[src.clone()]);
+                p.soft[dst].copy_from_slice(&qp.soft[src]);
+                l += len;
             }
-            let (s, it) = part.ws.solve(set, p, &mut part.x);
+            let part_rows = Rows::Part(SubsystemRows::new(rows, sub == 1, &part.map));
+            let (s, it) = part.ws.solve(set, p, part_rows, &mut part.x);
             iterations += it;
             if severity(s) > severity(status) {
                 status = s;
