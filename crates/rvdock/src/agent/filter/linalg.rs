@@ -183,7 +183,10 @@ pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
     // sums and `P_pp` is kept, so with `P` and `Q` exactly symmetric (every update of the
     // filters leaves `P` so) they are already mirror images, and averaging them would
     // change no bit.
-    debug_assert!(is_symmetric(p), "the propagated covariance is not symmetric");
+    debug_assert!(
+        is_symmetric(p),
+        "the propagated covariance is not symmetric"
+    );
     for i in 0..6 {
         for j in i + 1..6 {
             let m = 0.5 * (p[(i, j)] + p[(j, i)]);
