@@ -14,6 +14,12 @@
 //! - zero: written out;
 //! - exactly 11 digits, a subnormal, an infinity or NaN: the standard formatting.
 //!
+//! Before all this, for `10⁻¹⁰ ≤ |x| < 10¹⁰` (nearly every cell of a run), [`ten_digits`]
+//! rounds `|x| · 10^(9−E)` to an integer exactly in 128-bit arithmetic: `x = m 2^q` with
+//! `m < 2⁵³` and `q < 0` there, so `m 10^(9−E)` fits and the shift by `−q` leaves the exact
+//! remainder to round by (an exact tie, where the formatting's own rule would decide, goes
+//! the general way).
+//!
 //! The property test below holds it to the standard library's output, byte for byte.
 
 use std::fmt::Write;
@@ -71,6 +77,16 @@ pub(crate) fn sci9(x: f64) -> Cell {
     if !x.is_normal() {
         // Subnormal, infinite or NaN; at most 17 bytes, which the cell holds.
         let _ = write!(cell, "{x:.9e}");
+        return cell;
+    }
+    if let Some((n, e)) = ten_digits(x) {
+        let mut digits = [0u8; 10];
+        let mut v = n;
+        for d in digits.iter_mut().rev() {
+            *d = (v % 10) as u8;
+            v /= 10;
+        }
+        write_digits(&mut cell, x < 0.0, &digits, e);
         return cell;
     }
     let mut buf = ryu::Buffer::new();
@@ -136,13 +152,72 @@ pub(crate) fn sci9(x: f64) -> Cell {
             }
         }
     }
-    if x < 0.0 {
+    write_digits(&mut cell, x < 0.0, &digits[..10], e);
+    cell
+}
+
+/// `10^k`, `k = 0 … 19`.
+const POW10: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut k = 1;
+    while k < 20 {
+        p[k] = p[k - 1] * 10;
+        k += 1;
+    }
+    p
+};
+
+/// `(n, E)` with `10⁹ ≤ n < 10¹⁰` and `n 10^(E−9)` the 10-digit rounding of `|x|` (a normal
+/// `x`), by exact integer arithmetic (module docs); `None` outside `10⁻¹⁰ ≤ |x| < 10¹⁰` and
+/// on an exact tie.
+fn ten_digits(x: f64) -> Option<(u64, i32)> {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    // |x| = m 2^q, 2^b ≤ |x| < 2^(b+1).
+    let m = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
+    let q = biased - 1075;
+    let b = biased - 1023;
+    // ⌊b log₁₀2⌋ (78913 / 2¹⁸ just below log₁₀2): E or E − 1.
+    let mut e = (b * 78913) >> 18;
+    for _ in 0..2 {
+        let k = 9 - e;
+        if !(0..20).contains(&k) || q >= 0 || q < -127 {
+            return None;
+        }
+        let s = q.unsigned_abs();
+        let a = u128::from(m) * u128::from(POW10[k as usize]);
+        let n = a >> s;
+        if n >= 10_000_000_000 {
+            e += 1;
+            continue;
+        }
+        if n < 1_000_000_000 {
+            return None;
+        }
+        let rem = a - (n << s);
+        let half = 1u128 << (s - 1);
+        let n = match rem.cmp(&half) {
+            std::cmp::Ordering::Less => n as u64,
+            std::cmp::Ordering::Greater => n as u64 + 1,
+            std::cmp::Ordering::Equal => return None,
+        };
+        return Some(if n == 10_000_000_000 {
+            (1_000_000_000, e + 1)
+        } else {
+            (n, e)
+        });
+    }
+    None
+}
+
+/// `[-]d.ddddddddde[-]E` from the ten digits (values 0 … 9) of the significand.
+fn write_digits(cell: &mut Cell, negative: bool, digits: &[u8], e: i32) {
+    if negative {
         cell.push(b'-');
     }
     cell.push(b'0' + digits[0]);
     cell.push(b'.');
     for &d in &digits[1..10] {
-        // Digits beyond `d`'s own are zero (the array starts zeroed).
         cell.push(b'0' + d);
     }
     cell.push(b'e');
@@ -163,7 +238,6 @@ pub(crate) fn sci9(x: f64) -> Cell {
     for k in (0..n).rev() {
         cell.push(ebuf[k]);
     }
-    cell
 }
 
 #[cfg(test)]
@@ -230,6 +304,33 @@ mod tests {
         #[test]
         fn any_double_is_the_standard_formatting(bits in any::<u64>()) {
             let x = f64::from_bits(bits);
+            let cell = sci9(x);
+            prop_assert_eq!(cell.as_str(), format!("{x:.9e}"));
+        }
+
+        /// Any double of the integer path's range (`2⁻³⁵ … 2³⁵`, a little beyond
+        /// `10⁻¹⁰ … 10¹⁰`), either sign.
+        #[test]
+        fn doubles_of_the_integer_range_are_the_standard_formatting(
+            mantissa in any::<u64>(),
+            b in -35i64..35,
+        ) {
+            let bits = (((b + 1023) as u64) << 52) | (mantissa & ((1u64 << 52) - 1));
+            let x = f64::from_bits(bits);
+            let (pos, neg) = (sci9(x), sci9(-x));
+            prop_assert_eq!(pos.as_str(), format!("{x:.9e}"));
+            prop_assert_eq!(neg.as_str(), format!("{:.9e}", -x));
+        }
+
+        /// Doubles next to a 10-digit rounding boundary inside the integer path's range.
+        #[test]
+        fn doubles_next_to_a_rounding_boundary_of_the_integer_range(
+            mantissa in 1_000_000_000u64..10_000_000_000u64,
+            e in -11i32..11,
+            step in -3i64..=3,
+        ) {
+            let m: f64 = format!("{mantissa}5e{}", e - 10).parse().unwrap();
+            let x = f64::from_bits((m.to_bits() as i64 + step) as u64);
             let cell = sci9(x);
             prop_assert_eq!(cell.as_str(), format!("{x:.9e}"));
         }
