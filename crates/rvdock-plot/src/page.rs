@@ -105,15 +105,36 @@ pub(crate) fn write_page(path: &Path, text: &str) -> Result<(), PageWriteError> 
 }
 
 /// `x` rounded to `digits` significant digits (non-finite values unchanged), so that the JSON
-/// the pages embed prints short numbers.
+/// the pages embed prints short numbers: the double nearest to `x` formatted with `digits`
+/// significant digits.
+///
+/// Most values take an exact path: the rounded significand `n` and exponent `E` in integer
+/// arithmetic ([`rvdock::runfile::decimal_significand`]), then one correctly rounded product
+/// or quotient `n · 10^k` of two exact doubles (`n < 2⁵³`, `|k| ≤ 22`), which is the nearest
+/// double to the decimal, as parsing it gives. The others are formatted and parsed.
 pub(crate) fn round_sig(x: f64, digits: usize) -> f64 {
     if !x.is_finite() || x == 0.0 {
         return x;
+    }
+    let d = u32::try_from(digits.max(1)).unwrap_or(u32::MAX);
+    if let Some((n, e)) = rvdock::runfile::decimal_significand(x, d) {
+        let k = e - (d as i32 - 1);
+        let exact_n = n < 1 << 53;
+        if let (true, Some(&p)) = (exact_n, EXACT_POW10.get(k.unsigned_abs() as usize)) {
+            let v = if k >= 0 { n as f64 * p } else { n as f64 / p };
+            return if x < 0.0 { -v } else { v };
+        }
     }
     format!("{:.*e}", digits.saturating_sub(1), x)
         .parse()
         .unwrap_or(x)
 }
+
+/// `10^k` for `k = 0 … 22`, each exactly a double.
+const EXACT_POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
 
 #[cfg(test)]
 mod tests {
@@ -151,6 +172,25 @@ mod tests {
             data_uri("text/plain", b"foobar"),
             "data:text/plain;base64,Zm9vYmFy"
         );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20000))]
+
+        /// The exact path is the formatting and parsing it replaces, for any double of the
+        /// pages' ranges and any digit count.
+        #[test]
+        fn rounding_is_formatting_then_parsing(
+            mantissa in proptest::prelude::any::<u64>(),
+            b in -70i64..40,
+            digits in 1usize..=17,
+            negative in proptest::prelude::any::<bool>(),
+        ) {
+            let bits = (((b + 1023) as u64) << 52) | (mantissa & ((1u64 << 52) - 1));
+            let x = f64::from_bits(bits) * if negative { -1.0 } else { 1.0 };
+            let want: f64 = format!("{:.*e}", digits - 1, x).parse().unwrap();
+            proptest::prop_assert_eq!(round_sig(x, digits).to_bits(), want.to_bits());
+        }
     }
 
     #[test]

@@ -37,6 +37,7 @@ pub use columns::{column_names, row_cells, Cell};
 pub(crate) use columns::{exact, exact_opt};
 pub use runs::RunColumns;
 pub(crate) use runs::{read_runs_csv, runs_csv};
+pub use sci::decimal_significand;
 pub use target::TargetRow;
 pub use trajectory::TrajectoryRow;
 

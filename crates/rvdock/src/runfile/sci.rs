@@ -14,11 +14,11 @@
 //! - zero: written out;
 //! - exactly 11 digits, a subnormal, an infinity or NaN: the standard formatting.
 //!
-//! Before all this, for `10⁻¹⁰ ≤ |x| < 10¹⁰` (nearly every cell of a run), [`ten_digits`]
-//! rounds `|x| · 10^(9−E)` to an integer exactly in 128-bit arithmetic: `x = m 2^q` with
-//! `m < 2⁵³` and `q < 0` there, so `m 10^(9−E)` fits and the shift by `−q` leaves the exact
-//! remainder to round by (an exact tie, where the formatting's own rule would decide, goes
-//! the general way).
+//! Before all this, for `10⁻¹⁰ ≤ |x| < 10¹⁰` (nearly every cell of a run),
+//! [`decimal_significand`] rounds `|x| · 10^(9−E)` to an integer exactly in 128-bit
+//! arithmetic: `x = m 2^q` with `m < 2⁵³` and `q < 0` there, so `m 10^(9−E)` fits and the
+//! shift by `−q` leaves the exact remainder to round by (an exact tie, where the formatting's
+//! own rule would decide, goes the general way).
 //!
 //! The property test below holds it to the standard library's output, byte for byte.
 
@@ -79,7 +79,7 @@ pub(crate) fn sci9(x: f64) -> Cell {
         let _ = write!(cell, "{x:.9e}");
         return cell;
     }
-    if let Some((n, e)) = ten_digits(x) {
+    if let Some((n, e)) = decimal_significand(x, 10) {
         let mut digits = [0u8; 10];
         let mut v = n;
         for d in digits.iter_mut().rev() {
@@ -167,10 +167,16 @@ const POW10: [u64; 20] = {
     p
 };
 
-/// `(n, E)` with `10⁹ ≤ n < 10¹⁰` and `n 10^(E−9)` the 10-digit rounding of `|x|` (a normal
-/// `x`), by exact integer arithmetic (module docs); `None` outside `10⁻¹⁰ ≤ |x| < 10¹⁰` and
-/// on an exact tie.
-fn ten_digits(x: f64) -> Option<(u64, i32)> {
+/// `|x|` rounded to `digits` significant decimal digits (1 … 19), as `(n, E)` with
+/// `10^(digits−1) ≤ n < 10^digits` and `|x| ≈ n 10^(E − digits + 1)`, by exact integer
+/// arithmetic (module docs). `None` when `x` is not normal, outside
+/// `10^(digits−20) ≤ |x| < min(10^digits, 2⁵³)` (for 10 digits: `10⁻¹⁰ … 10¹⁰`), and on an
+/// exact tie, which a caller rounds by its own rule.
+pub fn decimal_significand(x: f64, digits: u32) -> Option<(u64, i32)> {
+    if !x.is_normal() || !(1..=19).contains(&digits) {
+        return None;
+    }
+    let (lo, hi) = (POW10[digits as usize - 1], POW10[digits as usize - 1] * 10);
     let bits = x.to_bits();
     let biased = ((bits >> 52) & 0x7ff) as i32;
     // |x| = m 2^q, 2^b ≤ |x| < 2^(b+1).
@@ -180,18 +186,18 @@ fn ten_digits(x: f64) -> Option<(u64, i32)> {
     // ⌊b log₁₀2⌋ (78913 / 2¹⁸ just below log₁₀2): E or E − 1.
     let mut e = (b * 78913) >> 18;
     for _ in 0..2 {
-        let k = 9 - e;
+        let k = digits as i32 - 1 - e;
         if !(0..20).contains(&k) || q >= 0 || q < -127 {
             return None;
         }
         let s = q.unsigned_abs();
         let a = u128::from(m) * u128::from(POW10[k as usize]);
         let n = a >> s;
-        if n >= 10_000_000_000 {
+        if n >= u128::from(hi) {
             e += 1;
             continue;
         }
-        if n < 1_000_000_000 {
+        if n < u128::from(lo) {
             return None;
         }
         let rem = a - (n << s);
@@ -201,11 +207,7 @@ fn ten_digits(x: f64) -> Option<(u64, i32)> {
             std::cmp::Ordering::Greater => n as u64 + 1,
             std::cmp::Ordering::Equal => return None,
         };
-        return Some(if n == 10_000_000_000 {
-            (1_000_000_000, e + 1)
-        } else {
-            (n, e)
-        });
+        return Some(if n == hi { (lo, e + 1) } else { (n, e) });
     }
     None
 }
@@ -297,6 +299,25 @@ mod tests {
         }
     }
 
+    /// The integer path takes the common cells (it is not only a fallback that agrees).
+    #[test]
+    fn common_values_take_the_integer_path() {
+        assert_eq!(
+            decimal_significand(24.207340671, 10),
+            Some((2_420_734_067, 1))
+        );
+        assert_eq!(decimal_significand(-1.5e-3, 10), Some((1_500_000_000, -3)));
+        assert_eq!(decimal_significand(2997924.58, 7), Some((2_997_925, 6)));
+        assert_eq!(decimal_significand(299792458.0, 7), None, "beyond 10^7");
+        assert_eq!(
+            decimal_significand(9.9999999996, 10),
+            Some((1_000_000_000, 1))
+        );
+        assert_eq!(decimal_significand(1e-11, 10), None);
+        assert_eq!(decimal_significand(1000000000.5, 10), None, "an exact tie");
+        assert_eq!(decimal_significand(0.0, 10), None);
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(20000))]
 
@@ -320,6 +341,23 @@ mod tests {
             let (pos, neg) = (sci9(x), sci9(-x));
             prop_assert_eq!(pos.as_str(), format!("{x:.9e}"));
             prop_assert_eq!(neg.as_str(), format!("{:.9e}", -x));
+        }
+
+        /// At every digit count, the significand of the standard `{:.(d−1)e}` formatting.
+        #[test]
+        fn significands_at_every_digit_count_are_the_standard_formatting(
+            mantissa in any::<u64>(),
+            b in -60i64..60,
+            digits in 1u32..=19,
+        ) {
+            let bits = (((b + 1023) as u64) << 52) | (mantissa & ((1u64 << 52) - 1));
+            let x = f64::from_bits(bits);
+            if let Some((n, e)) = decimal_significand(x, digits) {
+                let want = format!("{:.*e}", digits as usize - 1, x);
+                let (mant, exp) = want.split_once('e').unwrap();
+                prop_assert_eq!(mant.replace('.', "").parse::<u64>().unwrap(), n);
+                prop_assert_eq!(exp.parse::<i32>().unwrap(), e);
+            }
         }
 
         /// Doubles next to a 10-digit rounding boundary inside the integer path's range.
