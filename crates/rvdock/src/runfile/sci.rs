@@ -187,7 +187,7 @@ pub fn decimal_significand(x: f64, digits: u32) -> Option<(u64, i32)> {
     let mut e = (b * 78913) >> 18;
     for _ in 0..2 {
         let k = digits as i32 - 1 - e;
-        if !(0..20).contains(&k) || q >= 0 || q < -127 {
+        if !(0..20).contains(&k) || !(-127..0).contains(&q) {
             return None;
         }
         let s = q.unsigned_abs();
