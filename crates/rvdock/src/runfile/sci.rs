@@ -80,13 +80,34 @@ pub(crate) fn sci9(x: f64) -> Cell {
         return cell;
     }
     if let Some((n, e)) = decimal_significand(x, 10) {
-        let mut digits = [0u8; 10];
-        let mut v = n;
-        for d in digits.iter_mut().rev() {
-            *d = (v % 10) as u8;
-            v /= 10;
+        // `[-]d.ddddddddde[-]E` straight into the cell (at most 17 bytes): the leading digit,
+        // then the other nine from the back.
+        let b = &mut cell.bytes;
+        let mut at = usize::from(x < 0.0);
+        b[0] = b'-';
+        let (lead, mut rest) = (n / 1_000_000_000, (n % 1_000_000_000) as u32);
+        b[at] = b'0' + lead as u8;
+        b[at + 1] = b'.';
+        for k in (at + 2..at + 11).rev() {
+            b[k] = b'0' + (rest % 10) as u8;
+            rest /= 10;
         }
-        write_digits(&mut cell, x < 0.0, &digits, e);
+        at += 11;
+        b[at] = b'e';
+        at += 1;
+        if e < 0 {
+            b[at] = b'-';
+            at += 1;
+        }
+        let m = e.unsigned_abs();
+        for (p, d) in [(100, m / 100), (10, m / 10 % 10)] {
+            if m >= p {
+                b[at] = b'0' + d as u8;
+                at += 1;
+            }
+        }
+        b[at] = b'0' + (m % 10) as u8;
+        cell.len = at + 1;
         return cell;
     }
     let mut buf = ryu::Buffer::new();
