@@ -1306,8 +1306,11 @@ impl Mpc {
                 let ad = rf0.acceleration_mps2 + tau * jerk;
                 (rd, vd, ad)
             };
+            // The reference at a substep's end is the next substep's start (the same
+            // argument, so the same bits): evaluated once.
+            let mut now = at(0.0);
             for sub in 0..ROLLOUT_SUBSTEPS {
-                let (rd, vd, ad) = at(sub as f64 * h);
+                let (rd, vd, ad) = now;
                 let dr = e.fixed_rows::<3>(0).into_owned();
                 let dv = e.fixed_rows::<3>(3).into_owned();
                 let (r, v) = (rd + dr, vd + dv);
@@ -1319,7 +1322,8 @@ impl Mpc {
                     Vector3::zeros()
                 };
                 e = self.rollout_phi * e + self.rollout_gamma * w;
-                let (_, vd_next, _) = at((sub + 1) as f64 * h);
+                now = at((sub + 1) as f64 * h);
+                let vd_next = now.1;
                 for i in 0..3 {
                     let lim = v_max.max(v[i].abs());
                     let vi = vd_next[i] + e[3 + i];
