@@ -84,7 +84,7 @@ pub(crate) fn sci9(x: f64) -> Cell {
         // then the other nine from the back.
         let b = &mut cell.bytes;
         let mut at = usize::from(x < 0.0);
-        b[0] = b'-';
+        b[0] = b'-'; // the leading digit's place when x > 0
         let (lead, mut rest) = (n / 1_000_000_000, (n % 1_000_000_000) as u32);
         b[at] = b'0' + lead as u8;
         b[at + 1] = b'.';
@@ -381,24 +381,12 @@ mod tests {
             }
         }
 
-        /// Doubles next to a 10-digit rounding boundary inside the integer path's range.
-        #[test]
-        fn doubles_next_to_a_rounding_boundary_of_the_integer_range(
-            mantissa in 1_000_000_000u64..10_000_000_000u64,
-            e in -11i32..11,
-            step in -3i64..=3,
-        ) {
-            let m: f64 = format!("{mantissa}5e{}", e - 10).parse().unwrap();
-            let x = f64::from_bits((m.to_bits() as i64 + step) as u64);
-            let cell = sci9(x);
-            prop_assert_eq!(cell.as_str(), format!("{x:.9e}"));
-        }
-
-        /// Doubles next to a 10-digit rounding boundary `m = d₁.d₂…d₁₀5 · 10^e`.
+        /// Doubles next to a 10-digit rounding boundary `m = d₁.d₂…d₁₀5 · 10^e`, half of them
+        /// in the integer path's range.
         #[test]
         fn doubles_next_to_a_rounding_boundary_are_the_standard_formatting(
             mantissa in 1_000_000_000u64..10_000_000_000u64,
-            e in -300i32..300,
+            e in prop_oneof![-11i32..11, -300i32..300],
             step in -3i64..=3,
         ) {
             let m: f64 = format!("{mantissa}5e{}", e - 10).parse().unwrap();
