@@ -35,7 +35,10 @@
 //! ```
 //!
 //! (`E = exp(A_c h)`, `Φ₁ = ∫₀ʰ exp(A_c σ) dσ`), and the process noise of the white `w_α`
-//! (density `q_α`, the kinematic form on `[δθ, δω]`) and the walks.
+//! (density `q_α`, the kinematic form on `[δθ, δω]`) and the walks. The parameters act
+//! through `ω̇` alone (`A_p`'s attitude rows are zero), so `Φ₁ A_p` is the rate columns of
+//! `Φ₁` times the rate rows of `A_p`, and the covariance is propagated through that channel
+//! without forming the product.
 //!
 //! **Measurements**: the star tracker's `R̃ = R exp(n^×)`, innovation `log(R̂ᵀ R̃)`,
 //! `H = [I 0 …]`; the gyro's `ω̃ = ω + n`, `H = [0 I 0 …]`. After an update the attitude part
@@ -49,8 +52,8 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    exp_phi1, joseph_update, kinematic_q, propagate_blocks, renormalized, reset_leading_block,
-    symmetrize,
+    exp_phi1, joseph_update, kinematic_q, propagate_factored, renormalized, reset_leading_block,
+    symmetrize, BlockNoise,
 };
 use crate::dynamics::rkmk4_step;
 use crate::math::so3;
@@ -169,12 +172,13 @@ impl AttitudeModel {
         a + a.component_mul(&st.s_j()) + st.b()
     }
 
-    /// `A_c` and `A_p` of the continuous error dynamics at `st` under `tau`.
+    /// `A_c` and the rate rows of `A_p` (its attitude rows are zero) of the continuous
+    /// error dynamics at `st` under `tau`.
     fn continuous(
         &self,
         st: &AttitudeState,
         tau: &Vector3<f64>,
-    ) -> (Matrix6<f64>, SMatrix<f64, 6, 12>) {
+    ) -> (Matrix6<f64>, SMatrix<f64, 3, 12>) {
         let w = st.angular_velocity_radps;
         let g = Matrix3::from_diagonal(&(Vector3::repeat(1.0) + st.s_j()));
         let gj = g * self.inertia_inv;
@@ -186,52 +190,61 @@ impl AttitudeModel {
             .copy_from(&(gj * so3::hat(&self.momentum)));
         let a_nom = self.inertia_inv * (Self::delivered_torque(st, tau) - w.cross(&self.momentum));
         let ts = tau + tau.component_mul(&st.s_tau());
-        let mut ap = SMatrix::<f64, 6, 12>::zeros();
-        ap.fixed_view_mut::<3, 3>(3, 0)
+        let mut ap = SMatrix::<f64, 3, 12>::zeros();
+        ap.fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&Matrix3::identity());
-        ap.fixed_view_mut::<3, 3>(3, 3)
+        ap.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&Matrix3::from_diagonal(&a_nom));
-        ap.fixed_view_mut::<3, 3>(3, 6).copy_from(
+        ap.fixed_view_mut::<3, 3>(0, 6).copy_from(
             &(gj * (Matrix3::identity() + so3::hat(&st.th_tau())) * Matrix3::from_diagonal(tau)),
         );
-        ap.fixed_view_mut::<3, 3>(3, 9)
+        ap.fixed_view_mut::<3, 3>(0, 9)
             .copy_from(&(-gj * so3::hat(&ts)));
         (ac, ap)
     }
 
-    /// `E` and the parameter block `Φ₁ A_p` of the error-state transition over one step.
-    fn blocks(&self, st: &AttitudeState, u: &AttitudeInput) -> (Matrix6<f64>, SMatrix<f64, 6, 12>) {
+    /// `E` and the two factors of the parameter block `Φ₁ A_p` of the error-state
+    /// transition over one step: the parameters act through `ω̇` alone, so `Φ₁ A_p` is the
+    /// rate columns of `Φ₁` (6×3) times the rate rows of `A_p` (3×12).
+    fn blocks(
+        &self,
+        st: &AttitudeState,
+        u: &AttitudeInput,
+    ) -> (Matrix6<f64>, SMatrix<f64, 6, 3>, SMatrix<f64, 3, 12>) {
         let (ac, ap) = self.continuous(st, &u.torque_nm);
         let (e, phi1) = exp_phi1(&ac, u.dt_s);
-        (e, phi1 * ap)
+        (e, phi1.fixed_view::<6, 3>(0, 3).into_owned(), ap)
     }
 
     /// The full error-state transition over one step from `st` under `u` (for tests and
     /// tools; the filter propagates by blocks).
     pub fn jacobian(&self, st: &AttitudeState, u: &AttitudeInput) -> Mat18 {
-        let (e, b) = self.blocks(st, u);
+        let (e, c, d) = self.blocks(st, u);
         let mut f = Mat18::identity();
         f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
-        f.fixed_view_mut::<6, 12>(0, 6).copy_from(&b);
+        f.fixed_view_mut::<6, 12>(0, 6).copy_from(&(c * d));
         f
     }
 
     /// The process noise over `dt_s`.
     pub fn process_noise(&self, dt_s: f64) -> Mat18 {
+        self.noise(dt_s).dense()
+    }
+
+    /// [`Self::process_noise`] by its non-zero entries.
+    fn noise(&self, dt_s: f64) -> BlockNoise<12> {
         let t = &self.tuning;
-        let (qtt, qtw, qww) = kinematic_q(t.accel_noise, dt_s);
-        let mut q = Mat18::zeros();
+        let mut walks = SVector::<f64, 12>::zeros();
         for k in 0..3 {
-            q[(k, k)] = qtt;
-            q[(k, 3 + k)] = qtw;
-            q[(3 + k, k)] = qtw;
-            q[(3 + k, 3 + k)] = qww;
-            q[(6 + k, 6 + k)] = t.bias_walk * t.bias_walk * dt_s;
-            q[(9 + k, 9 + k)] = t.scale_walk * t.scale_walk * dt_s;
-            q[(12 + k, 12 + k)] = t.scale_walk * t.scale_walk * dt_s;
-            q[(15 + k, 15 + k)] = t.misalignment_walk * t.misalignment_walk * dt_s;
+            walks[k] = t.bias_walk * t.bias_walk * dt_s;
+            walks[3 + k] = t.scale_walk * t.scale_walk * dt_s;
+            walks[6 + k] = t.scale_walk * t.scale_walk * dt_s;
+            walks[9 + k] = t.misalignment_walk * t.misalignment_walk * dt_s;
         }
-        q
+        BlockNoise {
+            kinematic: kinematic_q(t.accel_noise, dt_s),
+            walks,
+        }
     }
 
     /// The angular-acceleration bias of `st` at its last torque and rate: the model's `ω̇`
@@ -244,8 +257,7 @@ impl AttitudeModel {
 
     /// The covariance of [`Self::total_bias_radps2`] (through the parameter rows of `A_p`).
     pub fn total_bias_covariance(&self, st: &AttitudeState) -> Matrix3<f64> {
-        let (_, ap) = self.continuous(st, &st.torque_nm);
-        let t = ap.fixed_view::<3, 12>(3, 0).into_owned();
+        let (_, t) = self.continuous(st, &st.torque_nm);
         t * st.p.fixed_view::<12, 12>(6, 6) * t.transpose()
     }
 
@@ -273,7 +285,7 @@ impl Model for AttitudeModel {
     }
 
     fn propagate(&self, st: &mut AttitudeState, u: &AttitudeInput) {
-        let (e, b) = self.blocks(st, u);
+        let (e, c, d) = self.blocks(st, u);
         let h = u.dt_s;
         let next = rkmk4_step(
             &crate::dynamics::AttitudeState {
@@ -286,7 +298,7 @@ impl Model for AttitudeModel {
         st.attitude = next.r;
         st.angular_velocity_radps = next.omega_radps;
         st.torque_nm = u.torque_nm;
-        propagate_blocks::<N, 12>(&mut st.p, &e, &b, &self.process_noise(h));
+        propagate_factored::<N, 12>(&mut st.p, &e, &c, &d, &self.noise(h));
     }
 
     fn update(&self, st: &mut AttitudeState, m: &AttitudeMeas) -> Option<(f64, usize)> {

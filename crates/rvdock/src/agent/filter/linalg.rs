@@ -143,63 +143,102 @@ fn exp_phi1_dense(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
     (e, phi)
 }
 
-/// `P ← F P Fᵀ + Q` for `F = [[E, B], [0, I]]`: six core states driven by `M = N − 6`
-/// parameters that the step leaves unchanged, with the blocks
+/// The process noise of a step of [`propagate_factored`]: per axis the kinematic form
+/// `[[q_rr, q_rv], [q_rv, q_vv]]` ([`kinematic_q`]) on the core's two triads (states `k` and
+/// `3 + k`), and an independent walk on each parameter, the diagonal `walks`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BlockNoise<const M: usize> {
+    /// `(q_rr, q_rv, q_vv)`.
+    pub(crate) kinematic: (f64, f64, f64),
+    /// The variance each parameter's walk adds.
+    pub(crate) walks: SVector<f64, M>,
+}
+
+impl<const M: usize> BlockNoise<M> {
+    /// The `N × N` matrix (`N = 6 + M`).
+    pub(crate) fn dense<const N: usize>(&self) -> SMatrix<f64, N, N> {
+        debug_assert_eq!(N, 6 + M);
+        let (qrr, qrv, qvv) = self.kinematic;
+        let mut q = SMatrix::<f64, N, N>::zeros();
+        for k in 0..3 {
+            q[(k, k)] = qrr;
+            q[(k, 3 + k)] = qrv;
+            q[(3 + k, k)] = qrv;
+            q[(3 + k, 3 + k)] = qvv;
+        }
+        for m in 0..M {
+            q[(6 + m, 6 + m)] = self.walks[m];
+        }
+        q
+    }
+
+    /// `Q[(i, j)]` of the core block, `i, j < 6`.
+    fn core(&self, i: usize, j: usize) -> f64 {
+        let (qrr, qrv, qvv) = self.kinematic;
+        match (i % 3 == j % 3, i < 3, j < 3) {
+            (false, _, _) => 0.0,
+            (true, true, true) => qrr,
+            (true, false, false) => qvv,
+            _ => qrv,
+        }
+    }
+}
+
+/// `P ← F P Fᵀ + Q` for `F = [[E, C D], [0, I]]`: six core states driven through a rank-3
+/// channel (`C`, 6×3: the three axes of an acceleration into the core; `D`, 3×`M`: each
+/// parameter's effect on that acceleration) by `M = N − 6` parameters that the step leaves
+/// unchanged. With `B = C D` the blocks are
 ///
 /// ```text
 ///   P_cc ← E P_cc Eᵀ + E P_cp Bᵀ + B P_pc Eᵀ + B P_pp Bᵀ,    P_cp ← E P_cp + B P_pp,    P_pp ← P_pp
 /// ```
 ///
-/// (a few hundred operations instead of the `2N³` of the dense product).
-pub(crate) fn propagate_blocks<const N: usize, const M: usize>(
+/// evaluated through the channel: `X = E P_cp`, `Y = D P_pp`, `Z = X Dᵀ`, `W = Y Dᵀ`
+/// (3×3), `V = Z + ½ C W`, and
+///
+/// ```text
+///   P_cc ← (E P_cc) Eᵀ + V Cᵀ + C Vᵀ,    P_cp ← X + C Y
+/// ```
+///
+/// (the attitude filter's 18 states: about 2000 products against the 2600 of `B` formed
+/// and the 4300 of forming it as `Φ₁ A_p`; `2N³` for the dense product). `P_cc` is formed on
+/// its lower triangle and mirrored, and `P_cp`, `P_pc` from the same sums, so `P` stays
+/// exactly symmetric. `Q` adds on its non-zero entries only.
+pub(crate) fn propagate_factored<const N: usize, const M: usize>(
     p: &mut SMatrix<f64, N, N>,
     e: &Matrix6<f64>,
-    b: &SMatrix<f64, 6, M>,
-    q: &SMatrix<f64, N, N>,
+    c: &SMatrix<f64, 6, 3>,
+    d: &SMatrix<f64, 3, M>,
+    q: &BlockNoise<M>,
 ) {
     debug_assert_eq!(N, 6 + M);
-    // `E P_cp` and `B P_pp` once each (the same products, so the same bits, as when
-    // written out in every term), on views of `P`.
-    let epcp = e * p.fixed_view::<6, M>(0, 6);
-    let bppp = b * p.fixed_view::<M, M>(6, 6);
-    let epcp_bt = epcp * b.transpose();
-    let cc = e * p.fixed_view::<6, 6>(0, 0) * e.transpose()
-        + epcp_bt
-        + epcp_bt.transpose()
-        + bppp * b.transpose();
-    // The new blocks and `+ Q` by plain loops over the column-major storage.
-    for j in 0..N {
-        for i in 0..N {
-            let v = match (i < 6, j < 6) {
-                (true, true) => cc[(i, j)],
-                (true, false) => epcp[(i, j - 6)] + bppp[(i, j - 6)],
-                (false, true) => epcp[(j, i - 6)] + bppp[(j, i - 6)],
-                (false, false) => p[(i, j)],
-            };
-            p[(i, j)] = v + q[(i, j)];
+    let x: SMatrix<f64, 6, M> = e * p.fixed_view::<6, M>(0, 6);
+    let y: SMatrix<f64, 3, M> = d * p.fixed_view::<M, M>(6, 6);
+    let w: Matrix3<f64> = y * d.transpose();
+    let v: SMatrix<f64, 6, 3> = x * d.transpose() + c * (0.5 * w);
+    let t: Matrix6<f64> = e * p.fixed_view::<6, 6>(0, 0);
+    let cy: SMatrix<f64, 6, M> = c * y;
+    for j in 0..6 {
+        for i in j..6 {
+            let mut s = q.core(i, j);
+            for k in 0..6 {
+                s += t[(i, k)] * e[(j, k)];
+            }
+            for a in 0..3 {
+                s += v[(i, a)] * c[(j, a)] + c[(i, a)] * v[(j, a)];
+            }
+            p[(i, j)] = s;
+            p[(j, i)] = s;
         }
     }
-    // Only `P_cc` can come out unsymmetric: the two `P_cp` blocks are written from the same
-    // sums and `P_pp` is kept, so with `P` and `Q` exactly symmetric (every update of the
-    // filters leaves `P` so) they are already mirror images, and averaging them would
-    // change no bit.
-    debug_assert!(
-        is_symmetric(p),
-        "the propagated covariance is not symmetric"
-    );
-    for i in 0..6 {
-        for j in i + 1..6 {
-            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = m;
-            p[(j, i)] = m;
+    for m in 0..M {
+        for i in 0..6 {
+            let s = x[(i, m)] + cy[(i, m)];
+            p[(i, 6 + m)] = s;
+            p[(6 + m, i)] = s;
         }
+        p[(6 + m, 6 + m)] += q.walks[m];
     }
-}
-
-/// Every entry equal to its mirror image (the bits, not to a tolerance), outside the leading
-/// 6×6 block.
-fn is_symmetric<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
-    (0..N).all(|i| (6.max(i + 1)..N).all(|j| p[(i, j)].to_bits() == p[(j, i)].to_bits()))
 }
 
 /// `P ← G P Gᵀ` for `G = [[G₃, 0], [0, I]]` (the reset Jacobian of a multiplicative attitude
@@ -406,92 +445,55 @@ mod tests {
         }
     }
 
-    /// [`propagate_blocks`] with nalgebra's block copies and sums: the reference of its loops.
-    fn propagate_blocks_by_copies<const N: usize, const M: usize>(
-        p: &mut SMatrix<f64, N, N>,
-        e: &Matrix6<f64>,
-        b: &SMatrix<f64, 6, M>,
-        q: &SMatrix<f64, N, N>,
-    ) {
-        let pcc: Matrix6<f64> = p.fixed_view::<6, 6>(0, 0).into_owned();
-        let pcp: SMatrix<f64, 6, M> = p.fixed_view::<6, M>(0, 6).into_owned();
-        let ppp: SMatrix<f64, M, M> = p.fixed_view::<M, M>(6, 6).into_owned();
-        let epcp = e * pcp;
-        let bppp = b * ppp;
-        let cp = epcp + bppp;
-        let epcp_bt = epcp * b.transpose();
-        let cc = e * pcc * e.transpose() + epcp_bt + epcp_bt.transpose() + bppp * b.transpose();
-        p.fixed_view_mut::<6, 6>(0, 0).copy_from(&cc);
-        p.fixed_view_mut::<6, M>(0, 6).copy_from(&cp);
-        p.fixed_view_mut::<M, 6>(6, 0).copy_from(&cp.transpose());
-        *p += q;
-        symmetrize(p);
-    }
-
-    /// `propagate_blocks::<N, M>` against [`propagate_blocks_by_copies`] on random
-    /// covariances, transitions and process noises: the same bits.
-    fn check_propagation_against_copies<const N: usize, const M: usize>(
-        rnd: &mut impl FnMut() -> f64,
-    ) {
+    /// `propagate_factored::<N, M>` against the dense `F P Fᵀ + Q` (`F` with `B = C D`
+    /// formed) on random covariances, transitions, channels and noises over six decades of
+    /// scale: entrywise within `10⁻¹³ |F| |P| |F|ᵀ`, the rounding bound of either evaluation
+    /// (`|F|` with `|C| |D|` in place of `|B|`), and exactly symmetric.
+    fn check_factored_against_dense<const N: usize, const M: usize>(rnd: &mut impl FnMut() -> f64) {
         for trial in 0..100 {
             let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
             let p0 = l * l.transpose();
             let scale = [1e-3, 1.0, 1e3][trial % 3];
             let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
-            let b = SMatrix::<f64, 6, M>::from_fn(|_, _| scale * rnd());
-            let g = SMatrix::<f64, N, N>::from_fn(|_, _| 1e-2 * rnd());
-            let q = g * g.transpose();
-            let (mut p1, mut p2) = (p0, p0);
-            propagate_blocks::<N, M>(&mut p1, &e, &b, &q);
-            propagate_blocks_by_copies::<N, M>(&mut p2, &e, &b, &q);
-            assert!(
-                p1.iter()
-                    .zip(p2.iter())
-                    .all(|(x, y)| x.to_bits() == y.to_bits()),
-                "N {N} trial {trial}: {:e}",
-                (p1 - p2).amax()
-            );
+            let c = SMatrix::<f64, 6, 3>::from_fn(|_, _| scale * rnd());
+            let d = SMatrix::<f64, 3, M>::from_fn(|_, _| rnd());
+            let q = BlockNoise::<M> {
+                kinematic: (1e-4 * rnd().abs(), 1e-3 * rnd(), 1e-2 * rnd().abs()),
+                walks: SVector::<f64, M>::from_fn(|_, _| 1e-3 * rnd().abs()),
+            };
+            let mut f = SMatrix::<f64, N, N>::identity();
+            f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
+            f.fixed_view_mut::<6, M>(0, 6).copy_from(&(c * d));
+            let want = f * p0 * f.transpose() + q.dense::<N>();
+            let mut fa = f.abs();
+            fa.fixed_view_mut::<6, M>(0, 6)
+                .copy_from(&(c.abs() * d.abs()));
+            let bound = fa * p0.abs() * fa.transpose() + q.dense::<N>().abs();
+            let mut got = p0;
+            propagate_factored::<N, M>(&mut got, &e, &c, &d, &q);
+            for i in 0..N {
+                for j in 0..N {
+                    assert!(
+                        (got[(i, j)] - want[(i, j)]).abs() <= 1e-13 * bound[(i, j)],
+                        "N {N} trial {trial} ({i}, {j}): {:e} against {:e}",
+                        got[(i, j)] - want[(i, j)],
+                        bound[(i, j)]
+                    );
+                    assert_eq!(got[(i, j)].to_bits(), got[(j, i)].to_bits());
+                }
+            }
         }
     }
 
-    /// At the sizes of the filters that propagate by blocks (the translation's 15 states, the
-    /// attitude's 18) and two more.
+    /// At the sizes of the filters that propagate through a channel (the translation's 15
+    /// states, the attitude's 18) and two more.
     #[test]
-    fn block_propagation_loops_are_the_copies_bit_for_bit() {
+    fn factored_propagation_is_the_dense_product() {
         let mut rnd = xorshift(0x2545_f491_4f6c_dd1d_u64);
-        check_propagation_against_copies::<15, 9>(&mut rnd);
-        check_propagation_against_copies::<18, 12>(&mut rnd);
-        check_propagation_against_copies::<9, 3>(&mut rnd);
-        check_propagation_against_copies::<7, 1>(&mut rnd);
-    }
-
-    /// The block propagation is the dense `F P Fᵀ + Q`.
-    #[test]
-    fn block_propagation_is_the_dense_product() {
-        let l = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
-            if j <= i {
-                ((i + 2 * j) % 7) as f64 * 0.3 + 0.1
-            } else {
-                0.0
-            }
-        });
-        let p0 = l * l.transpose();
-        let e = Matrix6::from_fn(|i, j| {
-            if i == j {
-                1.0
-            } else {
-                ((i + j) % 3) as f64 * 0.01
-            }
-        });
-        let b = SMatrix::<f64, 6, 3>::from_fn(|i, j| ((i * j) % 4) as f64 * 0.02);
-        let q = SMatrix::<f64, 9, 9>::from_diagonal_element(1e-3);
-        let mut f = SMatrix::<f64, 9, 9>::identity();
-        f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
-        f.fixed_view_mut::<6, 3>(0, 6).copy_from(&b);
-        let want = f * p0 * f.transpose() + q;
-        let mut p = p0;
-        propagate_blocks::<9, 3>(&mut p, &e, &b, &q);
-        assert!((p - want).norm() < 1e-13 * want.norm());
+        check_factored_against_dense::<15, 9>(&mut rnd);
+        check_factored_against_dense::<18, 12>(&mut rnd);
+        check_factored_against_dense::<9, 3>(&mut rnd);
+        check_factored_against_dense::<7, 1>(&mut rnd);
     }
 
     /// The Joseph update as written, with dense products and a general `H`: the reference

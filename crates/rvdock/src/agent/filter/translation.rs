@@ -31,6 +31,10 @@
 //!   ∂a_b/∂(b, s, θ) = [I, (I + θ̂^×) diag(u), −((I + diag(ŝ)) u)^×]
 //! ```
 //!
+//! The parameters reach the core only through the three axes of `a_b`, so the covariance
+//! is propagated through that channel, `C = Γ R_OC` and `D = ∂a_b/∂(b, s, θ)`, without
+//! forming their 6×9 product.
+//!
 //! The process noise: `w_a` white with density `q_a` per LVLH axis (the kinematic
 //! `q_a² [[h³/3, h²/2], [h²/2, h]]` on `[r, ṙ]`), random walks of densities `q_b`, `q_s`,
 //! `q_θ`. The relative navigation measures `r` and `ṙ` (either or both), `H` the matching
@@ -43,7 +47,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
-use super::linalg::{joseph_update, kinematic_q, propagate_blocks};
+use super::linalg::{joseph_update, kinematic_q, propagate_factored, BlockNoise};
 use crate::control::model::{zoh, Mat12, Mat12x6};
 use crate::math::so3;
 
@@ -195,38 +199,42 @@ impl TranslationModel {
     /// The full `F` for an input at the state `x` (for tests and tools; the filter
     /// propagates by blocks).
     pub fn jacobian(&self, x: &SVector<f64, N>, u: &TranslationInput) -> Mat15 {
-        let (phi, b) = self.blocks(x, u);
+        let (phi, c, d) = self.blocks(x, u);
         let mut f = Mat15::identity();
         f.fixed_view_mut::<6, 6>(0, 0).copy_from(&phi);
-        f.fixed_view_mut::<6, 9>(0, 6).copy_from(&b);
+        f.fixed_view_mut::<6, 9>(0, 6).copy_from(&(c * d));
         f
     }
 
-    /// `Φ` and the parameter block `Γ R_OC ∂a_b/∂(b, s, θ)` of `F`.
+    /// `Φ` and the two factors of the parameter block `Γ R_OC ∂a_b/∂(b, s, θ)` of `F`: the
+    /// channel `Γ R_OC` (6×3) and `∂a_b/∂(b, s, θ)` (3×9).
     fn blocks(
         &self,
         x: &SVector<f64, N>,
         u: &TranslationInput,
-    ) -> (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 9>) {
+    ) -> (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 3>, SMatrix<f64, 3, 9>) {
         let (phi, gamma) = self.discrete(u.dt_s);
-        (phi, gamma * u.r_oc * drive_jacobian(x, &u.u_mps2))
+        (phi, gamma * u.r_oc, drive_jacobian(x, &u.u_mps2))
     }
 
     /// The process noise over `dt_s`.
     pub fn process_noise(&self, dt_s: f64) -> Mat15 {
+        self.noise(dt_s).dense()
+    }
+
+    /// [`Self::process_noise`] by its non-zero entries.
+    fn noise(&self, dt_s: f64) -> BlockNoise<9> {
         let t = &self.tuning;
-        let (qrr, qrv, qvv) = kinematic_q(t.accel_noise, dt_s);
-        let mut q = Mat15::zeros();
+        let mut walks = SVector::<f64, 9>::zeros();
         for k in 0..3 {
-            q[(k, k)] = qrr;
-            q[(k, 3 + k)] = qrv;
-            q[(3 + k, k)] = qrv;
-            q[(3 + k, 3 + k)] = qvv;
-            q[(6 + k, 6 + k)] = t.bias_walk * t.bias_walk * dt_s;
-            q[(9 + k, 9 + k)] = t.scale_walk * t.scale_walk * dt_s;
-            q[(12 + k, 12 + k)] = t.misalignment_walk * t.misalignment_walk * dt_s;
+            walks[k] = t.bias_walk * t.bias_walk * dt_s;
+            walks[3 + k] = t.scale_walk * t.scale_walk * dt_s;
+            walks[6 + k] = t.misalignment_walk * t.misalignment_walk * dt_s;
         }
-        q
+        BlockNoise {
+            kinematic: kinematic_q(t.accel_noise, dt_s),
+            walks,
+        }
     }
 
     fn discrete(&self, dt_s: f64) -> (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 3>) {
@@ -263,11 +271,11 @@ impl Model for TranslationModel {
     }
 
     fn propagate(&self, st: &mut TranslationState, u: &TranslationInput) {
-        let (phi, b) = self.blocks(&st.x, u);
+        let (phi, c, d) = self.blocks(&st.x, u);
         let (_, gamma) = self.discrete(u.dt_s);
         let core = phi * st.x.fixed_rows::<6>(0) + gamma * (u.r_oc * delivered(&st.x, &u.u_mps2));
         st.x.fixed_rows_mut::<6>(0).copy_from(&core);
-        propagate_blocks::<N, 9>(&mut st.p, &phi, &b, &self.process_noise(u.dt_s));
+        propagate_factored::<N, 9>(&mut st.p, &phi, &c, &d, &self.noise(u.dt_s));
         st.u_mps2 = u.u_mps2;
     }
 
