@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector};
 /// `exp(A)` by an 8th-order Taylor series with scaling and squaring: `A` is scaled by `2^{-s}`
 /// until its ∞-norm is at most 1/8, the series is summed, and the result squared `s` times.
 /// The truncation error of the scaled series is below `(1/8)⁹/9! ≈ 2e-14`; one control step
-/// (`‖A dt‖ ≲ 0.05`) needs no squaring.
+/// (`‖A dt‖ ≲ 0.05`) needs no squaring. Each term is `T X · (1/k)`, as in [`exp_phi1`].
 pub(crate) fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
     let norm = inf_norm(a);
     let mut s = 0;
@@ -19,7 +19,7 @@ pub(crate) fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
     let mut term = SMatrix::<f64, N, N>::identity();
     let mut sum = term;
     for k in 1..=8 {
-        term = term * x / k as f64;
+        term = term * x * (1.0 / k as f64);
         sum += term;
     }
     for _ in 0..s {
@@ -57,7 +57,8 @@ pub(crate) fn renormalized(r: &Rotation3<f64>) -> Rotation3<f64> {
 /// ```
 ///
 /// each entry the dense product's sum in its order without its zero terms: the same values
-/// at a quarter of the work.
+/// at a quarter of the work. In both, `/k` is a product with the reciprocal `1/k` (one
+/// division per term instead of one per entry; a division costs several products).
 pub(crate) fn exp_phi1(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
     let triangular = (0..3).all(|i| (0..3).all(|j| a[(3 + i, j)] == 0.0))
         && (0..3).all(|i| (0..3).all(|j| a[(i, 3 + j)] == if i == j { 1.0 } else { 0.0 }));
@@ -81,16 +82,16 @@ fn exp_phi1_blocks(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
     let (mut e00, mut e01, mut e11) = (i3, Matrix3::zeros(), i3);
     let (mut p00, mut p01, mut p11) = (i3 * h, Matrix3::zeros(), i3 * h);
     for k in 1..30 {
-        let kf = k as f64;
-        let n00 = Matrix3::from_fn(|i, j| prod(&t00, &x00, i, j) / kf);
+        let inv = 1.0 / k as f64;
+        let n00 = Matrix3::from_fn(|i, j| prod(&t00, &x00, i, j) * inv);
         let n01 = Matrix3::from_fn(|i, j| {
             (t00[(i, j)] * h
                 + t01[(i, 0)] * x11[(0, j)]
                 + t01[(i, 1)] * x11[(1, j)]
                 + t01[(i, 2)] * x11[(2, j)])
-                / kf
+                * inv
         });
-        let n11 = Matrix3::from_fn(|i, j| prod(&t11, &x11, i, j) / kf);
+        let n11 = Matrix3::from_fn(|i, j| prod(&t11, &x11, i, j) * inv);
         (t00, t01, t11) = (n00, n01, n11);
         e00 += t00;
         e01 += t01;
@@ -128,7 +129,7 @@ fn exp_phi1_dense(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
     let mut phi = i6 * hs;
     let mut term = i6;
     for k in 1..30 {
-        term = term * x / k as f64;
+        term = term * x * (1.0 / k as f64);
         e += term;
         let t1 = term * (hs / (k + 1) as f64);
         phi += t1;
@@ -358,12 +359,39 @@ fn joseph_covariance<const N: usize, const M: usize>(
 
 /// The 1-σ of a 3×3 covariance block along its worst direction: `sqrt(λ_max)`. A sphere of
 /// radius `k σ` then contains the `k`-σ ellipsoid.
+///
+/// `λ_max` in closed form (the trigonometric solution of the characteristic cubic): with
+/// `q = tr A/3`, `p² = ‖A − qI‖²_F/6` and `r = det((A − qI)/p)/2 ∈ [−1, 1]`,
+///
+/// ```text
+///   λ_max = q + 2p cos(acos(r)/3)
+/// ```
+///
+/// (`A` diagonal: its largest entry). For a positive semi-definite `A`, `λ_max ≥ tr A/3`, so
+/// the rounding of `A − qI`, about `ε q`, is a relative error of `λ_max` of a few `ε`.
+/// `acos` has a branch point at `r = −1` (the two largest eigenvalues equal), where an error
+/// `δr` of `r` moves `λ_max` by `p √δr`: at most about `10⁻⁸ λ_max` there, a ten-billionth of
+/// a metre on a 1-cm σ.
 pub(crate) fn sigma_max(p: &Matrix3<f64>) -> f64 {
-    let sym = 0.5 * (p + p.transpose());
-    match nalgebra::SymmetricEigen::try_new(sym, f64::EPSILON, 100) {
-        Some(e) => e.eigenvalues.max().max(0.0).sqrt(),
+    let a = 0.5 * (p + p.transpose());
+    let off = a[(0, 1)] * a[(0, 1)] + a[(0, 2)] * a[(0, 2)] + a[(1, 2)] * a[(1, 2)];
+    let lambda = if off == 0.0 {
+        a[(0, 0)].max(a[(1, 1)]).max(a[(2, 2)])
+    } else {
+        let q = a.trace() / 3.0;
+        let d = a - Matrix3::identity() * q;
+        let pp =
+            ((d[(0, 0)] * d[(0, 0)] + d[(1, 1)] * d[(1, 1)] + d[(2, 2)] * d[(2, 2)] + 2.0 * off)
+                / 6.0)
+                .sqrt();
+        let r = ((d / pp).determinant() / 2.0).clamp(-1.0, 1.0);
+        q + 2.0 * pp * (r.acos() / 3.0).cos()
+    };
+    if lambda.is_finite() {
+        lambda.max(0.0).sqrt()
+    } else {
         // A bounded fallback: the trace bounds the largest eigenvalue of a PSD matrix.
-        None => sym.trace().max(0.0).sqrt(),
+        a.trace().max(0.0).sqrt()
     }
 }
 
@@ -673,5 +701,37 @@ mod tests {
     fn sigma_max_is_the_largest_axis() {
         let p = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 9.0, 4.0));
         assert!((sigma_max(&p) - 3.0).abs() < 1e-14);
+    }
+
+    /// The closed form against nalgebra's symmetric eigensolver (implicit QR) on rotated
+    /// spectra `R diag(λ) Rᵀ` over eight decades of scale: separated, near-isotropic, rank
+    /// 2, and with the two largest (or all three) eigenvalues equal, where the cube's branch
+    /// point costs half the digits (10⁻⁸ allowed there, 10⁻¹³ elsewhere).
+    #[test]
+    fn closed_form_sigma_max_is_the_eigensolver_one() {
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15_u64);
+        for trial in 0..20_000 {
+            let axis = nalgebra::Vector3::new(rnd(), rnd(), rnd());
+            let r: Matrix3<f64> = *crate::math::so3::exp(&(axis * 6.0)).matrix();
+            let mut u = || rnd() + 0.5;
+            let kind = trial % 5;
+            let l = match kind {
+                0 => [u(), u(), u()],
+                1 => [1.0 + 1e-9 * rnd(), 1.0 + 1e-9 * rnd(), 1.0 + 1e-9 * rnd()],
+                2 => [u(), u(), 0.0],
+                3 => [1.0, 1.0, u()],
+                _ => [1.0, 1.0, 1.0],
+            };
+            let scale = 10f64.powf(8.0 * rnd());
+            let lam = nalgebra::Vector3::new(l[0], l[1], l[2]) * scale;
+            let a = r * Matrix3::from_diagonal(&lam) * r.transpose();
+            let want = nalgebra::SymmetricEigen::new(0.5 * (a + a.transpose()))
+                .eigenvalues
+                .max()
+                .sqrt();
+            let err = (sigma_max(&a) - want).abs() / want;
+            let allowed = if kind >= 3 { 1e-8 } else { 1e-13 };
+            assert!(err <= allowed, "trial {trial} kind {kind}: {err:e}");
+        }
     }
 }

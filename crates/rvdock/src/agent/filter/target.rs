@@ -142,13 +142,13 @@ impl TargetModel {
         let (mut t00, mut t01) = (Matrix3::identity(), Matrix3::zeros());
         let (mut e, mut f1, mut f2) = (Matrix3::identity(), Matrix3::zeros(), Matrix3::zeros());
         for k in 1..=8 {
-            let kf = k as f64;
+            let inv = 1.0 / k as f64;
             let n00 = Matrix3::from_fn(|i, j| {
                 (t00[(i, 0)] * x00[(0, j)] + t00[(i, 1)] * x00[(1, j)] + t00[(i, 2)] * x00[(2, j)])
-                    / kf
+                    * inv
             });
-            let n01 = (t00 * h) / kf;
-            let n02 = (t01 * h) / kf;
+            let n01 = (t00 * h) * inv;
+            let n02 = (t01 * h) * inv;
             e += n00;
             f1 += n01;
             f2 += n02;
