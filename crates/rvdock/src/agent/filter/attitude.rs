@@ -52,8 +52,8 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    exp_phi1, joseph_update, kinematic_q, propagate_factored, renormalized, reset_leading_block,
-    symmetrize, BlockNoise,
+    exp_phi1, joseph_update, kinematic_q, propagate_factored, renormalized, reset_symmetric,
+    BlockNoise,
 };
 use crate::dynamics::rkmk4_step;
 use crate::math::so3;
@@ -267,8 +267,7 @@ impl AttitudeModel {
         st.attitude = renormalized(&(st.attitude * so3::exp(&dth)));
         st.angular_velocity_radps += dx.fixed_rows::<3>(3);
         st.params += dx.fixed_rows::<12>(6);
-        reset_leading_block(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
-        symmetrize(&mut st.p);
+        reset_symmetric(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
     }
 }
 

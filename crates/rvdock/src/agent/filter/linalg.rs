@@ -100,7 +100,10 @@ fn exp_phi1_blocks(a: &Matrix6<f64>, h: f64) -> (Matrix6<f64>, Matrix6<f64>) {
         p00 += t00 * c;
         p01 += t01 * c;
         p11 += t11 * c;
-        if t00.amax().max(t01.amax()).max(t11.amax()) < 1e-18 {
+        // Every entry below 1e-18 (the largest, as the dense path asks, but stopping at the
+        // first that is not).
+        let small = |m: &Matrix3<f64>| m.iter().all(|v| v.abs() < 1e-18);
+        if small(&t00) && small(&t01) && small(&t11) {
             break;
         }
     }
@@ -259,6 +262,26 @@ pub(crate) fn reset_leading_block<const N: usize>(p: &mut SMatrix<f64, N, N>, g3
         let r = [p[(i, 0)], p[(i, 1)], p[(i, 2)]];
         for j in 0..3 {
             p[(i, j)] = r[0] * g3[(j, 0)] + r[1] * g3[(j, 1)] + r[2] * g3[(j, 2)];
+        }
+    }
+}
+
+/// [`reset_leading_block`] of an exactly symmetric `P`, and the symmetrization it needs: only
+/// the leading 3×3 block can come out unsymmetric. An entry `(i, j)` with `i < 3 ≤ j` is
+/// `Σₐ G₃,ᵢₐ P_aj` from the row pass and its mirror `Σₐ P_ja G₃,ᵢₐ` from the column pass, the
+/// same products summed in the same order; the block `P_pp` is untouched. So averaging the
+/// leading block with its transpose gives the bits of symmetrizing the whole.
+pub(crate) fn reset_symmetric<const N: usize>(p: &mut SMatrix<f64, N, N>, g3: &Matrix3<f64>) {
+    reset_leading_block(p, g3);
+    debug_assert!(
+        (0..N).all(|i| (3.max(i + 1)..N).all(|j| p[(i, j)].to_bits() == p[(j, i)].to_bits())),
+        "the reset covariance is not symmetric outside its leading block"
+    );
+    for i in 0..3 {
+        for j in i + 1..3 {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
         }
     }
 }
@@ -661,6 +684,27 @@ mod tests {
             "{:e}",
             (p - want).amax()
         );
+    }
+
+    /// The reset of a symmetric covariance with only its leading block symmetrized is the
+    /// reset with the whole symmetrized, bit for bit, on random covariances and rotations.
+    #[test]
+    fn symmetric_reset_is_the_whole_symmetrized() {
+        let mut rnd = xorshift(0x6a09_e667_f3bc_c908_u64);
+        for _ in 0..200 {
+            let l = SMatrix::<f64, 18, 18>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let dth = Vector3::new(rnd(), rnd(), rnd()) * 0.1;
+            let g3 = Matrix3::identity() - 0.5 * crate::math::so3::hat(&dth);
+            let (mut p1, mut p2) = (p0, p0);
+            reset_symmetric(&mut p1, &g3);
+            reset_leading_block(&mut p2, &g3);
+            symmetrize(&mut p2);
+            assert!(p1
+                .iter()
+                .zip(p2.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
     }
 
     /// A scalar update against its closed form: `K = P/(P + R)`, `P⁺ = P R/(P + R)`.

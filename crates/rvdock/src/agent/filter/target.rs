@@ -44,7 +44,7 @@ use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    expm, inf_norm, joseph_update, kinematic_q, renormalized, reset_leading_block, symmetrize,
+    expm, inf_norm, joseph_update, kinematic_q, renormalized, reset_symmetric, symmetrize,
 };
 use crate::math::so3;
 
@@ -248,8 +248,7 @@ impl Model for TargetModel {
         st.attitude = renormalized(&(st.attitude * so3::exp(&dth)));
         st.angular_velocity_radps += dx.fixed_rows::<3>(3);
         st.angular_acceleration_radps2 += dx.fixed_rows::<3>(6);
-        reset_leading_block(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
-        symmetrize(&mut st.p);
+        reset_symmetric(&mut st.p, &(Matrix3::identity() - 0.5 * so3::hat(&dth)));
         Some((nis, 3))
     }
 
