@@ -4,8 +4,8 @@
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rvdock::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem, QpSolver, QpStatus, SolverKind,
-    StateRow, StateRows,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem, QpSolver, QpStatus, RowChains,
+    SolverKind, StateRow, StateRows,
 };
 
 /// SplitMix64: a tiny deterministic generator, so that a failing proptest seed reproduces.
@@ -802,6 +802,47 @@ fn closed_loop_mpc_sequence_matches_clarabel() {
             assert!(out.iterations <= cold_iters, "step {k}");
         }
     }
+}
+
+/// The same closed-loop sequence with its rows chained over the horizon (each axis's input
+/// and velocity rows, each cone face's rows): the warm start that moves the working set
+/// along the chains gives the cold solution at every step, like the row-for-row one.
+#[test]
+fn chained_warm_start_matches_cold() {
+    const N: usize = 22;
+    let seq = mpc_sequence(40);
+    let m = seq[0].m();
+    let mut chains = RowChains::new(m);
+    for ax in 0..3 {
+        chains.link(&(0..N).map(|k| 3 * k + ax).collect::<Vec<_>>());
+        chains.link(&(0..N).map(|k| 3 * N + 3 * k + ax).collect::<Vec<_>>());
+    }
+    for face in 0..4 {
+        chains.link(&(0..N).map(|k| 6 * N + 4 * k + face).collect::<Vec<_>>());
+    }
+    let chains = std::sync::Arc::new(chains);
+    let (mut chained, mut plain) = (ActiveSetSolver::default(), ActiveSetSolver::default());
+    let (mut xc, mut xp) = (DVector::zeros(66), DVector::zeros(66));
+    let (mut it_chained, mut it_plain) = (0, 0);
+    for (k, qp) in seq.iter().enumerate() {
+        let mut with = qp.clone();
+        with.row_chains = Some(chains.clone());
+        let a = chained.solve(&with, &mut xc);
+        let b = plain.solve(qp, &mut xp);
+        assert_eq!((a.status, b.status), (QpStatus::Solved, QpStatus::Solved));
+        let (_, x_cold, _, _) = solve_as(qp);
+        assert!(
+            (&xc - &x_cold).amax() <= 1e-9 * (1.0 + x_cold.amax()),
+            "step {k}"
+        );
+        assert!(
+            (&xp - &x_cold).amax() <= 1e-9 * (1.0 + x_cold.amax()),
+            "step {k}"
+        );
+        it_chained += a.iterations;
+        it_plain += b.iterations;
+    }
+    println!("iterations over 40 steps: {it_chained} chained, {it_plain} row for row");
 }
 
 /// Timing at the MPC's size, warm-started along the closed-loop MPC of [`mpc_sequence`]. Run

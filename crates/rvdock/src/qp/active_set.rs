@@ -88,6 +88,11 @@
 //! refactored. Any such `λ` is a feasible start for the iteration above, and the first step
 //! of 1 removes the rows whose multipliers now have the wrong sign.
 //!
+//! When the problem chains its rows over a receding horizon ([`QpProblem::row_chains`]), the
+//! previous working set is first moved along the chains ([`RowChains`]: an interval of active
+//! steps moves down the horizon with time, a terminal row stays), each row with its side,
+//! piece and multiplier, and the factor is rebuilt from the moved rows.
+//!
 //! # Cost
 //!
 //! Per solve: `w = R⁻ᵀf` (`n²/2`; `x_u = −R⁻¹w` is never formed, `aᵢᵀx_u = −mᵢᵀw`); per changed working-set row `mᵢ` (`n²/2`, less for
@@ -106,7 +111,7 @@
 use nalgebra::DVector;
 
 use super::separable::Separable;
-use super::{QpOutcome, QpProblem, QpSolver, QpStatus, SubsystemRows};
+use super::{QpOutcome, QpProblem, QpSolver, QpStatus, RowChains, SubsystemRows};
 
 /// Settings of [`ActiveSetSolver`], plain data.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -248,7 +253,8 @@ impl QpSolver for ActiveSetSolver {
             }
         }
         self.split = false;
-        let (status, iterations) = self.ws.solve(&self.settings, qp, Rows::Own, x);
+        let carry = qp.row_chains.as_deref().map_or(Carry::Same, Carry::Chains);
+        let (status, iterations) = self.ws.solve(&self.settings, qp, Rows::Own, carry, x);
         QpOutcome { status, iterations }
     }
 }
@@ -524,6 +530,21 @@ pub(super) struct Workspace {
     prev_sigma: Vec<f64>,
     prev_soft: Vec<bool>,
     prev_lam: Vec<f64>,
+    /// Scratch of [`RowChains::carry`] on the problem's own rows.
+    chain_count: Vec<u32>,
+    chain_carry: Vec<[u32; 2]>,
+}
+
+/// Where a warm start takes the previous working set's rows.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Carry<'a> {
+    /// Each row as itself.
+    Same,
+    /// Along the problem's row chains ([`RowChains::carry`]).
+    Chains(&'a RowChains),
+    /// Given: entry `r` holds the rows (of this problem; `u32::MAX` for none) that continue
+    /// row `r` of the previous working set, in its order.
+    Given(&'a [[u32; 2]]),
 }
 
 impl Workspace {
@@ -569,6 +590,8 @@ impl Workspace {
             prev_sigma: vec![0.0; m],
             prev_soft: vec![false; m],
             prev_lam: vec![0.0; m],
+            chain_count: vec![0; m],
+            chain_carry: Vec::with_capacity(m),
             ..Workspace::default()
         };
     }
@@ -1124,15 +1147,37 @@ impl Workspace {
     /// Carries the previous working set over to the new data (module docs, warm start).
     /// Rows whose `aᵢ` and piece are unchanged keep their part of the factor (`full` = false:
     /// same `H` and `ρ₂`); the others are taken out and appended again with the new data.
-    fn warm_start(&mut self, set: &ActiveSetSettings, qp: &QpProblem, rows: Rows<'_>, full: bool) {
+    ///
+    /// With `carry` ([`Carry::Given`]) each row goes where it says, with its side, piece and
+    /// multiplier; the rows change, so the factor is rebuilt from them.
+    fn warm_start(
+        &mut self,
+        set: &ActiveSetSettings,
+        qp: &QpProblem,
+        rows: Rows<'_>,
+        full: bool,
+        carry: Option<&[[u32; 2]]>,
+    ) {
         let q0 = self.q;
+        let mut kept = 0;
         for r in 0..q0 {
             let i = self.w_row[r] as usize;
-            self.prev_row[r] = i as u32;
-            self.prev_sigma[r] = self.sigma[i];
-            self.prev_soft[r] = self.soft_on[i];
-            self.prev_lam[r] = self.lam[i];
+            let to = carry.map_or([i as u32, NONE], |c| c[r]);
+            for j in to {
+                if j != NONE && (j as usize) < self.m && kept < self.m {
+                    self.prev_row[kept] = j;
+                    self.prev_sigma[kept] = self.sigma[i];
+                    self.prev_soft[kept] = self.soft_on[i];
+                    self.prev_lam[kept] = self.lam[i];
+                    kept += 1;
+                }
+            }
+            if carry.is_some() {
+                self.lam[i] = 0.0;
+            }
         }
+        let full = full || carry.is_some();
+        let q0 = kept;
         if full {
             self.clear_working_set();
         } else {
@@ -1168,11 +1213,17 @@ impl Workspace {
         }
     }
 
+    /// The rows of the working set, in factor order.
+    pub(super) fn working_rows(&self) -> &[u32] {
+        &self.w_row[..self.q]
+    }
+
     pub(super) fn solve(
         &mut self,
         set: &ActiveSetSettings,
         qp: &QpProblem,
         rows: Rows<'_>,
+        carry: Carry<'_>,
         xout: &mut DVector<f64>,
     ) -> (QpStatus, u32) {
         let (n, m) = (qp.f.len(), qp.lb.len());
@@ -1228,7 +1279,17 @@ impl Workspace {
         self.solve_epoch += 1;
         if warm {
             let full = refactored || self.fac_rho2 != self.rho2;
-            self.warm_start(set, qp, rows, full);
+            match carry {
+                Carry::Same => self.warm_start(set, qp, rows, full, None),
+                Carry::Given(c) => self.warm_start(set, qp, rows, full, Some(c)),
+                Carry::Chains(chains) if chains.len() == m => {
+                    let mut out = std::mem::take(&mut self.chain_carry);
+                    chains.carry(&self.w_row[..self.q], &mut self.chain_count, &mut out);
+                    self.warm_start(set, qp, rows, full, Some(&out));
+                    self.chain_carry = out;
+                }
+                Carry::Chains(_) => self.warm_start(set, qp, rows, full, None),
+            }
         } else {
             self.clear_working_set();
         }

@@ -19,6 +19,7 @@
 //! the fast path for the MPC loop.
 
 mod active_set;
+mod chains;
 mod clarabel_backend;
 mod condensed;
 mod pattern;
@@ -26,6 +27,7 @@ pub mod record;
 mod separable;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver};
+pub use chains::RowChains;
 pub use clarabel_backend::ClarabelSolver;
 pub use condensed::{StateRow, StateRows, SubsystemRows};
 pub use pattern::ColumnPattern;
@@ -69,6 +71,11 @@ pub struct QpProblem {
     pub soft_l1_weight: f64,
     /// Quadratic penalty weight `ρ₂` on each soft row's slack.
     pub soft_l2_weight: f64,
+    /// The rows as constraints continued over the steps of a receding horizon, when the
+    /// owner has them (`None`: none; chains of another row count are ignored). A warm start
+    /// of the active set then moves the previous working set along with the horizon
+    /// ([`RowChains`]). The solution is the same either way.
+    pub row_chains: Option<Arc<RowChains>>,
 }
 
 impl QpProblem {
@@ -86,6 +93,7 @@ impl QpProblem {
             soft: vec![false; m],
             soft_l1_weight: 1.0e4,
             soft_l2_weight: 1.0,
+            row_chains: None,
         }
     }
 

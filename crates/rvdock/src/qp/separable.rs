@@ -26,8 +26,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::active_set::{ActiveSetSettings, Rows, Workspace};
-use super::{QpOutcome, QpProblem, QpStatus, StateRows, SubsystemRows};
+use super::active_set::{ActiveSetSettings, Carry, Rows, Workspace};
+use super::{QpOutcome, QpProblem, QpStatus, RowChains, StateRows, SubsystemRows};
 
 /// The two parts and the multipliers of the whole.
 #[derive(Debug, Clone, Default)]
@@ -38,6 +38,12 @@ pub(super) struct Separable {
     separable: bool,
     /// Translational, rotational.
     parts: [Part; 2],
+    /// Row of the whole → (part, row of the part), of the current solve.
+    local: Vec<(u8, u32)>,
+    /// Scratch of the carried warm start ([`RowChains::carry`] on rows of the whole).
+    working: Vec<u32>,
+    chain_count: Vec<u32>,
+    whole_carry: Vec<[u32; 2]>,
     /// The signed multipliers of the whole, by row, after the last solve.
     pub(super) lam: Vec<f64>,
 }
@@ -53,6 +59,10 @@ struct Part {
     runs: Vec<(usize, usize)>,
     /// The whole problem's row of each of the part's rows.
     map: Vec<u32>,
+    /// `map` of the previous solve.
+    prev_map: Vec<u32>,
+    /// Where each row of the previous working set goes, in this part's rows.
+    carry: Vec<[u32; 2]>,
     ws: Workspace,
     x: DVector<f64>,
 }
@@ -63,6 +73,8 @@ impl Default for Part {
             qp: QpProblem::zeros(0, 0),
             runs: Vec::new(),
             map: Vec::new(),
+            prev_map: Vec::new(),
+            carry: Vec::new(),
             ws: Workspace::default(),
             x: DVector::zeros(0),
         }
@@ -127,9 +139,14 @@ impl Separable {
             return None;
         }
         // The rows of each part, as runs of consecutive rows of the whole.
+        // Every scratch below is sized for all the rows at once, so that no later split of
+        // the rows or working set makes it grow.
+        let m_all = rows.rows.len();
         for p in &mut self.parts {
+            std::mem::swap(&mut p.prev_map, &mut p.map);
             p.runs.clear();
             p.map.clear();
+            p.map.reserve(m_all);
         }
         let part = |r: &super::StateRow| usize::from(r.on && r.rotational);
         let mut start = 0;
@@ -140,6 +157,28 @@ impl Separable {
                 p.map.extend(start as u32..i as u32);
                 start = i;
             }
+        }
+        let chains = qp
+            .row_chains
+            .as_deref()
+            .filter(|c| c.len() == rows.rows.len());
+        if chains.is_some() {
+            self.working.clear();
+            self.working.reserve(m_all);
+            self.whole_carry.clear();
+            self.whole_carry.reserve(m_all);
+            for p in &mut self.parts {
+                p.carry.clear();
+                p.carry.reserve(m_all);
+            }
+            self.local.clear();
+            self.local.resize(rows.rows.len(), (0, u32::MAX));
+            for (sub, p) in self.parts.iter().enumerate() {
+                for (l, &w) in p.map.iter().enumerate() {
+                    self.local[w as usize] = (sub as u8, l as u32);
+                }
+            }
+            self.chain_count.resize(rows.rows.len(), 0);
         }
         let nb = rows.blocks();
         let mut status = QpStatus::Solved;
@@ -177,7 +216,38 @@ impl Separable {
                 l += len;
             }
             let part_rows = Rows::Part(SubsystemRows::new(rows, sub == 1, &part.map));
-            let (s, it) = part.ws.solve(set, p, part_rows, &mut part.x);
+            let carried = |c: &RowChains| {
+                part.ws.working_rows().iter().all(|&l| {
+                    part.prev_map
+                        .get(l as usize)
+                        .is_some_and(|&w| (w as usize) < c.len())
+                })
+            };
+            let carry = match chains {
+                Some(c) if carried(c) => {
+                    // The previous working set as rows of the whole, carried along the
+                    // chains there, and back to this part's rows of this solve.
+                    self.working.clear();
+                    self.working.extend(
+                        part.ws
+                            .working_rows()
+                            .iter()
+                            .map(|&l| part.prev_map[l as usize]),
+                    );
+                    c.carry(&self.working, &mut self.chain_count, &mut self.whole_carry);
+                    let local = &self.local;
+                    part.carry.clear();
+                    part.carry.extend(self.whole_carry.iter().map(|to| {
+                        to.map(|w| match local.get(w as usize) {
+                            Some(&(ps, l)) if ps as usize == sub => l,
+                            _ => u32::MAX,
+                        })
+                    }));
+                    Carry::Given(&part.carry)
+                }
+                _ => Carry::Same,
+            };
+            let (s, it) = part.ws.solve(set, p, part_rows, carry, &mut part.x);
             iterations += it;
             if severity(s) > severity(status) {
                 status = s;

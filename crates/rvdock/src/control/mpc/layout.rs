@@ -1,6 +1,6 @@
 //! Where each constraint group sits in the rows of the condensed QP.
 
-use crate::qp::ColumnPattern;
+use crate::qp::{ColumnPattern, RowChains};
 
 /// Row offsets of each constraint group of one servicer's QP (`N_p` = horizon), in the order
 /// of the table in the [module docs](super):
@@ -132,6 +132,30 @@ impl MpcLayout {
         } else {
             (n, false, None)
         }
+    }
+
+    /// Each constraint's rows over the horizon as one chain ([`RowChains`]): per axis, the
+    /// input, velocity and body-rate rows of steps `0 … N − 1`; the target, neighbour,
+    /// obstacle and corridor-face rows of each step. The braking rows (the horizon's end
+    /// only) are in none.
+    pub fn row_chains(&self) -> RowChains {
+        let n = self.variables / 6;
+        let mut chains = RowChains::new(self.rows);
+        let mut chain: Vec<usize> = Vec::with_capacity(n);
+        for group in 0..6 {
+            for a in 0..3 {
+                chain.clear();
+                chain.extend((0..n).map(|k| self.force + group * 3 * n + 3 * k + a));
+                chains.link(&chain);
+            }
+        }
+        let singles = 1 + self.neighbours + self.obstacles + self.corridor_faces;
+        for g in 0..singles {
+            chain.clear();
+            chain.extend((0..n).map(|k| self.target + g * n + k));
+            chains.link(&chain);
+        }
+        chains
     }
 
     /// The entries of `A` that the condensed MPC may write (every other entry stays zero):

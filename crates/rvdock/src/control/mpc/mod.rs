@@ -574,6 +574,7 @@ impl Mpc {
         qp.soft_l2_weight = setup.soft_penalty_l2;
         let pattern = std::sync::Arc::new(layout.pattern());
         qp.pattern = Some(pattern.clone());
+        qp.row_chains = Some(std::sync::Arc::new(layout.row_chains()));
         qp.state_rows = scalar_markov
             .as_ref()
             .map(|(alpha, beta)| StateRows::new(alpha.clone(), beta.clone(), rows));
