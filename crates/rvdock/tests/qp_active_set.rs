@@ -806,7 +806,8 @@ fn closed_loop_mpc_sequence_matches_clarabel() {
 
 /// The same closed-loop sequence with its rows chained over the horizon (each axis's input
 /// and velocity rows, each cone face's rows): the warm start that moves the working set
-/// along the chains gives the cold solution at every step, like the row-for-row one.
+/// along the chains (after a solve that changed it) gives the cold solution at every step,
+/// like the row-for-row one.
 #[test]
 fn chained_warm_start_matches_cold() {
     const N: usize = 22;

@@ -91,7 +91,9 @@
 //! When the problem chains its rows over a receding horizon ([`QpProblem::row_chains`]), the
 //! previous working set is first moved along the chains ([`RowChains`]: an interval of active
 //! steps moves down the horizon with time, a terminal row stays), each row with its side,
-//! piece and multiplier, and the factor is rebuilt from the moved rows.
+//! piece and multiplier, and the factor is rebuilt from the moved rows. This is done only
+//! after a solve that changed its working set (more than one iteration): a set that stood
+//! still has settled, and keeps its factor row for row, which costs nothing.
 //!
 //! # Cost
 //!
@@ -533,6 +535,8 @@ pub(super) struct Workspace {
     /// Scratch of [`RowChains::carry`] on the problem's own rows.
     chain_count: Vec<u32>,
     chain_carry: Vec<[u32; 2]>,
+    /// Iterations of the last solve: 1 when its working set did not change.
+    last_iterations: u32,
 }
 
 /// Where a warm start takes the previous working set's rows.
@@ -1281,6 +1285,11 @@ impl Workspace {
             let full = refactored || self.fac_rho2 != self.rho2;
             match carry {
                 Carry::Same => self.warm_start(set, qp, rows, full, None),
+                // A working set that stood still in the last solve has settled where it
+                // is: it stays in place, with its factor.
+                Carry::Given(_) | Carry::Chains(_) if self.last_iterations <= 1 => {
+                    self.warm_start(set, qp, rows, full, None)
+                }
                 Carry::Given(c) => self.warm_start(set, qp, rows, full, Some(c)),
                 Carry::Chains(chains) if chains.len() == m => {
                     let mut out = std::mem::take(&mut self.chain_carry);
@@ -1297,6 +1306,7 @@ impl Workspace {
 
         let mut iter = 0u32;
         let result = self.iterate(set, qp, rows, &mut iter);
+        self.last_iterations = iter;
         match result {
             Ok(()) | Err(Stop::MaxIter) => {
                 if result.is_err() && !self.primal(qp, rows) {
