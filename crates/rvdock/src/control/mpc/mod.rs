@@ -472,6 +472,8 @@ pub struct Mpc {
     /// `[Δr, Δṙ]⁺ = Φ_h [Δr, Δṙ] + Γ_h w`.
     rollout_phi: Matrix6<f64>,
     rollout_gamma: SMatrix<f64, 6, 3>,
+    /// `Φ_h`, `Γ_h` per axis when they act on each axis alone, as they do with scalar gains.
+    rollout_axes: Option<AxisStep>,
     /// The navigation quality of the step being assembled.
     nav: NavQuality,
     /// Per row of `A`: every coefficient is zero (an inactive row, [`Mpc::off_row`]), so
@@ -640,6 +642,7 @@ impl Mpc {
             own_traj: vec![Vector6::zeros(); n + 1],
             rollout_phi,
             rollout_gamma,
+            rollout_axes: AxisStep::of(&rollout_phi, &rollout_gamma),
             nav: NavQuality::default(),
             row_off: vec![true; rows],
             row_scale,
@@ -1322,7 +1325,10 @@ impl Mpc {
                 } else {
                     Vector3::zeros()
                 };
-                e = self.rollout_phi * e + self.rollout_gamma * w;
+                match &self.rollout_axes {
+                    Some(axes) => axes.apply(&mut e, (a_norm > a_max).then_some(&w)),
+                    None => e = self.rollout_phi * e + self.rollout_gamma * w,
+                }
                 now = at((sub + 1) as f64 * h);
                 let vd_next = now.1;
                 for i in 0..3 {
@@ -1591,6 +1597,57 @@ fn mat_pow(a: &Mat12, k: usize) -> Mat12 {
     result
 }
 
+/// A translational transition `[Δr, Δṙ]⁺ = Φ [Δr, Δṙ] + Γ w` that acts on each axis alone:
+/// `Φ = [[φ_rr I, φ_rv I], [φ_vr I, φ_vv I]]` and `Γ = [γ_r I; γ_v I]`, as the error model's
+/// ZOH is with scalar gains. Each axis then costs six products instead of the dense 54.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AxisStep {
+    phi: [[f64; 2]; 2],
+    gamma: [f64; 2],
+}
+
+impl AxisStep {
+    /// The per-axis form of `(Φ, Γ)`, if every entry off the per-axis pattern is zero and
+    /// the three axes' entries are equal; `None` otherwise.
+    fn of(phi: &Matrix6<f64>, gamma: &SMatrix<f64, 6, 3>) -> Option<AxisStep> {
+        let s = AxisStep {
+            phi: [[phi[(0, 0)], phi[(0, 3)]], [phi[(3, 0)], phi[(3, 3)]]],
+            gamma: [gamma[(0, 0)], gamma[(3, 0)]],
+        };
+        let phi_fits = (0..6).all(|i| {
+            (0..6).all(|j| {
+                let v = if i % 3 == j % 3 {
+                    s.phi[i / 3][j / 3]
+                } else {
+                    0.0
+                };
+                phi[(i, j)] == v
+            })
+        });
+        let gamma_fits = (0..6).all(|i| {
+            (0..3).all(|c| gamma[(i, c)] == if i % 3 == c { s.gamma[i / 3] } else { 0.0 })
+        });
+        (phi_fits && gamma_fits).then_some(s)
+    }
+
+    /// `e ← Φ e + Γ w` (`w` = `None`: zero). Each sum is the dense product's with its zero
+    /// terms left out, in the same order, so it is the same number (up to the sign of a zero
+    /// result).
+    fn apply(&self, e: &mut Vector6<f64>, w: Option<&Vector3<f64>>) {
+        let [[rr, rv], [vr, vv]] = self.phi;
+        for i in 0..3 {
+            let (dr, dv) = (e[i], e[3 + i]);
+            let (mut r, mut v) = (rr * dr + rv * dv, vr * dr + vv * dv);
+            if let Some(w) = w {
+                r += self.gamma[0] * w[i];
+                v += self.gamma[1] * w[i];
+            }
+            e[i] = r;
+            e[3 + i] = v;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1639,5 +1696,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// With the paper's scalar gains the rollout's `(Φ_h, Γ_h)` act per axis, and the
+    /// per-axis step gives the dense product's numbers for random errors and inputs; a
+    /// coupled `Φ` has no per-axis form.
+    #[test]
+    fn per_axis_rollout_step_is_the_dense_one() {
+        let sc = Scenario::paper();
+        let agent = Agent::new(sc.agent_config(0).unwrap()).unwrap();
+        let (phi, gamma) = (agent.mpc.rollout_phi, agent.mpc.rollout_gamma);
+        let axes = AxisStep::of(&phi, &gamma).expect("scalar gains act per axis");
+        assert_eq!(agent.mpc.rollout_axes, Some(axes));
+        let mut rnd = crate::math::xorshift(7);
+        for _ in 0..2000 {
+            let e = Vector6::from_fn(|_, _| 4.0 * rnd());
+            let w = Vector3::from_fn(|_, _| rnd());
+            let mut got = e;
+            axes.apply(&mut got, Some(&w));
+            assert_eq!(got, phi * e + gamma * w);
+            let mut free = e;
+            axes.apply(&mut free, None);
+            assert_eq!(free, phi * e + gamma * Vector3::zeros());
+        }
+        let mut coupled = phi;
+        coupled[(0, 1)] = 1e-3;
+        assert_eq!(AxisStep::of(&coupled, &gamma), None);
+        let mut uneven = phi;
+        uneven[(2, 2)] += 1e-12;
+        assert_eq!(AxisStep::of(&uneven, &gamma), None);
     }
 }
