@@ -121,9 +121,14 @@ def test_run_releases_the_gil():
     result = {}
 
     def work():
+        # Runs back to back for at least 0.5 s, however fast one run is on this machine.
         t0 = time.perf_counter()
-        rvdock.run(sc)
+        runs = 0
+        while runs == 0 or time.perf_counter() - t0 < 0.5:
+            rvdock.run(sc)
+            runs += 1
         result["wall_s"] = time.perf_counter() - t0
+        result["runs"] = runs
         done.set()
 
     th = threading.Thread(target=work)
@@ -133,6 +138,8 @@ def test_run_releases_the_gil():
         time.sleep(0.001)
         ticks += 1
     th.join()
-    # With the GIL held for the whole run this loop could not advance at all.
-    assert result["wall_s"] > 0.2
-    assert ticks > 0.25 * result["wall_s"] / 0.001 * 0.1
+    # With the GIL held for each whole run this loop could advance only between runs, a
+    # few ticks per run; released, it ticks all along (at most once per millisecond).
+    assert result["wall_s"] >= 0.5
+    assert ticks > 0.025 * result["wall_s"] / 0.001
+    assert ticks > 20 * result["runs"]
