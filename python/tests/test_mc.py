@@ -95,8 +95,12 @@ def test_mc_releases_the_gil():
     wall = {}
 
     def work():
+        # Campaigns back to back for at least 0.5 s, however fast one is on this machine.
         t0 = time.perf_counter()
-        rvdock.mc(sc, 8, 3, jobs=1)
+        wall["campaigns"] = 0
+        while wall["campaigns"] == 0 or time.perf_counter() - t0 < 0.5:
+            rvdock.mc(sc, 8, 3, jobs=1)
+            wall["campaigns"] += 1
         wall["s"] = time.perf_counter() - t0
         done.set()
 
@@ -107,5 +111,7 @@ def test_mc_releases_the_gil():
         time.sleep(0.001)
         ticks += 1
     th.join()
-    assert wall["s"] > 0.2
-    assert ticks > 0.1 * 0.25 * wall["s"] / 0.001
+    # Held for each whole campaign, the GIL would let this loop tick only between them.
+    assert wall["s"] >= 0.5
+    assert ticks > 0.025 * wall["s"] / 0.001
+    assert ticks > 20 * wall["campaigns"]
