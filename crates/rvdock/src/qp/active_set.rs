@@ -1217,6 +1217,13 @@ impl Workspace {
         }
     }
 
+    /// Whether the next warm start moves the working set along given row chains: only after
+    /// a solve that changed it (more than one iteration). A set that stood still has
+    /// settled where it is, and stays in place with its factor.
+    pub(super) fn moves_set(&self) -> bool {
+        self.last_iterations > 1
+    }
+
     /// The rows of the working set, in factor order.
     pub(super) fn working_rows(&self) -> &[u32] {
         &self.w_row[..self.q]
@@ -1285,9 +1292,7 @@ impl Workspace {
             let full = refactored || self.fac_rho2 != self.rho2;
             match carry {
                 Carry::Same => self.warm_start(set, qp, rows, full, None),
-                // A working set that stood still in the last solve has settled where it
-                // is: it stays in place, with its factor.
-                Carry::Given(_) | Carry::Chains(_) if self.last_iterations <= 1 => {
+                Carry::Given(_) | Carry::Chains(_) if !self.moves_set() => {
                     self.warm_start(set, qp, rows, full, None)
                 }
                 Carry::Given(c) => self.warm_start(set, qp, rows, full, Some(c)),

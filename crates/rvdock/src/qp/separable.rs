@@ -158,10 +158,12 @@ impl Separable {
                 start = i;
             }
         }
+        // Only a part whose working set moves needs the chains ([`Workspace::moves_set`]).
         let chains = qp
             .row_chains
             .as_deref()
-            .filter(|c| c.len() == rows.rows.len());
+            .filter(|c| c.len() == rows.rows.len())
+            .filter(|_| self.parts.iter().any(|p| p.ws.moves_set()));
         if chains.is_some() {
             self.working.clear();
             self.working.reserve(m_all);
@@ -224,7 +226,7 @@ impl Separable {
                 })
             };
             let carry = match chains {
-                Some(c) if carried(c) => {
+                Some(c) if part.ws.moves_set() && carried(c) => {
                     // The previous working set as rows of the whole, carried along the
                     // chains there, and back to this part's rows of this solve.
                     self.working.clear();
