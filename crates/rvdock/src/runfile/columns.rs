@@ -64,19 +64,41 @@ pub(crate) fn sci9<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
     }
 }
 
-float_formats! {
+/// Serializers of `f64` cells in a fixed format each, written by [`super::sci`]'s exact
+/// integer formatting where it answers and by the standard formatting otherwise (the same
+/// bytes either way).
+macro_rules! fast_float_formats {
+    ($($(#[$doc:meta])* $name:ident => $fmt:literal, $fast:expr;)*) => {$(
+        $(#[$doc])*
+        pub(crate) fn $name<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+            if !s.is_human_readable() {
+                return s.serialize_f64(*v);
+            }
+            let fast: fn(f64) -> Option<super::sci::Cell> = $fast;
+            match fast(*v) {
+                Some(cell) => s.serialize_str(cell.as_str()),
+                None => s.collect_str(&format_args!($fmt, v)),
+            }
+        }
+    )*};
+}
+
+fast_float_formats! {
     /// `{:.3e}`: the slack.
-    sci3 => "{:.3e}";
+    sci3 => "{:.3e}", |x| super::sci::sci(x, 3);
     /// `{:.6}`: times (s), ECI positions (m: 13 significant digits in low orbit).
-    fixed6 => "{:.6}";
+    fixed6 => "{:.6}", |x| super::sci::fixed(x, 6);
     /// `{:.9}`: ECI velocities (m/s: 13 significant digits in low orbit).
-    fixed9 => "{:.9}";
+    fixed9 => "{:.9}", |x| super::sci::fixed(x, 9);
     /// `{:.12}`: quaternion components.
-    fixed12 => "{:.12}";
+    fixed12 => "{:.12}", |x| super::sci::fixed(x, 12);
     /// `{:.3}`: neighbour ages (s).
-    fixed3 => "{:.3}";
+    fixed3 => "{:.3}", |x| super::sci::fixed(x, 3);
     /// `{:.2}`: wall times (µs).
-    fixed2 => "{:.2}";
+    fixed2 => "{:.2}", |x| super::sci::fixed(x, 2);
+}
+
+float_formats! {
     /// `{}`: Rust's shortest form that reads back to the same bits.
     exact => "{}";
 }

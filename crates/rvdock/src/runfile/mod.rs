@@ -23,6 +23,7 @@
 //! [`RunFileError`] naming the file, the line and the column.
 
 mod columns;
+mod record;
 mod runs;
 mod sci;
 mod target;
@@ -193,18 +194,31 @@ impl RunFiles {
 }
 
 /// The CSV text of `rows` under the header of `T`'s columns (written even when `rows` is
-/// empty).
-pub fn csv_text<'a, T: Serialize + DeserializeOwned + 'a>(
-    rows: impl IntoIterator<Item = &'a T>,
-) -> String {
-    let mut w = writer(Vec::new());
+/// empty): the bytes of the `csv` crate's writer, written by [`record::RecordWriter`], or by
+/// `csv` itself for a row that is not flat.
+pub fn csv_text<T: Serialize + DeserializeOwned>(rows: &[T]) -> String {
     let header: &[&str] = column_names::<T>();
-    let written = w
-        .write_record(header)
-        .and_then(|()| rows.into_iter().try_for_each(|r| w.serialize(r)));
-    // Only a row type whose serialization is not flat can fail, and every row here is flat.
-    written.expect("a flat row serializes to CSV");
-    into_string(w)
+    let mut out = Vec::with_capacity(16 * (rows.len() + 1) * header.len().max(1));
+    let mut w = record::RecordWriter::new(&mut out);
+    for name in header {
+        w.cell(name.as_bytes());
+    }
+    w.end_record();
+    let written = rows.iter().try_for_each(|r| w.row(r));
+    let bytes = match written {
+        Ok(()) => out,
+        Err(_) => {
+            let mut w = writer(Vec::new());
+            let written = w
+                .write_record(header)
+                .and_then(|()| rows.iter().try_for_each(|r| w.serialize(r)));
+            // Only a row type whose serialization is not flat can fail, and every row here is
+            // flat.
+            written.expect("a flat row serializes to CSV");
+            w.into_inner().expect("flushing into memory cannot fail")
+        }
+    };
+    String::from_utf8(bytes).expect("the writer writes UTF-8 only")
 }
 
 /// The rows of the CSV file `path`, columns matched by header name.

@@ -233,14 +233,107 @@ pub fn decimal_significand(x: f64, digits: u32) -> Option<(u64, i32)> {
     None
 }
 
+/// `format!("{:.p$e}", x)` for `p = 1 … 18`, byte for byte, when [`decimal_significand`]
+/// rounds `x` to `p + 1` digits (`None` otherwise: the caller formats it the standard way).
+pub(crate) fn sci(x: f64, p: u32) -> Option<Cell> {
+    let (n, e) = decimal_significand(x, p + 1)?;
+    let mut digits = [0u8; 20];
+    let mut rest = n;
+    for k in (0..=p as usize).rev() {
+        digits[k] = (rest % 10) as u8;
+        rest /= 10;
+    }
+    let mut cell = Cell::new();
+    write_sci(&mut cell, x < 0.0, &digits[..=p as usize], e);
+    Some(cell)
+}
+
+/// `format!("{:.d$}", x)` for `d = 0 … 12`, byte for byte, by exact integer arithmetic:
+/// `|x| = m 2^q` with `m < 2⁵³`, so for `|x| < 2⁵³` (`q ≤ 0`) `m 10^d < 2⁹³` is exact in 128
+/// bits and `⌊m 10^d / 2^−q⌋` with its remainder rounds `|x| 10^d` to the nearest integer.
+/// The sign is kept (`-0.000` for a small negative `x`, as the standard formatting writes it).
+/// `None` on an exact tie (which the standard formatting rounds to even) and for a zero, a
+/// subnormal, an `|x| ≥ 2⁵³`, an infinity or NaN: the caller formats those the standard way.
+pub(crate) fn fixed(x: f64, d: u32) -> Option<Cell> {
+    if !x.is_normal() || x.abs() >= 9007199254740992.0 || d > 12 {
+        return None;
+    }
+    let bits = x.to_bits();
+    let m = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
+    // `|x| < 2⁵³`: the exponent is at most 52, so `q = −shift ≤ 0`.
+    let shift = (1075 - ((bits >> 52) & 0x7ff) as i32) as u32;
+    let a = u128::from(m) * u128::from(POW10[d as usize]);
+    // `a < 2⁹³`: beyond a shift of 94 the value is below ½ and rounds to 0.
+    let n = if shift == 0 {
+        a
+    } else if shift > 94 {
+        0
+    } else {
+        let n = a >> shift;
+        let rem = a - (n << shift);
+        let half = 1u128 << (shift - 1);
+        match rem.cmp(&half) {
+            std::cmp::Ordering::Less => n,
+            std::cmp::Ordering::Greater => n + 1,
+            std::cmp::Ordering::Equal => return None,
+        }
+    };
+    // `n < 2⁵³ 10^d + 1`: the integer part is below 2⁵⁴, and 64-bit division is far cheaper.
+    let scale = POW10[d as usize];
+    let (int, frac) = match u64::try_from(n) {
+        Ok(n) => (n / scale, n % scale),
+        Err(_) => (
+            (n / u128::from(scale)) as u64,
+            (n % u128::from(scale)) as u64,
+        ),
+    };
+    let mut cell = Cell::new();
+    if x < 0.0 {
+        cell.push(b'-');
+    }
+    // The integer part, at most 16 digits (|x| < 2⁵³ rounds to at most 2⁵³).
+    let mut ibuf = [0u8; 20];
+    let mut k = ibuf.len();
+    let mut v = int;
+    loop {
+        k -= 1;
+        ibuf[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    for &b in &ibuf[k..] {
+        cell.push(b);
+    }
+    if d > 0 {
+        cell.push(b'.');
+        let mut fbuf = [b'0'; 12];
+        let mut v = frac;
+        for i in (0..d as usize).rev() {
+            fbuf[i] = b'0' + (v % 10) as u8;
+            v /= 10;
+        }
+        for &b in &fbuf[..d as usize] {
+            cell.push(b);
+        }
+    }
+    Some(cell)
+}
+
 /// `[-]d.ddddddddde[-]E` from the ten digits (values 0 … 9) of the significand.
 fn write_digits(cell: &mut Cell, negative: bool, digits: &[u8], e: i32) {
+    write_sci(cell, negative, &digits[..10], e);
+}
+
+/// `[-]d.d…de[-]E` from the digits (values 0 … 9) of the significand, at least two.
+fn write_sci(cell: &mut Cell, negative: bool, digits: &[u8], e: i32) {
     if negative {
         cell.push(b'-');
     }
     cell.push(b'0' + digits[0]);
     cell.push(b'.');
-    for &d in &digits[1..10] {
+    for &d in &digits[1..] {
         cell.push(b'0' + d);
     }
     cell.push(b'e');
@@ -394,6 +487,60 @@ mod tests {
             let (pos, neg) = (sci9(x), sci9(-x));
             prop_assert_eq!(pos.as_str(), format!("{x:.9e}"));
             prop_assert_eq!(neg.as_str(), format!("{:.9e}", -x));
+        }
+
+        /// `fixed` is the standard `{:.d$}` wherever it answers, and it answers for every
+        /// normal double below 2⁵³ that is not an exact tie.
+        #[test]
+        fn fixed_is_the_standard_formatting(
+            mantissa in any::<u64>(),
+            b in prop_oneof![-40i64..54, -1022i64..54],
+            d in 0u32..=12,
+            negative in any::<bool>(),
+        ) {
+            let bits = (((b + 1023) as u64) << 52) | (mantissa & ((1u64 << 52) - 1));
+            let x = f64::from_bits(bits) * if negative { -1.0 } else { 1.0 };
+            let want = format!("{:.*}", d as usize, x);
+            match fixed(x, d) {
+                Some(cell) => prop_assert_eq!(cell.as_str(), want),
+                None => {
+                    // Only from 2⁵³ on, or on an exact tie: the exact decimal expansion of |x|
+                    // (1100 places hold every double's) is `….ddd5000…` after d places.
+                    let exact = format!("{:.1100}", x.abs());
+                    let after = &exact[exact.find('.').unwrap() + 1 + d as usize..];
+                    prop_assert!(
+                        x.abs() >= 9007199254740992.0
+                            || (after.starts_with('5') && after[1..].bytes().all(|c| c == b'0')),
+                        "{x:e} {d}"
+                    );
+                }
+            }
+        }
+
+        /// Decimals next to a rounding boundary of `{:.d$}` (`k / 10^d + ½ 10^−d`), and the
+        /// times, ages and wall times the run files hold.
+        #[test]
+        fn fixed_near_its_rounding_boundaries_is_the_standard_formatting(
+            k in 0u64..100_000_000,
+            d in 0u32..=12,
+            step in -3i64..=3,
+        ) {
+            let m: f64 = format!("{k}.5e-{d}").parse().unwrap();
+            let x = f64::from_bits((m.to_bits() as i64 + step).max(1) as u64);
+            for x in [x, -x, k as f64 * 0.01, k as f64 * 1e-3 + 0.1] {
+                if let Some(cell) = fixed(x, d) {
+                    prop_assert_eq!(cell.as_str(), format!("{:.*}", d as usize, x));
+                }
+            }
+        }
+
+        /// `sci` is the standard `{:.p$e}` wherever it answers.
+        #[test]
+        fn short_scientific_is_the_standard_formatting(bits in any::<u64>(), p in 1u32..=18) {
+            let x = f64::from_bits(bits);
+            if let Some(cell) = sci(x, p) {
+                prop_assert_eq!(cell.as_str(), format!("{:.*e}", p as usize, x));
+            }
         }
     }
 }
