@@ -1,8 +1,11 @@
 //! The files a run and a campaign write, as typed rows: `trajectory.csv`, `target.csv` and
 //! `runs.csv`.
 //!
-//! Each file is one header row and one row per record, written and read with the `csv` crate
-//! through serde. The columns are the field names of a row struct, and nowhere else spelled:
+//! Each file is one header row and one row per record, read with the `csv` crate through serde
+//! and written through serde by [`csv_text`] with the bytes `csv` would write (`record`: a
+//! record straight into a byte buffer, measured against the crate by `cargo bench -p rvdock
+//! --bench run_files`). The columns are the field names of a row struct, and nowhere else
+//! spelled:
 //!
 //! | file | row | one row per |
 //! |---|---|---|

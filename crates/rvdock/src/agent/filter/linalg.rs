@@ -222,14 +222,20 @@ pub(crate) fn propagate_factored<const N: usize, const M: usize>(
     let v: SMatrix<f64, 6, 3> = x * d.transpose() + c * (0.5 * w);
     let t: Matrix6<f64> = e * p.fixed_view::<6, 6>(0, 0);
     let cy: SMatrix<f64, 6, M> = c * y;
+    // Each core entry is `Q_ij + Σ_k T_ik E_jk + Σ_a (V_ia C_ja + C_ia V_ja)`, summed in that
+    // order, with row `j` of `E`, `C` and `V` read once per column.
+    let (ts, vs, cs) = (t.as_slice(), v.as_slice(), c.as_slice());
     for j in 0..6 {
+        let ej: [f64; 6] = std::array::from_fn(|k| e[(j, k)]);
+        let cj: [f64; 3] = std::array::from_fn(|a| c[(j, a)]);
+        let vj: [f64; 3] = std::array::from_fn(|a| v[(j, a)]);
         for i in j..6 {
             let mut s = q.core(i, j);
             for k in 0..6 {
-                s += t[(i, k)] * e[(j, k)];
+                s += ts[6 * k + i] * ej[k];
             }
             for a in 0..3 {
-                s += v[(i, a)] * c[(j, a)] + c[(i, a)] * v[(j, a)];
+                s += vs[6 * a + i] * cj[a] + cs[6 * a + i] * vj[a];
             }
             p[(i, j)] = s;
             p[(j, i)] = s;
@@ -361,6 +367,9 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
 /// `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ` for any gain `K`, given `P Hᵀ` and `S = H P Hᵀ + R`
 /// of a selection `H` ([`joseph_update`], § Form): `P − K (P Hᵀ)ᵀ − W Kᵀ` with
 /// `W = P Hᵀ − K S`, on the lower triangle, mirrored.
+///
+/// Each entry is `((P_ij − t₀) − t₁) − …` with `t_c = K_ic (P Hᵀ)_jc + W_ic K_jc`, in that
+/// order, with row `j` of `P Hᵀ` and `K` read once per column of `P`.
 fn joseph_covariance<const N: usize, const M: usize>(
     p: &mut SMatrix<f64, N, N>,
     pht: &SMatrix<f64, N, M>,
@@ -368,14 +377,20 @@ fn joseph_covariance<const N: usize, const M: usize>(
     s: &SMatrix<f64, M, M>,
 ) {
     let w = pht - k * s;
+    let (ks, ws) = (k.as_slice(), w.as_slice());
+    let ps = p.as_mut_slice();
     for j in 0..N {
+        let a: [f64; M] = std::array::from_fn(|c| pht[(j, c)]);
+        let b: [f64; M] = std::array::from_fn(|c| k[(j, c)]);
         for i in j..N {
-            let mut acc = p[(i, j)];
+            let mut acc = ps[j * N + i];
             for c in 0..M {
-                acc -= k[(i, c)] * pht[(j, c)] + w[(i, c)] * k[(j, c)];
+                acc -= ks[c * N + i] * a[c] + ws[c * N + i] * b[c];
             }
-            p[(i, j)] = acc;
-            p[(j, i)] = acc;
+            ps[j * N + i] = acc;
+        }
+        for i in j + 1..N {
+            ps[i * N + j] = ps[j * N + i];
         }
     }
 }
