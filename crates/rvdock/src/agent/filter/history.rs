@@ -156,7 +156,7 @@ impl<M: Model> Delayed<M> {
     pub(crate) fn resolve(&mut self) {
         self.innovations = [None; SLOTS];
         let Some(from) = self.dirty.take() else {
-            self.posterior = self.current.map(|x| (self.now, x));
+            self.set_posterior();
             return;
         };
         if from == self.now && self.current_is_prior {
@@ -171,7 +171,7 @@ impl<M: Model> Delayed<M> {
                 from,
                 &mut self.current,
             );
-            self.posterior = self.current.map(|x| (self.now, x));
+            self.set_posterior();
             return;
         }
         self.current_is_prior = false;
@@ -196,7 +196,19 @@ impl<M: Model> Delayed<M> {
             tick += 1;
         }
         self.current = x;
-        self.posterior = x.map(|x| (self.now, x));
+        self.set_posterior();
+    }
+
+    /// The posterior is the current state, at now: copied into place (a state is a few
+    /// kilobytes, and building the `Option` first would copy it twice).
+    fn set_posterior(&mut self) {
+        match (&mut self.posterior, &self.current) {
+            (Some((tick, p)), Some(x)) => {
+                *tick = self.now;
+                *p = *x;
+            }
+            (posterior, current) => *posterior = current.map(|x| (self.now, x)),
+        }
     }
 
     /// The updates of `entry` (tick `tick`) on `x`, in sensor order.
