@@ -11,7 +11,7 @@
 //! - numbers as `csv` formats them (`ryu` for floats, so `NaN`, `inf`, `-inf`; decimal
 //!   integers), `true`/`false`, an empty cell for `None` and `()`, the variant name of a unit
 //!   variant;
-//! - text (and `collect_str`, formatted in place instead of into a new `String`) as is, or in
+//! - text (and `collect_str`, formatted into a reused buffer, not a new `String`) as is, or in
 //!   `"` with each `"` doubled when it holds `,`, `"`, `\r` or `\n`;
 //! - a record whose only cell is empty as `""`, so that it is not read as a blank line.
 //!

@@ -236,6 +236,9 @@ pub fn decimal_significand(x: f64, digits: u32) -> Option<(u64, i32)> {
 /// `format!("{:.p$e}", x)` for `p = 1 … 18`, byte for byte, when [`decimal_significand`]
 /// rounds `x` to `p + 1` digits (`None` otherwise: the caller formats it the standard way).
 pub(crate) fn sci(x: f64, p: u32) -> Option<Cell> {
+    if !(1..=18).contains(&p) {
+        return None;
+    }
     let (n, e) = decimal_significand(x, p + 1)?;
     let mut digits = [0u8; 20];
     let mut rest = n;
@@ -536,7 +539,7 @@ mod tests {
 
         /// `sci` is the standard `{:.p$e}` wherever it answers.
         #[test]
-        fn short_scientific_is_the_standard_formatting(bits in any::<u64>(), p in 1u32..=18) {
+        fn short_scientific_is_the_standard_formatting(bits in any::<u64>(), p in 0u32..=20) {
             let x = f64::from_bits(bits);
             if let Some(cell) = sci(x, p) {
                 prop_assert_eq!(cell.as_str(), format!("{:.*e}", p as usize, x));
