@@ -356,11 +356,9 @@ mod tests {
         FallbackZero,
     }
 
+    /// The `csv` crate's writer as the run files configure it.
     fn csv_crate<T: Serialize>(rows: &[T]) -> Vec<u8> {
-        let mut w = csv::WriterBuilder::new()
-            .has_headers(false)
-            .terminator(csv::Terminator::Any(b'\n'))
-            .from_writer(Vec::new());
+        let mut w = super::super::writer(Vec::new());
         for r in rows {
             w.serialize(r).unwrap();
         }
