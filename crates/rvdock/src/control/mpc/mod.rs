@@ -1434,6 +1434,7 @@ impl Mpc {
     /// With scalar gains (`K_p = k_p I` etc.) each Markov block is `[α_d I; β_d I]`, so block
     /// `j` is `α_d p + β_d q`: the row is kept as `(k, p, q)` in the QP's [`StateRows`], and
     /// `A` is not formed. Otherwise the row is written into `A`.
+    #[inline]
     fn state_row(&mut self, row: usize, k: usize, c: &RowCoeffs, e: f64, lb: f64, ub: f64) {
         self.state_bounds(row, k, c, e, lb, ub);
         self.row_off[row] = false;
@@ -1451,6 +1452,14 @@ impl Mpc {
             };
             return;
         }
+        self.dense_state_row(row, k, c, s);
+    }
+
+    /// The coefficients of [`Mpc::state_row`] written into `A` (gains that are not scalar),
+    /// scaled by `s`. Apart from the kept rows' path, so that the kept rows' path, the common
+    /// one, stays a small function.
+    #[inline(never)]
+    fn dense_state_row(&mut self, row: usize, k: usize, c: &RowCoeffs, s: f64) {
         let m = self.layout.rows;
         let kk = k.min(self.qp.n() / 6);
         let a = self.qp.a.as_mut_slice();
@@ -1478,6 +1487,7 @@ impl Mpc {
     /// The bounds of the row `lb ≤ pᵀx_k + qᵀy_k + e ≤ ub` of [`Mpc::state_row`], whose
     /// coefficients are already in place: `lb − c`, `ub − c` with `c = e + [p; q]ᵀ [x_k; y_k]`
     /// on the free response `A^k X_0`.
+    #[inline]
     fn state_bounds(&mut self, row: usize, k: usize, c: &RowCoeffs, e: f64, lb: f64, ub: f64) {
         let free = &self.free[k].as_slice()[c.first()..c.first() + 6];
         let mut constant = e;
@@ -1485,8 +1495,8 @@ impl Mpc {
             constant += ci * xi;
         }
         let s = self.row_scale[row];
-        self.qp.lb[row] = s * (lb - constant);
-        self.qp.ub[row] = s * (ub - constant);
+        self.qp.lb.as_mut_slice()[row] = s * (lb - constant);
+        self.qp.ub.as_mut_slice()[row] = s * (ub - constant);
     }
 
     /// Add `d` on the subsystem's components of `U_k` to row `row`, whose state part at
