@@ -1140,3 +1140,47 @@ fn separable_state_row_problems_are_solved_as_two_parts() {
         }
     }
 }
+
+/// The row values the active set reports after a solve are the state rows' product of its
+/// solution, bit for bit (what the MPC would compute again for its slacks), whether the
+/// problem was solved as two parts or whole; a problem whose rows are `A`, or a solve that
+/// did not succeed, reports none.
+#[test]
+fn row_values_are_the_state_rows_product_of_the_solution() {
+    for seed in 0..12u64 {
+        let nb = 2 + (seed as usize % 7);
+        let coupled = seed % 4 == 3;
+        let mut solver = ActiveSetSolver::default();
+        let mut qp = random_state_row_qp(0x5eed ^ seed, nb, coupled);
+        let mut g = Rng(seed);
+        for step in 0..4 {
+            let mut x = DVector::zeros(qp.n());
+            let out = solver.solve(&qp, &mut x);
+            assert_eq!(out.status, QpStatus::Solved, "seed {seed} step {step}");
+            let rows = qp.given_rows().expect("state rows");
+            let mut want = vec![f64::NAN; qp.m()];
+            let mut scratch = vec![[0.0; 6]; 2 * (nb + 1)];
+            rows.mul(x.as_slice(), &mut want, &mut scratch);
+            let got = solver.row_values().expect("formed on the way");
+            assert_eq!(got.len(), want.len());
+            for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "seed {seed} step {step} row {i}: {a} vs {b}"
+                );
+            }
+            for v in qp.f.iter_mut() {
+                *v += g.range(-0.2, 0.2);
+            }
+        }
+        let dense = formed(&qp);
+        let mut x = DVector::zeros(dense.n());
+        assert_eq!(solver.solve(&dense, &mut x).status, QpStatus::Solved);
+        assert!(solver.row_values().is_none(), "seed {seed}: rows of A");
+        let mut bad = qp.clone();
+        bad.f[0] = f64::NAN;
+        assert_ne!(solver.solve(&bad, &mut x).status, QpStatus::Solved);
+        assert!(solver.row_values().is_none(), "seed {seed}: a failed solve");
+    }
+}

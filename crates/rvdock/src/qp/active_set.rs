@@ -198,6 +198,9 @@ pub struct ActiveSetSolver {
     parts: Separable,
     /// The last solve was of the two parts.
     split: bool,
+    /// The last solve returned [`QpStatus::Solved`] on rows the problem gave, so that the
+    /// `Ax` of its optimality test is the state rows' product of its solution.
+    row_values: bool,
 }
 
 impl ActiveSetSolver {
@@ -248,16 +251,35 @@ impl QpSolver for ActiveSetSolver {
     }
 
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome {
-        if let Some(rows) = qp.given_rows() {
-            if let Some(out) = self.parts.solve(&self.settings, qp, rows, x) {
+        let given = qp.given_rows();
+        let out = match given.and_then(|rows| self.parts.solve(&self.settings, qp, rows, x)) {
+            Some(out) => {
                 self.split = true;
-                return out;
+                out
             }
+            None => {
+                self.split = false;
+                let carry = qp.row_chains.as_deref().map_or(Carry::Same, Carry::Chains);
+                let (status, iterations) = self.ws.solve(&self.settings, qp, Rows::Own, carry, x);
+                QpOutcome { status, iterations }
+            }
+        };
+        self.row_values = given.is_some() && out.status == QpStatus::Solved;
+        out
+    }
+
+    /// The `Ax` that the optimality test of the last iterate formed: [`StateRows::mul`] on
+    /// the rows the problem gave (each part's through [`SubsystemRows::mul`], the same
+    /// products on the part's own copy of its variables).
+    ///
+    /// [`StateRows::mul`]: super::StateRows::mul
+    /// [`SubsystemRows::mul`]: super::SubsystemRows::mul
+    fn row_values(&self) -> Option<&[f64]> {
+        match (self.row_values, self.split) {
+            (false, _) => None,
+            (true, true) => Some(&self.parts.ax),
+            (true, false) => Some(&self.ws.ax),
         }
-        self.split = false;
-        let carry = qp.row_chains.as_deref().map_or(Carry::Same, Carry::Chains);
-        let (status, iterations) = self.ws.solve(&self.settings, qp, Rows::Own, carry, x);
-        QpOutcome { status, iterations }
     }
 }
 
@@ -505,7 +527,7 @@ pub(super) struct Workspace {
     /// The `ρ₂` that the soft-piece diagonals of the factor were built with.
     fac_rho2: f64,
     /// `Ax` of the last primal iterate.
-    ax: Vec<f64>,
+    pub(super) ax: Vec<f64>,
     /// Scratch of [`super::StateRows::mul`]: the predicted states of both subsystems.
     predicted: Vec<[f64; 6]>,
     // The working set: rows in factor order, per-row position, side, piece, multiplier.

@@ -193,6 +193,13 @@ pub trait QpSolver: Send {
     fn name(&self) -> &'static str;
     /// Solve `qp`, writing the solution into `x`.
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> QpOutcome;
+    /// `aᵢᵀx` of every row `i` at the solution of the last solve, when that solve returned
+    /// [`QpStatus::Solved`] on a problem that gives its rows ([`QpProblem::given_rows`]) and
+    /// the backend formed these products on its way: the numbers [`StateRows::mul`] gives for
+    /// that solution, to the bit. `None` otherwise (the default).
+    fn row_values(&self) -> Option<&[f64]> {
+        None
+    }
 }
 
 /// Which backend a scenario asks for.

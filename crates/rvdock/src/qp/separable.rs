@@ -46,6 +46,8 @@ pub(super) struct Separable {
     whole_carry: Vec<[u32; 2]>,
     /// The signed multipliers of the whole, by row, after the last solve.
     pub(super) lam: Vec<f64>,
+    /// `Ax` of the whole, by row, at the last solve's solution (each part's optimality test).
+    pub(super) ax: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -186,6 +188,7 @@ impl Separable {
         let mut status = QpStatus::Solved;
         let mut iterations = 0;
         self.lam.resize(qp.m(), 0.0);
+        self.ax.resize(qp.m(), 0.0);
         for (sub, part) in self.parts.iter_mut().enumerate() {
             let m = part.map.len();
             let p = &mut part.qp;
@@ -261,6 +264,7 @@ impl Separable {
             let mut l = 0;
             for &(r, len) in &part.runs {
                 self.lam[r..r + len].copy_from_slice(&part.ws.lam[l..l + len]);
+                self.ax[r..r + len].copy_from_slice(&part.ws.ax[l..l + len]);
                 l += len;
             }
         }

@@ -776,28 +776,41 @@ impl Mpc {
         // Predicted errors of the plan actually in force.
         self.predict_plan(x0);
         let max_slack = if solved {
-            // The soft rows are `force_end ..`: `A x` on them only, through the predicted
-            // states when the state rows are `A`, else over the pattern.
+            // The soft rows are `force_end ..`: `A x` on them, as the backend formed it for its
+            // optimality test (the same numbers), else through the predicted states when the
+            // state rows are `A`, else over the pattern.
             let r0 = self.layout.force_end;
-            match self.qp.given_rows() {
-                Some(rows) => rows.mul_rows(
-                    self.u.as_slice(),
-                    r0..self.layout.rows,
-                    self.ax_buf.as_mut_slice(),
-                    &mut self.predicted,
-                ),
-                None => self.pattern.gemv_in_column_order(
-                    self.qp.a.as_slice(),
-                    self.u.as_slice(),
-                    r0..self.layout.rows,
-                    self.ax_buf.as_mut_slice(),
-                ),
-            }
+            let formed = if by_reference {
+                None
+            } else {
+                self.solver.row_values()
+            };
+            let ax = match (formed, self.qp.given_rows()) {
+                (Some(ax), _) => ax,
+                (None, Some(rows)) => {
+                    rows.mul_rows(
+                        self.u.as_slice(),
+                        r0..self.layout.rows,
+                        self.ax_buf.as_mut_slice(),
+                        &mut self.predicted,
+                    );
+                    self.ax_buf.as_slice()
+                }
+                (None, None) => {
+                    self.pattern.gemv_in_column_order(
+                        self.qp.a.as_slice(),
+                        self.u.as_slice(),
+                        r0..self.layout.rows,
+                        self.ax_buf.as_mut_slice(),
+                    );
+                    self.ax_buf.as_slice()
+                }
+            };
             // Each row's slack in its own unit (a row of priority `c` is scaled by `c`).
             let mut worst: f64 = 0.0;
             for r in r0..self.layout.rows {
                 if self.qp.soft[r] {
-                    let ax = self.ax_buf[r];
+                    let ax = ax[r];
                     let v = (self.qp.lb[r] - ax).max(ax - self.qp.ub[r]);
                     worst = worst.max(v / self.row_scale[r]);
                 }
