@@ -1469,7 +1469,7 @@ impl Mpc {
     }
 
     /// The coefficients of [`Mpc::state_row`] written into `A` (gains that are not scalar),
-    /// scaled by `s`. Apart from the kept rows' path, so that the kept rows' path, the common
+    /// scaled by `s`: a function of its own, so that the path of the kept rows, the common
     /// one, stays a small function.
     #[inline(never)]
     fn dense_state_row(&mut self, row: usize, k: usize, c: &RowCoeffs, s: f64) {
