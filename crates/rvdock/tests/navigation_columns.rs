@@ -63,17 +63,21 @@ impl Monitor for Probe {
                     a.angular_acceleration_bias_radps2(),
                 ]
             });
-            let variances = match (f.translation(), f.attitude(), f.target()) {
+            let variances = match (
+                f.translation_covariance(),
+                f.attitude_covariance(),
+                f.target_covariance(),
+            ) {
                 (Some(tr), Some(at), Some(tg)) => {
-                    let ab = tr.bias_covariance();
+                    let ab = f.acceleration_bias_covariance().unwrap();
                     let wb = f.angular_acceleration_bias_covariance().unwrap();
                     Some([
-                        diag(&|r, c| tr.p[(r, c)], 0),
-                        diag(&|r, c| tr.p[(r, c)], 3),
-                        diag(&|r, c| at.p[(r, c)], 0),
-                        diag(&|r, c| at.p[(r, c)], 3),
-                        diag(&|r, c| tg.p[(r, c)], 0),
-                        diag(&|r, c| tg.p[(r, c)], 3),
+                        diag(&|r, c| tr[(r, c)], 0),
+                        diag(&|r, c| tr[(r, c)], 3),
+                        diag(&|r, c| at[(r, c)], 0),
+                        diag(&|r, c| at[(r, c)], 3),
+                        diag(&|r, c| tg[(r, c)], 0),
+                        diag(&|r, c| tg[(r, c)], 3),
                         diag(&|r, c| ab[(r, c)], 0),
                         diag(&|r, c| wb[(r, c)], 0),
                     ])

@@ -193,10 +193,17 @@ impl Probe<'_> {
                 .copy_from(&so3::log(&(tg.attitude.inverse() * view.attitude)));
             e[2].fixed_rows_mut::<3>(3)
                 .copy_from(&(view.angular_velocity_radps - tg.angular_velocity_radps));
+            let (Some(ptr), Some(pat), Some(ptg)) = (
+                f.translation_covariance(),
+                f.attitude_covariance(),
+                f.target_covariance(),
+            ) else {
+                continue;
+            };
             let p = [
-                tr.p.fixed_view::<6, 6>(0, 0).into_owned(),
-                at.p.fixed_view::<6, 6>(0, 0).into_owned(),
-                tg.p.fixed_view::<6, 6>(0, 0).into_owned(),
+                ptr.fixed_view::<6, 6>(0, 0).into_owned(),
+                pat.fixed_view::<6, 6>(0, 0).into_owned(),
+                ptg.fixed_view::<6, 6>(0, 0).into_owned(),
             ];
             for b in 0..3 {
                 let slot = &mut self.c.nees[k][b];

@@ -194,19 +194,23 @@ impl NavAxes {
     /// The 1-σ of `f`'s estimate per component: the square roots of its covariance
     /// diagonals (`None` until each of its three filters has a state).
     pub fn sigma_of(f: &NavFilter) -> Option<Self> {
-        let (tr, at, tg) = (f.translation()?, f.attitude()?, f.target()?);
+        let (tr, at, tg) = (
+            f.translation_covariance()?,
+            f.attitude_covariance()?,
+            f.target_covariance()?,
+        );
         let d = |p: &dyn Fn(usize) -> f64, off: usize| {
             Vector3::new(p(off).sqrt(), p(off + 1).sqrt(), p(off + 2).sqrt())
         };
         let ab = f.acceleration_bias_covariance()?;
         let wb = f.angular_acceleration_bias_covariance()?;
         Some(Self {
-            position_m: d(&|k| tr.p[(k, k)], 0),
-            velocity_mps: d(&|k| tr.p[(k, k)], 3),
-            attitude_rad: d(&|k| at.p[(k, k)], 0),
-            angular_velocity_radps: d(&|k| at.p[(k, k)], 3),
-            target_attitude_rad: d(&|k| tg.p[(k, k)], 0),
-            target_angular_velocity_radps: d(&|k| tg.p[(k, k)], 3),
+            position_m: d(&|k| tr[(k, k)], 0),
+            velocity_mps: d(&|k| tr[(k, k)], 3),
+            attitude_rad: d(&|k| at[(k, k)], 0),
+            angular_velocity_radps: d(&|k| at[(k, k)], 3),
+            target_attitude_rad: d(&|k| tg[(k, k)], 0),
+            target_angular_velocity_radps: d(&|k| tg[(k, k)], 3),
             accel_bias_mps2: d(&|k| ab[(k, k)], 0),
             angular_accel_bias_radps2: d(&|k| wb[(k, k)], 0),
         })

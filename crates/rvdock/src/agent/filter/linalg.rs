@@ -251,6 +251,49 @@ pub(crate) fn propagate_factored<const N: usize, const M: usize>(
     }
 }
 
+/// `P ← F P Fᵀ + Q` for `F = [[E, G], [0, I]]` with a general `G` (6×`M`): the transition of
+/// several steps of [`propagate_factored`]'s model taken at once, whose parameter block is no
+/// longer a rank-3 channel. With `T = E P_cc + G P_pc` and `X = E P_cp + G P_pp`,
+///
+/// ```text
+///   P_cc ← T Eᵀ + X Gᵀ + Q_cc,    P_cp ← X,    P_pp ← P_pp + Q_pp
+/// ```
+///
+/// (`36 (6 + M) + 6 M (6 + M) + 21 (6 + M)` products, against `2 N³` for the dense product).
+/// `P_cc` is formed on its lower triangle and mirrored, so `P` stays exactly symmetric.
+pub(crate) fn propagate_transition<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    e: &Matrix6<f64>,
+    g: &SMatrix<f64, 6, M>,
+    q: &BlockNoise<M>,
+) {
+    debug_assert_eq!(N, 6 + M);
+    let pcc = p.fixed_view::<6, 6>(0, 0);
+    let pcp = p.fixed_view::<6, M>(0, 6);
+    let t: Matrix6<f64> = e * pcc + g * pcp.transpose();
+    let x: SMatrix<f64, 6, M> = e * pcp + g * p.fixed_view::<M, M>(6, 6);
+    for j in 0..6 {
+        for i in j..6 {
+            let mut s = q.core(i, j);
+            for k in 0..6 {
+                s += t[(i, k)] * e[(j, k)];
+            }
+            for m in 0..M {
+                s += x[(i, m)] * g[(j, m)];
+            }
+            p[(i, j)] = s;
+            p[(j, i)] = s;
+        }
+    }
+    for m in 0..M {
+        for i in 0..6 {
+            p[(i, 6 + m)] = x[(i, m)];
+            p[(6 + m, i)] = x[(i, m)];
+        }
+        p[(6 + m, 6 + m)] += q.walks[m];
+    }
+}
+
 /// `P ← G P Gᵀ` for `G = [[G₃, 0], [0, I]]` (the reset Jacobian of a multiplicative attitude
 /// error, `G₃ = I − ½ δθ^×`): only the first three rows and columns change, at `6 N · 3`
 /// operations instead of the `2 N³` of the dense product, each entry the dense product's sum
@@ -549,6 +592,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn check_transition_against_dense<const N: usize, const M: usize>(
+        rnd: &mut impl FnMut() -> f64,
+    ) {
+        for trial in 0..100 {
+            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let scale = [1e-3, 1.0, 1e3][trial % 3];
+            let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
+            let g = SMatrix::<f64, 6, M>::from_fn(|_, _| scale * rnd());
+            let q = BlockNoise::<M> {
+                kinematic: (1e-4 * rnd().abs(), 1e-3 * rnd(), 1e-2 * rnd().abs()),
+                walks: SVector::<f64, M>::from_fn(|_, _| 1e-3 * rnd().abs()),
+            };
+            let mut f = SMatrix::<f64, N, N>::identity();
+            f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
+            f.fixed_view_mut::<6, M>(0, 6).copy_from(&g);
+            let want = f * p0 * f.transpose() + q.dense::<N>();
+            let bound = f.abs() * p0.abs() * f.abs().transpose() + q.dense::<N>().abs();
+            let mut got = p0;
+            propagate_transition::<N, M>(&mut got, &e, &g, &q);
+            for i in 0..N {
+                for j in 0..N {
+                    assert!(
+                        (got[(i, j)] - want[(i, j)]).abs() <= 1e-13 * bound[(i, j)],
+                        "N {N} trial {trial} ({i}, {j}): {:e} against {:e}",
+                        got[(i, j)] - want[(i, j)],
+                        bound[(i, j)]
+                    );
+                    assert_eq!(got[(i, j)].to_bits(), got[(j, i)].to_bits());
+                }
+            }
+        }
+    }
+
+    /// The transition of several steps, with a general parameter block, at the translation
+    /// filter's size and two more.
+    #[test]
+    fn transition_propagation_is_the_dense_product() {
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15_u64);
+        check_transition_against_dense::<15, 9>(&mut rnd);
+        check_transition_against_dense::<9, 3>(&mut rnd);
+        check_transition_against_dense::<7, 1>(&mut rnd);
     }
 
     /// At the sizes of the filters that propagate through a channel (the translation's 15

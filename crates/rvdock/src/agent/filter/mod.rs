@@ -407,6 +407,23 @@ impl NavFilter {
         self.target.posterior().map(|(_, x)| x)
     }
 
+    /// The translation filter's covariance at the last update, `[r, ṙ, b, s, θ]`.
+    pub fn translation_covariance(&self) -> Option<translation::Mat15> {
+        self.translation()
+            .map(|x| self.translation.model.covariance(x))
+    }
+
+    /// The own-attitude filter's covariance at the last update, `[δθ, δω, δb, δs_J, δs_τ,
+    /// δθ_τ]`.
+    pub fn attitude_covariance(&self) -> Option<attitude::Mat18> {
+        self.attitude().map(|x| x.p)
+    }
+
+    /// The target filter's covariance at the last update, `[δθ, δω, δα]`.
+    pub fn target_covariance(&self) -> Option<target::Mat9> {
+        self.target().map(|x| self.target.model.covariance(x))
+    }
+
     /// The tick of the last update (control steps since the start).
     pub fn update_tick(&self) -> Option<u64> {
         self.translation.posterior().map(|(k, _)| k)
@@ -457,7 +474,8 @@ impl NavFilter {
     /// The covariance of [`NavFilter::acceleration_bias_mps2`] ((m/s²)², body; `None`
     /// before the first fix).
     pub fn acceleration_bias_covariance(&self) -> Option<Matrix3<f64>> {
-        self.translation().map(TranslationState::bias_covariance)
+        self.translation()
+            .map(|x| self.translation.model.bias_covariance(x))
     }
 
     /// The covariance of [`NavFilter::angular_acceleration_bias_radps2`] ((rad/s²)², body;
@@ -473,13 +491,13 @@ impl NavFilter {
             sigma_max(&Matrix3::from_fn(|i, j| p(off + i, off + j)))
         };
         let inf = f64::INFINITY;
-        let (pos, vel, ab) = match self.translation() {
-            Some(t) => (
-                blk(&|i, j| t.p[(i, j)], 0),
-                blk(&|i, j| t.p[(i, j)], 3),
-                sigma_max(&t.bias_covariance()),
+        let (pos, vel, ab) = match (self.translation_covariance(), self.translation()) {
+            (Some(p), Some(t)) => (
+                blk(&|i, j| p[(i, j)], 0),
+                blk(&|i, j| p[(i, j)], 3),
+                sigma_max(&self.translation.model.bias_covariance(t)),
             ),
-            None => (inf, inf, inf),
+            _ => (inf, inf, inf),
         };
         let (att, rate, wb) = match self.attitude() {
             Some(a) => (
@@ -489,8 +507,8 @@ impl NavFilter {
             ),
             None => (inf, inf, inf),
         };
-        let (tatt, trate) = match self.target() {
-            Some(t) => (blk(&|i, j| t.p[(i, j)], 0), blk(&|i, j| t.p[(i, j)], 3)),
+        let (tatt, trate) = match self.target_covariance() {
+            Some(p) => (blk(&|i, j| p[(i, j)], 0), blk(&|i, j| p[(i, j)], 3)),
             None => (inf, inf),
         };
         NavSigmas {

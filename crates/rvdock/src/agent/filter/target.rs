@@ -19,6 +19,17 @@
 //! chains `[δθ, δω, δα]` driven by `w_j` (`q_j² [[h⁵/20, h⁴/8, h³/6], [h⁴/8, h³/3, h²/2],
 //! [h³/6, h²/2, h]]` per axis) and `[δθ, δω]` driven by `w_ω`.
 //!
+//! **Covariance when it is used.** `P` is propagated at a pose update or when it is read
+//! ([`TargetModel::covariance`]), over the whole span since it was last propagated (the
+//! pose sensor delivers at a tenth of the step rate by default, and nothing reads `P` in
+//! between), by
+//! one `F = exp(A Δt)` with `ω̂` at the span's midpoint and the process noise of one step of
+//! length `Δt`. The rate is linear in time over the span (`α̂` changes only at updates), so
+//! `A(ω̂_mid) Δt = ∫ A dt` is the first term of the Magnus expansion of the span's exact
+//! transition; the next, `½ ∫∫ [A(t₁), A(t₂)]`, is of the order `‖α̂‖ Δt³` in the attitude
+//! block, and for a constant rate the span's `F` is the product of its steps'. The mean is
+//! propagated at every step. A span is closed after [`DEFERRED_STEPS`] steps.
+//!
 //! **Measurement**: the pose sensor's `R̃_d = R_d exp(n^×)`, innovation `log(R̂_dᵀ R̃_d)`,
 //! `H = [I 0 0]`; the rate is never measured.
 //!
@@ -48,7 +59,21 @@ use super::linalg::{
 };
 use crate::math::so3;
 
-type Mat9 = SMatrix<f64, 9, 9>;
+/// 9 × 9.
+pub type Mat9 = SMatrix<f64, 9, 9>;
+
+/// The most steps the covariance waits for before it is propagated.
+pub const DEFERRED_STEPS: usize = 16;
+
+/// The steps since the covariance was last propagated.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct PendingSpan {
+    steps: usize,
+    /// Their total length `Δt` (s).
+    span_s: f64,
+    /// `ω̂` at the span's start (rad/s, target body).
+    rate_start_radps: Vector3<f64>,
+}
 
 /// The target filter's mean and covariance.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,8 +84,11 @@ pub struct TargetState {
     pub angular_velocity_radps: Vector3<f64>,
     /// `α̂_d = ω̇_d` (rad/s², target body).
     pub angular_acceleration_radps2: Vector3<f64>,
-    /// Covariance of `[δθ, δω, δα]`.
-    pub p: Mat9,
+    /// Covariance of `[δθ, δω, δα]` at the end of the last propagated span:
+    /// [`TargetModel::covariance`] gives it at the state's own time.
+    pub(crate) p: Mat9,
+    /// The steps `P` has not been propagated over yet.
+    pub(crate) pending: PendingSpan,
 }
 
 /// The tuning of the target filter.
@@ -128,11 +156,14 @@ impl TargetModel {
     /// `T₀₁ ← T₀₀ h/k`, `T₀₂ ← T₀₁ h/k` from the terms before), and the rows and columns of
     /// `F` below the first block are `1` and `h` at known places. Each entry of the result is
     /// the dense formula's sum in its order without its zero terms: the same value, at a
-    /// tenth of the 9 × 9 products. When `‖X‖∞ > 1/8` (a tumble faster than about 5 rad/s at
-    /// this step) the series needs scaling and squaring, and the dense [`expm`] is used.
+    /// tenth of the 9 × 9 products. The series converges with `‖W‖∞` alone (the other
+    /// blocks are nilpotent): for `‖W‖∞ ≤ 1/8` its eight terms leave a relative error below
+    /// `2 (1/8)⁷/9! ≈ 3e-12` in `F₂`, `(1/8)⁹/9!` in `E`. Beyond (a tumble faster than about
+    /// 0.6 rad/s over a span of 0.1 s) it needs scaling and squaring, and the dense [`expm`]
+    /// is used.
     fn propagate_covariance(p: &mut Mat9, w: &Vector3<f64>, h: f64, q: &Mat9) {
         let x = Self::scaled_generator(w, h);
-        if inf_norm(&x) > 0.125 {
+        if inf_norm(&x.fixed_view::<3, 3>(0, 0).into_owned()) > 0.125 {
             let f = expm(&x);
             *p = f * *p * f.transpose() + q;
             symmetrize(p);
@@ -193,6 +224,29 @@ impl TargetModel {
         symmetrize(p);
     }
 
+    /// The covariance of `st` at its own time: its pending span propagated.
+    pub fn covariance(&self, st: &TargetState) -> Mat9 {
+        let mut settled = *st;
+        self.settle(&mut settled);
+        settled.p
+    }
+
+    /// Propagate `P` over the pending span (the module's § on the covariance).
+    fn settle(&self, st: &mut TargetState) {
+        let span = st.pending;
+        if span.steps == 0 {
+            return;
+        }
+        let w_mid = 0.5 * (span.rate_start_radps + st.angular_velocity_radps);
+        Self::propagate_covariance(
+            &mut st.p,
+            &w_mid,
+            span.span_s,
+            &self.process_noise(span.span_s),
+        );
+        st.pending = PendingSpan::default();
+    }
+
     /// The process noise over `dt_s`.
     pub fn process_noise(&self, dt_s: f64) -> Mat9 {
         let t = &self.tuning;
@@ -227,12 +281,14 @@ impl Model for TargetModel {
 
     fn propagate(&self, st: &mut TargetState, dt_s: &f64) {
         let h = *dt_s;
-        Self::propagate_covariance(
-            &mut st.p,
-            &st.angular_velocity_radps,
-            h,
-            &self.process_noise(h),
-        );
+        if st.pending.steps == DEFERRED_STEPS {
+            self.settle(st);
+        }
+        if st.pending.steps == 0 {
+            st.pending.rate_start_radps = st.angular_velocity_radps;
+        }
+        st.pending.steps += 1;
+        st.pending.span_s += h;
         let w0 = st.angular_velocity_radps;
         let w1 = w0 + st.angular_acceleration_radps2 * h;
         st.attitude = renormalized(&(st.attitude * so3::exp(&(0.5 * h * (w0 + w1)))));
@@ -240,6 +296,7 @@ impl Model for TargetModel {
     }
 
     fn update(&self, st: &mut TargetState, m: &Rotation3<f64>) -> Option<(f64, usize)> {
+        self.settle(st);
         let y = so3::log(&(st.attitude.inverse() * m));
         let s2 = self.tuning.attitude_sigma_rad.powi(2);
         let mut dx = SVector::<f64, 9>::zeros();
@@ -272,6 +329,7 @@ impl Model for TargetModel {
                 angular_velocity_radps: w,
                 angular_acceleration_radps2: Vector3::zeros(),
                 p,
+                pending: PendingSpan::default(),
             });
         }
         match self.first {
@@ -296,6 +354,7 @@ impl Model for TargetModel {
                     angular_velocity_radps: w,
                     angular_acceleration_radps2: Vector3::zeros(),
                     p,
+                    pending: PendingSpan::default(),
                 })
             }
             _ => {
@@ -351,6 +410,7 @@ mod tests {
                 angular_velocity_radps: w,
                 angular_acceleration_radps2: Vector3::zeros(),
                 p: p0,
+                pending: PendingSpan::default(),
             };
             let f = m.jacobian(&st, h);
             let mut want = f * p0 * f.transpose() + m.process_noise(h);
@@ -362,6 +422,48 @@ mod tests {
                 "trial {trial}: {:e}",
                 (got - want).amax()
             );
+        }
+    }
+
+    /// Over a span the covariance is propagated once: for a constant rate without process
+    /// noise that is the product of the steps' transitions, to rounding; with a rate
+    /// derivative and process noise it departs from the steps' product by less than a
+    /// hundredth of the span's own process noise.
+    #[test]
+    fn span_covariance_is_the_product_of_its_steps() {
+        let mut rnd = crate::math::xorshift(0x853c_49e6_748f_ea9b_u64);
+        let h = 0.01;
+        for (noisy, alpha) in [(false, 0.0), (true, 0.0), (true, 0.05)] {
+            let m = TargetModel::new(TargetTuning {
+                rate_noise: if noisy { 1e-3 } else { 0.0 },
+                jerk_noise: if noisy { 1e-3 } else { 0.0 },
+                ..tuning()
+            });
+            let l = Mat9::from_fn(|i, j| if j <= i { 1e-2 * rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let w0 = Vector3::new(0.4, 0.3, 0.2);
+            let a = Vector3::new(1.0, -2.0, 0.5) * alpha;
+            let mut st = TargetState {
+                attitude: Rotation3::identity(),
+                angular_velocity_radps: w0,
+                angular_acceleration_radps2: a,
+                p: p0,
+                pending: PendingSpan::default(),
+            };
+            let mut want = p0;
+            for k in 0..10 {
+                let w_mid = w0 + a * ((k as f64 + 0.5) * h);
+                TargetModel::propagate_covariance(&mut want, &w_mid, h, &m.process_noise(h));
+                m.propagate(&mut st, &h);
+            }
+            let got = m.covariance(&st);
+            let err = (got - want).amax();
+            if noisy {
+                let q = m.process_noise(10.0 * h).amax();
+                assert!(err < 1e-2 * q, "α {alpha}: {err:e} against Q {q:e}");
+            } else {
+                assert!(err < 1e-13 * want.amax(), "{err:e}");
+            }
         }
     }
 

@@ -31,9 +31,38 @@
 //!   ∂a_b/∂(b, s, θ) = [I, (I + θ̂^×) diag(u), −((I + diag(ŝ)) u)^×]
 //! ```
 //!
-//! The parameters reach the core only through the three axes of `a_b`, so the covariance
-//! is propagated through that channel, `C = Γ R_OC` and `D = ∂a_b/∂(b, s, θ)`, without
-//! forming their 6×9 product.
+//! The parameters reach the core only through the three axes of `a_b`: `F`'s parameter block
+//! is the channel `C = Γ R_OC` times `D = ∂a_b/∂(b, s, θ)`.
+//!
+//! **The covariance is propagated when it is used**, at a measurement update or when it is
+//! read ([`TranslationModel::covariance`]), not at every step: the relative navigation
+//! delivers at a tenth of the step rate by default (10 Hz against 100 Hz), and nothing reads
+//! `P` in between. The mean is
+//! propagated at every step as above. The `n` steps since `P` was last propagated have the
+//! exact transition
+//!
+//! ```text
+//!   F₁…ₙ = [[Φⁿ, G], [0, I]],    G = Σₖ Φⁿ⁻¹⁻ᵏ C_k D_k = Φⁿ W,    W = Σₖ Φ⁻⁽ᵏ⁺¹⁾ Γ R_OC,k D_k
+//! ```
+//!
+//! (`k = 0 … n−1`; `Φ⁻ʲ Γ` and `Φʲ` are tabulated for the nominal step), so each step adds
+//! one 6×3 by 3×9 product to `W`. At use, `P ← F₁…ₙ P F₁…ₙᵀ + Q_Δ` over the span's length
+//! `Δ = n h`: the transition of the span is exact. Its process noise is the kinematic form of
+//! `Δ` on the core (the exact discretization of white acceleration on a double integrator,
+//! so the sum of the steps' to `O(n_orbit h)`), the walks `Q_p = diag(q²) Δ` on the
+//! parameters, and the coupling the steps give the walks through the parameter block: a walk
+//! added at the end of step `k` reaches the core through `G_{k+1…n}`, which for a steady
+//! channel (and `Φ ≈ I` over the span) is `(n − 1 − k)/n G`, so that summed over the steps
+//!
+//! ```text
+//!   Q_cp = (n − 1)/(2n) G Q_p,    Q_cc += (n − 1)(2n − 1)/(6n²) G Q_p Gᵀ
+//! ```
+//!
+//! (none for `n = 1`: one step is the step-by-step filter). What remains is the channel's
+//! change over the span times the walks, well inside the walks' own effect (the test
+//! `span_covariance_is_the_product_of_its_steps` holds it to a hundredth of `Q_Δ` for random
+//! commands and attitudes at every step). A span is closed after [`DEFERRED_STEPS`] steps,
+//! and at a step of another length.
 //!
 //! The process noise: `w_a` white with density `q_a` per LVLH axis (the kinematic
 //! `q_a² [[h³/3, h²/2], [h²/2, h]]` on `[r, ṙ]`), random walks of densities `q_b`, `q_s`,
@@ -44,15 +73,19 @@
 //! `σ_δ² 1 1ᵀ + σ_ε² I` of a common mass error and independent scale errors (first order);
 //! `θ` with `σ_θ² I`.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix, Matrix3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
-use super::linalg::{joseph_update, kinematic_q, propagate_factored, BlockNoise};
+use super::linalg::{
+    joseph_update, kinematic_q, propagate_factored, propagate_transition, BlockNoise,
+};
 use crate::control::model::{zoh, Mat12, Mat12x6};
 use crate::math::so3;
 
 /// The number of states.
 pub const N: usize = 15;
+/// The most steps the covariance waits for before it is propagated.
+pub const DEFERRED_STEPS: usize = 16;
 /// 15 × 15.
 pub type Mat15 = SMatrix<f64, N, N>;
 
@@ -61,10 +94,24 @@ pub type Mat15 = SMatrix<f64, N, N>;
 pub struct TranslationState {
     /// `[r, ṙ, b, s, θ]`.
     pub x: SVector<f64, N>,
-    /// Its covariance.
-    pub p: Mat15,
+    /// Its covariance at the end of the last propagated span: [`TranslationModel::covariance`]
+    /// gives it at the state's own time.
+    pub(crate) p: Mat15,
     /// The commanded acceleration `u` of the last step (m/s², body).
     pub u_mps2: Vector3<f64>,
+    /// The steps `P` has not been propagated over yet.
+    pub(crate) pending: PendingSpan,
+}
+
+/// The steps since the covariance was last propagated ([`TranslationModel::covariance`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct PendingSpan {
+    /// `n`.
+    steps: usize,
+    /// Their total length (s).
+    span_s: f64,
+    /// `W = Σₖ Φ⁻⁽ᵏ⁺¹⁾ Γ R_OC,k D_k`.
+    w: SMatrix<f64, 6, 9>,
 }
 
 /// `∂a_b/∂(b, s, θ)` at the parameters of `x` and the command `u`.
@@ -103,12 +150,6 @@ impl TranslationState {
     /// delivered acceleration departs from the commanded one by.
     pub fn bias_mps2(&self) -> Vector3<f64> {
         delivered(&self.x, &self.u_mps2) - self.u_mps2
-    }
-    /// The covariance of [`Self::bias_mps2`]: `T P Tᵀ` with `T = [0, ∂a_b/∂(b, s, θ)]`.
-    pub fn bias_covariance(&self) -> Matrix3<f64> {
-        let j = drive_jacobian(&self.x, &self.u_mps2);
-        let pp = self.p.fixed_view::<9, 9>(6, 6);
-        j * pp * j.transpose()
     }
 }
 
@@ -166,6 +207,10 @@ pub struct TranslationModel {
     dt_s: f64,
     phi: SMatrix<f64, 6, 6>,
     gamma: SMatrix<f64, 6, 3>,
+    /// `Φʲ`, `j = 0 … DEFERRED_STEPS`.
+    phi_pow: [SMatrix<f64, 6, 6>; DEFERRED_STEPS + 1],
+    /// `Φ⁻⁽ʲ⁺¹⁾ Γ`, `j = 0 … DEFERRED_STEPS − 1`.
+    phi_inv_gamma: [SMatrix<f64, 6, 3>; DEFERRED_STEPS],
 }
 
 impl TranslationModel {
@@ -182,13 +227,79 @@ impl TranslationModel {
         a_c.fixed_view_mut::<3, 3>(3, 0).copy_from(a_r);
         a_c.fixed_view_mut::<3, 3>(3, 3).copy_from(a_v);
         let (phi, gamma) = discretize(&a_c, dt_s);
+        let (phi_inv, _) = discretize(&a_c, -dt_s);
+        let mut phi_pow = [SMatrix::<f64, 6, 6>::identity(); DEFERRED_STEPS + 1];
+        for j in 1..=DEFERRED_STEPS {
+            phi_pow[j] = phi * phi_pow[j - 1];
+        }
+        let mut phi_inv_gamma = [phi_inv * gamma; DEFERRED_STEPS];
+        for j in 1..DEFERRED_STEPS {
+            phi_inv_gamma[j] = phi_inv * phi_inv_gamma[j - 1];
+        }
         Self {
             a_c,
             tuning,
             dt_s,
             phi,
             gamma,
+            phi_pow,
+            phi_inv_gamma,
         }
+    }
+
+    /// The covariance of `st` at its own time: its pending span propagated.
+    pub fn covariance(&self, st: &TranslationState) -> Mat15 {
+        let mut settled = *st;
+        self.settle(&mut settled);
+        settled.p
+    }
+
+    /// The covariance of [`TranslationState::bias_mps2`]: `T P Tᵀ` with
+    /// `T = [0, ∂a_b/∂(b, s, θ)]`. A pending span changes the parameter block by its walks
+    /// alone, so this needs no propagation.
+    pub fn bias_covariance(&self, st: &TranslationState) -> Matrix3<f64> {
+        let j = drive_jacobian(&st.x, &st.u_mps2);
+        let mut pp = st.p.fixed_view::<9, 9>(6, 6).into_owned();
+        if st.pending.steps > 0 {
+            let walks = self.noise(st.pending.span_s).walks;
+            for m in 0..9 {
+                pp[(m, m)] += walks[m];
+            }
+        }
+        j * pp * j.transpose()
+    }
+
+    /// Propagate `P` over the pending span (the module's § on deferred propagation).
+    fn settle(&self, st: &mut TranslationState) {
+        let n = st.pending.steps;
+        if n == 0 {
+            return;
+        }
+        let e = self.phi_pow[n];
+        let g = e * st.pending.w;
+        let q = self.noise(st.pending.span_s);
+        propagate_transition::<N, 9>(&mut st.p, &e, &g, &q);
+        // The walks' coupling over the span (the module's § on deferred propagation).
+        let nf = n as f64;
+        let (c1, c2) = (
+            (nf - 1.0) / (2.0 * nf),
+            (nf - 1.0) * (2.0 * nf - 1.0) / (6.0 * nf * nf),
+        );
+        let gq: SMatrix<f64, 6, 9> = g * Matrix::from_diagonal(&q.walks);
+        let qcc: SMatrix<f64, 6, 6> = gq * g.transpose() * c2;
+        for j in 0..6 {
+            for i in j..6 {
+                let v = st.p[(i, j)] + qcc[(i, j)];
+                st.p[(i, j)] = v;
+                st.p[(j, i)] = v;
+            }
+            for m in 0..9 {
+                let v = st.p[(j, 6 + m)] + c1 * gq[(j, m)];
+                st.p[(j, 6 + m)] = v;
+                st.p[(6 + m, j)] = v;
+            }
+        }
+        st.pending = PendingSpan::default();
     }
 
     /// `Φ` and `Γ` for the nominal step.
@@ -271,15 +382,28 @@ impl Model for TranslationModel {
     }
 
     fn propagate(&self, st: &mut TranslationState, u: &TranslationInput) {
-        let (phi, c, d) = self.blocks(&st.x, u);
-        let (_, gamma) = self.discrete(u.dt_s);
+        let (phi, gamma) = self.discrete(u.dt_s);
+        if u.dt_s == self.dt_s {
+            if st.pending.steps == DEFERRED_STEPS {
+                self.settle(st);
+            }
+            let pending = &mut st.pending;
+            let v = self.phi_inv_gamma[pending.steps] * u.r_oc;
+            pending.w += v * drive_jacobian(&st.x, &u.u_mps2);
+            pending.steps += 1;
+            pending.span_s += u.dt_s;
+        } else {
+            self.settle(st);
+            let (_, c, d) = self.blocks(&st.x, u);
+            propagate_factored::<N, 9>(&mut st.p, &phi, &c, &d, &self.noise(u.dt_s));
+        }
         let core = phi * st.x.fixed_rows::<6>(0) + gamma * (u.r_oc * delivered(&st.x, &u.u_mps2));
         st.x.fixed_rows_mut::<6>(0).copy_from(&core);
-        propagate_factored::<N, 9>(&mut st.p, &phi, &c, &d, &self.noise(u.dt_s));
         st.u_mps2 = u.u_mps2;
     }
 
     fn update(&self, st: &mut TranslationState, m: &RelativeFix) -> Option<(f64, usize)> {
+        self.settle(st);
         let t = &self.tuning;
         let mut dx = SVector::<f64, N>::zeros();
         let (r_hat, v_hat) = (st.position_m(), st.velocity_mps());
@@ -330,6 +454,7 @@ impl Model for TranslationModel {
             x,
             p,
             u_mps2: Vector3::zeros(),
+            pending: PendingSpan::default(),
         })
     }
 }
@@ -482,12 +607,65 @@ mod tests {
             r[(3 + k, 3 + k)] = 0.001f64.powi(2);
         }
         let want = filter_dare(&f, &h, &q, &r);
-        let got = st.p.fixed_view::<9, 9>(0, 0).into_owned();
+        let got = m.covariance(&st).fixed_view::<9, 9>(0, 0).into_owned();
         assert!(
             (got - want).norm() < 1e-9 * want.norm(),
             "{:e}",
             (got - want).norm() / want.norm()
         );
+    }
+
+    /// Over a span the covariance is propagated once, with the exact transition of the span:
+    /// without process noise that is the product of the steps' `F` to rounding, whatever the
+    /// commands and attitudes over it; with process noise it departs from the steps' product
+    /// by less than a hundredth of the span's own process noise.
+    #[test]
+    fn span_covariance_is_the_product_of_its_steps() {
+        let (a_v, a_r) = cw_matrices(N_RADPS);
+        let dt = 0.01;
+        let mut rnd = crate::math::xorshift(0x2545_f491_4f6c_dd1d_u64);
+        for noisy in [false, true] {
+            let mut tn = tuning();
+            if !noisy {
+                tn.accel_noise = 0.0;
+                tn.bias_walk = 0.0;
+            } else {
+                tn.scale_walk = 1e-4;
+                tn.misalignment_walk = 1e-4;
+            }
+            let m = TranslationModel::new(&a_v, &a_r, tn, dt);
+            let l = Mat15::from_fn(|i, j| if j <= i { 1e-2 * rnd() } else { 0.0 });
+            let mut x = SVector::<f64, N>::zeros();
+            for k in 6..N {
+                x[k] = 0.01 * rnd();
+            }
+            let mut st = TranslationState {
+                x,
+                p: l * l.transpose(),
+                u_mps2: Vector3::zeros(),
+                pending: PendingSpan::default(),
+            };
+            let mut want = st.p;
+            for _ in 0..DEFERRED_STEPS {
+                let u = TranslationInput {
+                    r_oc: so3::exp(&Vector3::new(rnd(), rnd(), rnd())).into_inner(),
+                    u_mps2: Vector3::new(rnd(), rnd(), rnd()) * 0.5,
+                    dt_s: dt,
+                };
+                let f = m.jacobian(&st.x, &u);
+                want = f * want * f.transpose() + m.process_noise(dt);
+                m.propagate(&mut st, &u);
+            }
+            assert_eq!(st.pending.steps, DEFERRED_STEPS);
+            let got = m.covariance(&st);
+            let err = (got - want).amax();
+            if noisy {
+                let q = m.process_noise(DEFERRED_STEPS as f64 * dt).amax();
+                assert!(err < 1e-2 * q, "{err:e} against Q {q:e}");
+            } else {
+                assert!(err < 1e-13 * want.amax(), "{err:e}");
+            }
+        }
     }
 
     /// Noise-free fixes of a servicer under a constant body bias, per-axis scale errors and a
@@ -536,10 +714,11 @@ mod tests {
                 m.update(&mut st, &fix(&truth)).unwrap();
             }
         }
+        let p = m.covariance(&st);
         for (off, want, name) in [(6, b_true, "b"), (9, s_true, "s"), (12, th_true, "θ")] {
             let got = st.x.fixed_rows::<3>(off).into_owned();
             for k in 0..3 {
-                let sg = st.p[(off + k, off + k)].sqrt();
+                let sg = p[(off + k, off + k)].sqrt();
                 assert!(
                     (got[k] - want[k]).abs() < 3.0 * sg + 1e-5 * want.norm(),
                     "{name}: {got} σ {sg:e}"
