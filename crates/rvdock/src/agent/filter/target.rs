@@ -22,9 +22,8 @@
 //! **Covariance when it is used.** `P` is propagated at a pose update or when it is read
 //! ([`TargetModel::covariance`]), over the whole span since it was last propagated (the
 //! pose sensor delivers at a tenth of the step rate by default, and nothing reads `P` in
-//! between), by
-//! one `F = exp(A Δt)` with `ω̂` at the span's midpoint and the process noise of one step of
-//! length `Δt`. The rate is linear in time over the span (`α̂` changes only at updates), so
+//! between), by one `F = exp(A Δt)` with `ω̂` at the span's midpoint and the process noise
+//! of one step of length `Δt`. The rate is linear in time over the span (`α̂` changes only at updates), so
 //! `A(ω̂_mid) Δt = ∫ A dt` is the first term of the Magnus expansion of the span's exact
 //! transition; the next, `½ ∫∫ [A(t₁), A(t₂)]`, is of the order `‖α̂‖ Δt³` in the attitude
 //! block, and for a constant rate the span's `F` is the product of its steps'. The mean is
