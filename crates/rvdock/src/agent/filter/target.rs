@@ -424,6 +424,40 @@ mod tests {
         }
     }
 
+    /// Over a span longer than a step, `‖X‖∞` exceeds 1/8 while the rotation block `W` stays
+    /// within it: the block series then still matches the dense, scaled-and-squared
+    /// exponential, to its truncation error.
+    #[test]
+    fn block_series_holds_over_a_span() {
+        let m = TargetModel::new(TargetTuning {
+            rate_noise: 1e-4,
+            ..tuning()
+        });
+        let mut rnd = crate::math::xorshift(0x9e37_79b9_7f4a_7c15_u64);
+        for trial in 0..100 {
+            let w = Vector3::new(rnd(), rnd(), rnd()) * 0.3;
+            let h = [0.13, 0.16][trial % 2];
+            let x = TargetModel::scaled_generator(&w, h);
+            assert!(inf_norm(&x) > 0.125);
+            assert!(inf_norm(&x.fixed_view::<3, 3>(0, 0).into_owned()) <= 0.125);
+            let l = Mat9::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+            let p0 = l * l.transpose();
+            let f = expm(&x);
+            let want = f * p0 * f.transpose() + m.process_noise(h);
+            let mut got = p0;
+            TargetModel::propagate_covariance(&mut got, &w, h, &m.process_noise(h));
+            let bound = f.abs() * p0.abs() * f.abs().transpose();
+            for (i, (a, b)) in got.iter().zip(want.iter()).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-11 * bound[i],
+                    "trial {trial} entry {i}: {:e} against {:e}",
+                    a - b,
+                    bound[i]
+                );
+            }
+        }
+    }
+
     /// Over a span the covariance is propagated once: for a constant rate without process
     /// noise that is the product of the steps' transitions, to rounding; with a rate
     /// derivative and process noise it departs from the steps' product by less than a
