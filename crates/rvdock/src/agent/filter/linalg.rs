@@ -554,77 +554,85 @@ mod tests {
         }
     }
 
+    /// A random covariance, core transition `E` and noise for a propagation test, over six
+    /// decades of scale (`scale`, for the parameter block).
+    fn random_case<const N: usize, const M: usize>(
+        rnd: &mut impl FnMut() -> f64,
+        trial: usize,
+    ) -> (SMatrix<f64, N, N>, Matrix6<f64>, BlockNoise<M>, f64) {
+        let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
+        let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
+        let q = BlockNoise::<M> {
+            kinematic: (1e-4 * rnd().abs(), 1e-3 * rnd(), 1e-2 * rnd().abs()),
+            walks: SVector::<f64, M>::from_fn(|_, _| 1e-3 * rnd().abs()),
+        };
+        (l * l.transpose(), e, q, [1e-3, 1.0, 1e3][trial % 3])
+    }
+
+    /// `got` within `10⁻¹³ bound` of `want`, entry by entry, and exactly symmetric.
+    fn assert_within_rounding<const N: usize>(
+        got: &SMatrix<f64, N, N>,
+        want: &SMatrix<f64, N, N>,
+        bound: &SMatrix<f64, N, N>,
+        trial: usize,
+    ) {
+        for i in 0..N {
+            for j in 0..N {
+                assert!(
+                    (got[(i, j)] - want[(i, j)]).abs() <= 1e-13 * bound[(i, j)],
+                    "N {N} trial {trial} ({i}, {j}): {:e} against {:e}",
+                    got[(i, j)] - want[(i, j)],
+                    bound[(i, j)]
+                );
+                assert_eq!(got[(i, j)].to_bits(), got[(j, i)].to_bits());
+            }
+        }
+    }
+
+    /// `F = [[E, B], [0, I]]`.
+    fn block_transition<const N: usize, const M: usize>(
+        e: &Matrix6<f64>,
+        b: &SMatrix<f64, 6, M>,
+    ) -> SMatrix<f64, N, N> {
+        let mut f = SMatrix::<f64, N, N>::identity();
+        f.fixed_view_mut::<6, 6>(0, 0).copy_from(e);
+        f.fixed_view_mut::<6, M>(0, 6).copy_from(b);
+        f
+    }
+
     /// `propagate_factored::<N, M>` against the dense `F P Fᵀ + Q` (`F` with `B = C D`
     /// formed) on random covariances, transitions, channels and noises over six decades of
     /// scale: entrywise within `10⁻¹³ |F| |P| |F|ᵀ`, the rounding bound of either evaluation
     /// (`|F|` with `|C| |D|` in place of `|B|`), and exactly symmetric.
     fn check_factored_against_dense<const N: usize, const M: usize>(rnd: &mut impl FnMut() -> f64) {
         for trial in 0..100 {
-            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
-            let p0 = l * l.transpose();
-            let scale = [1e-3, 1.0, 1e3][trial % 3];
-            let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
+            let (p0, e, q, scale) = random_case::<N, M>(rnd, trial);
             let c = SMatrix::<f64, 6, 3>::from_fn(|_, _| scale * rnd());
             let d = SMatrix::<f64, 3, M>::from_fn(|_, _| rnd());
-            let q = BlockNoise::<M> {
-                kinematic: (1e-4 * rnd().abs(), 1e-3 * rnd(), 1e-2 * rnd().abs()),
-                walks: SVector::<f64, M>::from_fn(|_, _| 1e-3 * rnd().abs()),
-            };
-            let mut f = SMatrix::<f64, N, N>::identity();
-            f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
-            f.fixed_view_mut::<6, M>(0, 6).copy_from(&(c * d));
+            let f = block_transition::<N, M>(&e, &(c * d));
             let want = f * p0 * f.transpose() + q.dense::<N>();
-            let mut fa = f.abs();
-            fa.fixed_view_mut::<6, M>(0, 6)
-                .copy_from(&(c.abs() * d.abs()));
+            let fa = block_transition::<N, M>(&e.abs(), &(c.abs() * d.abs()));
             let bound = fa * p0.abs() * fa.transpose() + q.dense::<N>().abs();
             let mut got = p0;
             propagate_factored::<N, M>(&mut got, &e, &c, &d, &q);
-            for i in 0..N {
-                for j in 0..N {
-                    assert!(
-                        (got[(i, j)] - want[(i, j)]).abs() <= 1e-13 * bound[(i, j)],
-                        "N {N} trial {trial} ({i}, {j}): {:e} against {:e}",
-                        got[(i, j)] - want[(i, j)],
-                        bound[(i, j)]
-                    );
-                    assert_eq!(got[(i, j)].to_bits(), got[(j, i)].to_bits());
-                }
-            }
+            assert_within_rounding(&got, &want, &bound, trial);
         }
     }
 
+    /// [`propagate_transition`] against the dense product, as
+    /// [`check_factored_against_dense`], with a general parameter block.
     fn check_transition_against_dense<const N: usize, const M: usize>(
         rnd: &mut impl FnMut() -> f64,
     ) {
         for trial in 0..100 {
-            let l = SMatrix::<f64, N, N>::from_fn(|i, j| if j <= i { rnd() } else { 0.0 });
-            let p0 = l * l.transpose();
-            let scale = [1e-3, 1.0, 1e3][trial % 3];
-            let e = Matrix6::identity() + Matrix6::from_fn(|_, _| 0.1 * rnd());
+            let (p0, e, q, scale) = random_case::<N, M>(rnd, trial);
             let g = SMatrix::<f64, 6, M>::from_fn(|_, _| scale * rnd());
-            let q = BlockNoise::<M> {
-                kinematic: (1e-4 * rnd().abs(), 1e-3 * rnd(), 1e-2 * rnd().abs()),
-                walks: SVector::<f64, M>::from_fn(|_, _| 1e-3 * rnd().abs()),
-            };
-            let mut f = SMatrix::<f64, N, N>::identity();
-            f.fixed_view_mut::<6, 6>(0, 0).copy_from(&e);
-            f.fixed_view_mut::<6, M>(0, 6).copy_from(&g);
+            let f = block_transition::<N, M>(&e, &g);
             let want = f * p0 * f.transpose() + q.dense::<N>();
             let bound = f.abs() * p0.abs() * f.abs().transpose() + q.dense::<N>().abs();
             let mut got = p0;
             propagate_transition::<N, M>(&mut got, &e, &g, &q);
-            for i in 0..N {
-                for j in 0..N {
-                    assert!(
-                        (got[(i, j)] - want[(i, j)]).abs() <= 1e-13 * bound[(i, j)],
-                        "N {N} trial {trial} ({i}, {j}): {:e} against {:e}",
-                        got[(i, j)] - want[(i, j)],
-                        bound[(i, j)]
-                    );
-                    assert_eq!(got[(i, j)].to_bits(), got[(j, i)].to_bits());
-                }
-            }
+            assert_within_rounding(&got, &want, &bound, trial);
         }
     }
 
