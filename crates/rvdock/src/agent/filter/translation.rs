@@ -394,7 +394,7 @@ impl Model for TranslationModel {
             pending.span_s += u.dt_s;
         } else {
             self.settle(st);
-            let (_, c, d) = self.blocks(&st.x, u);
+            let (c, d) = (gamma * u.r_oc, drive_jacobian(&st.x, &u.u_mps2));
             propagate_factored::<N, 9>(&mut st.p, &phi, &c, &d, &self.noise(u.dt_s));
         }
         let core = phi * st.x.fixed_rows::<6>(0) + gamma * (u.r_oc * delivered(&st.x, &u.u_mps2));
