@@ -29,7 +29,7 @@
 //!          target, servicer and obstacle keep-outs       (linearized, soft)
 //! ```
 //!
-//! with `P` from the DARE. Each servicer is an [`agent::ServicerAgent`]: it sees its own
+//! with `P` from the DARE. Each servicer is an [`agent::Agent`]: it sees its own
 //! measured state, the measured target, and each neighbour's current relative position,
 //! velocity and port — never another servicer's plan ([`agent`]).
 //!

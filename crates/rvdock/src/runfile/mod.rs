@@ -197,7 +197,7 @@ impl RunFiles {
 }
 
 /// The CSV text of `rows` under the header of `T`'s columns (written even when `rows` is
-/// empty): the bytes of the `csv` crate's writer, written by [`record::RecordWriter`], or by
+/// empty): the bytes of the `csv` crate's writer, written by `record::RecordWriter`, or by
 /// `csv` itself for a row that is not flat.
 pub fn csv_text<T: Serialize + DeserializeOwned>(rows: &[T]) -> String {
     let header: &[&str] = column_names::<T>();

@@ -138,7 +138,7 @@ pub struct AttitudeTuning {
     pub rate_prior_radps: f64,
 }
 
-/// The model of [`super::history::Delayed`] for the own attitude.
+/// The model of the delayed-measurement ring ([`super::history`]) for the own attitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeModel {
     inertia_inv: Matrix3<f64>,

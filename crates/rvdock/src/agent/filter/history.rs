@@ -9,7 +9,7 @@
 //! the exact filter for the delayed data (the same result as if every measurement had arrived
 //! at once), whatever the order of arrival, at the cost of re-propagating over the latency.
 //!
-//! The ring is allocated once ([`Delayed::new`]); nothing allocates afterwards. A measurement
+//! The ring is allocated once (`Delayed::new`); nothing allocates afterwards. A measurement
 //! older than the ring is dropped (and counted).
 
 /// The filter model a [`Delayed`] ring drives.

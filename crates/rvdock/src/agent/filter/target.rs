@@ -110,7 +110,7 @@ pub struct TargetTuning {
     pub dt_s: f64,
 }
 
-/// The model of [`super::history::Delayed`] for the target.
+/// The model of the delayed-measurement ring ([`super::history`]) for the target.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetModel {
     tuning: TargetTuning,

@@ -198,7 +198,7 @@ pub struct TranslationTuning {
     pub misalignment_prior_rad: f64,
 }
 
-/// The model of [`super::history::Delayed`] for the translation.
+/// The model of the delayed-measurement ring ([`super::history`]) for the translation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TranslationModel {
     a_c: SMatrix<f64, 6, 6>,
