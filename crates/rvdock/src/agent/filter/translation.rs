@@ -106,10 +106,8 @@ pub struct TranslationState {
 /// The steps since the covariance was last propagated ([`TranslationModel::covariance`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct PendingSpan {
-    /// `n`.
+    /// `n`, each of the model's nominal step.
     steps: usize,
-    /// Their total length (s).
-    span_s: f64,
     /// `W = Σₖ Φ⁻⁽ᵏ⁺¹⁾ Γ R_OC,k D_k`.
     w: SMatrix<f64, 6, 9>,
 }
@@ -261,12 +259,17 @@ impl TranslationModel {
         let j = drive_jacobian(&st.x, &st.u_mps2);
         let mut pp = st.p.fixed_view::<9, 9>(6, 6).into_owned();
         if st.pending.steps > 0 {
-            let walks = self.noise(st.pending.span_s).walks;
+            let walks = self.noise(self.span_s(&st.pending)).walks;
             for m in 0..9 {
                 pp[(m, m)] += walks[m];
             }
         }
         j * pp * j.transpose()
+    }
+
+    /// The length of a pending span (s).
+    fn span_s(&self, span: &PendingSpan) -> f64 {
+        span.steps as f64 * self.dt_s
     }
 
     /// Propagate `P` over the pending span (the module's § on deferred propagation).
@@ -277,7 +280,7 @@ impl TranslationModel {
         }
         let e = self.phi_pow[n];
         let g = e * st.pending.w;
-        let q = self.noise(st.pending.span_s);
+        let q = self.noise(self.span_s(&st.pending));
         propagate_transition::<N, 9>(&mut st.p, &e, &g, &q);
         // The walks' coupling over the span (the module's § on deferred propagation).
         let nf = n as f64;
@@ -391,7 +394,6 @@ impl Model for TranslationModel {
             let v = self.phi_inv_gamma[pending.steps] * u.r_oc;
             pending.w += v * drive_jacobian(&st.x, &u.u_mps2);
             pending.steps += 1;
-            pending.span_s += u.dt_s;
         } else {
             self.settle(st);
             let (c, d) = (gamma * u.r_oc, drive_jacobian(&st.x, &u.u_mps2));
