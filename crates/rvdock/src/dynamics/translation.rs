@@ -173,22 +173,28 @@ pub struct TargetOrbit {
     v_mps: Vector3<f64>,
     /// `R_OI` of the initial elements (Cw frame at t = 0).
     r_oi0: Rotation3<f64>,
+    /// The LVLH frame of the current state ([`TargetOrbit::lvlh`]), formed once per step:
+    /// every servicer's state, sensor and monitor reads it.
+    frame: LvlhFrame,
 }
 
 impl TargetOrbit {
     /// The target at the given elements (`μ` = [`MU_EARTH_M3PS2`]), time 0.
     pub fn new(elements: &KeplerElements, model: TranslationModel) -> Self {
         let (r_m, v_mps) = elements.to_eci(MU_EARTH_M3PS2);
-        let r_oi0 = LvlhFrame::from_eci(&r_m, &v_mps, &Vector3::zeros(), &Vector3::zeros()).r_oi;
-        Self {
+        let frame0 = LvlhFrame::from_eci(&r_m, &v_mps, &Vector3::zeros(), &Vector3::zeros());
+        let mut orbit = Self {
             model,
             t_s: 0.0,
             n_radps: elements.mean_motion_radps(MU_EARTH_M3PS2),
             a_m: elements.semi_major_axis_m,
             r_m,
             v_mps,
-            r_oi0,
-        }
+            r_oi0: frame0.r_oi,
+            frame: frame0,
+        };
+        orbit.frame = orbit.frame_of_state();
+        orbit
     }
 
     /// Time since the initial elements (s).
@@ -217,7 +223,7 @@ impl TargetOrbit {
         match self.model {
             TranslationModel::Nonlinear { .. } => (self.r_m, self.v_mps),
             TranslationModel::Cw => {
-                let r_io = self.cw_r_oi().inverse();
+                let r_io = self.frame.r_oi.inverse();
                 (
                     r_io * Vector3::new(self.a_m, 0.0, 0.0),
                     r_io * Vector3::new(0.0, self.n_radps * self.a_m, 0.0),
@@ -233,6 +239,11 @@ impl TargetOrbit {
     /// `ω_x = r (a·ẑ)/|h|` is non-zero. Cw: a circular frame rotating at constant `n` about
     /// `ẑ_O` from the LVLH frame of the initial elements (`ω_O = [0, 0, n]`, `ω̇_O = 0`).
     pub fn lvlh(&self) -> LvlhFrame {
+        self.frame
+    }
+
+    /// [`TargetOrbit::lvlh`] formed from the current state.
+    fn frame_of_state(&self) -> LvlhFrame {
         match self.model {
             TranslationModel::Nonlinear { j2 } => LvlhFrame::from_eci(
                 &self.r_m,
@@ -355,6 +366,7 @@ pub fn step_translation(
         }
     }
     target.t_s += dt_s;
+    target.frame = target.frame_of_state();
 }
 
 /// Paper eq. (1) as a first-order system: `[ρ; ρ']' = [ρ'; A_v ρ' + A_r ρ + a]`.

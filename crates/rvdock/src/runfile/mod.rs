@@ -200,21 +200,28 @@ impl RunFiles {
 /// empty): the bytes of the `csv` crate's writer, written by `record::RecordWriter`, or by
 /// `csv` itself for a row that is not flat.
 pub fn csv_text<T: Serialize + DeserializeOwned>(rows: &[T]) -> String {
-    let header: &[&str] = column_names::<T>();
-    let mut out = Vec::with_capacity(16 * (rows.len() + 1) * header.len().max(1));
+    csv_text_of(column_names::<T>(), rows.iter())
+}
+
+/// [`csv_text`] of rows made one at a time (`rows` is walked once, twice only for a row
+/// that is not flat), under `header`: a run's samples become their file without a table of
+/// rows beside them.
+pub fn csv_text_of<R: Serialize>(header: &[&str], rows: impl Iterator<Item = R> + Clone) -> String {
+    let (n, _) = rows.size_hint();
+    let mut out = Vec::with_capacity(16 * (n + 1) * header.len().max(1));
     let mut w = record::RecordWriter::new(&mut out);
     for name in header {
         w.cell(name.as_bytes());
     }
     w.end_record();
-    let written = rows.iter().try_for_each(|r| w.row(r));
+    let written = rows.clone().try_for_each(|r| w.row(&r));
     let bytes = match written {
         Ok(()) => out,
         Err(_) => {
             let mut w = writer(Vec::new());
             let written = w
                 .write_record(header)
-                .and_then(|()| rows.iter().try_for_each(|r| w.serialize(r)));
+                .and_then(|()| rows.into_iter().try_for_each(|r| w.serialize(r)));
             // Only a row type whose serialization is not flat can fail, and every row here is
             // flat.
             written.expect("a flat row serializes to CSV");

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
 
 use super::RunResult;
-use crate::runfile::{column_names, csv_text, TargetRow, TrajectoryRow};
+use crate::runfile::{column_names, csv_text_of, TargetRow, TrajectoryRow};
 use crate::scenario::Scenario;
 
 /// The header of `trajectory.csv`: the columns of [`TrajectoryRow`], comma-separated.
@@ -60,14 +60,14 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
 
 /// `trajectory.csv` as text.
 pub fn trajectory_csv(run: &RunResult) -> String {
-    let rows: Vec<TrajectoryRow> = run.samples.iter().map(TrajectoryRow::from).collect();
-    csv_text(&rows)
+    let rows = run.samples.iter().map(TrajectoryRow::from);
+    csv_text_of(column_names::<TrajectoryRow>(), rows)
 }
 
 /// `target.csv` as text.
 pub fn target_csv(run: &RunResult) -> String {
-    let rows: Vec<TargetRow> = run.target.iter().map(TargetRow::from).collect();
-    csv_text(&rows)
+    let rows = run.target.iter().map(TargetRow::from);
+    csv_text_of(column_names::<TargetRow>(), rows)
 }
 
 /// Write every output of `run` into `dir` (created if needed).
