@@ -203,32 +203,48 @@ pub fn csv_text<T: Serialize + DeserializeOwned>(rows: &[T]) -> String {
     csv_text_of(column_names::<T>(), rows.iter())
 }
 
-/// [`csv_text`] of rows made one at a time (`rows` is walked once, twice only for a row
-/// that is not flat), under `header`: a run's samples become their file without a table of
-/// rows beside them.
-pub fn csv_text_of<R: Serialize>(header: &[&str], rows: impl Iterator<Item = R> + Clone) -> String {
-    let (n, _) = rows.size_hint();
-    let mut out = Vec::with_capacity(16 * (n + 1) * header.len().max(1));
-    let mut w = record::RecordWriter::new(&mut out);
+/// [`csv_text`] of rows made one at a time, under `header` ([`write_csv`] into memory).
+pub fn csv_text_of<R: Serialize>(header: &[&str], rows: impl Iterator<Item = R>) -> String {
+    let mut bytes = Vec::with_capacity(16 * (rows.size_hint().0 + 1) * header.len().max(1));
+    write_csv(&mut bytes, header, rows).expect("writing into memory cannot fail");
+    String::from_utf8(bytes).expect("the writer writes UTF-8 only")
+}
+
+/// Bytes of CSV text gathered before they go to the writer.
+const CSV_CHUNK_BYTES: usize = 1 << 16;
+
+/// Write the CSV text of `rows` under `header` (written even when there are no rows) to
+/// `out`, a chunk of about 64 KiB at a time, so that a run's samples become their file
+/// without the file's text or a table of rows beside them in memory. The bytes are the `csv`
+/// crate's writer's ([`csv_text`]): written by `record::RecordWriter`, and from a row that
+/// is not flat on by `csv` itself.
+pub fn write_csv<R: Serialize>(
+    out: &mut impl std::io::Write,
+    header: &[&str],
+    mut rows: impl Iterator<Item = R>,
+) -> std::io::Result<()> {
+    let mut buf = Vec::with_capacity(CSV_CHUNK_BYTES + 4096);
+    let mut w = record::RecordWriter::new(&mut buf);
     for name in header {
         w.cell(name.as_bytes());
     }
     w.end_record();
-    let written = rows.clone().try_for_each(|r| w.row(&r));
-    let bytes = match written {
-        Ok(()) => out,
-        Err(_) => {
-            let mut w = writer(Vec::new());
-            let written = w
-                .write_record(header)
-                .and_then(|()| rows.into_iter().try_for_each(|r| w.serialize(r)));
-            // Only a row type whose serialization is not flat can fail, and every row here is
-            // flat.
-            written.expect("a flat row serializes to CSV");
-            w.into_inner().expect("flushing into memory cannot fail")
+    for row in rows.by_ref() {
+        if w.row(&row).is_err() {
+            w.abandon_record();
+            out.write_all(w.bytes())?;
+            let mut csv = writer(&mut *out);
+            for r in std::iter::once(row).chain(rows) {
+                csv.serialize(r).map_err(std::io::Error::other)?;
+            }
+            return csv.flush();
         }
-    };
-    String::from_utf8(bytes).expect("the writer writes UTF-8 only")
+        if w.bytes().len() >= CSV_CHUNK_BYTES {
+            out.write_all(w.bytes())?;
+            w.clear();
+        }
+    }
+    out.write_all(w.bytes())
 }
 
 /// The rows of the CSV file `path`, columns matched by header name.

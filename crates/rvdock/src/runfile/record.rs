@@ -121,6 +121,24 @@ impl<'a> RecordWriter<'a> {
         self.cell(&buf[i..]);
     }
 
+    /// Drop the current record's cells (after a row that could not be written).
+    pub(crate) fn abandon_record(&mut self) {
+        self.out.truncate(self.start);
+        self.cells = 0;
+        self.in_row = false;
+    }
+
+    /// The buffer up to the record being written: the complete records.
+    pub(crate) fn bytes(&self) -> &[u8] {
+        &self.out[..self.start]
+    }
+
+    /// Drop the complete records from the buffer (after they went out).
+    pub(crate) fn clear(&mut self) {
+        self.out.drain(..self.start);
+        self.start = 0;
+    }
+
     /// End the record.
     pub(crate) fn end_record(&mut self) {
         if self.out.len() == self.start {
@@ -431,6 +449,42 @@ mod tests {
             }
             let rows = [One { s: s.clone() }, One { s }];
             prop_assert_eq!(ours(&rows).unwrap(), csv_crate(&rows));
+        }
+    }
+
+    /// `write_csv` writes the `csv` crate's bytes in chunks, and hands the rows to `csv` from
+    /// the first one that `RecordWriter` refuses (here a newtype variant late in the table,
+    /// after several chunks went out).
+    #[test]
+    fn write_csv_is_the_csv_crates_across_chunks_and_refused_rows() {
+        #[derive(Debug, Clone, Serialize)]
+        enum Tag {
+            Plain,
+            Wrapped(u32),
+        }
+        #[derive(Debug, Clone, Serialize)]
+        struct Row {
+            a: f64,
+            t: Tag,
+        }
+        for refused_at in [None, Some(0), Some(7000)] {
+            let rows: Vec<Row> = (0..8000)
+                .map(|i| Row {
+                    a: i as f64 / 7.0,
+                    t: if Some(i) == refused_at || i == 7500 {
+                        Tag::Wrapped(i)
+                    } else {
+                        Tag::Plain
+                    },
+                })
+                .filter(|r| refused_at.is_some() || matches!(r.t, Tag::Plain))
+                .collect();
+            let mut got = Vec::new();
+            crate::runfile::write_csv(&mut got, &["a", "t"], rows.iter()).unwrap();
+            let mut want = b"a,t\n".to_vec();
+            want.extend(csv_crate(&rows));
+            assert!(got.len() > 2 * super::super::CSV_CHUNK_BYTES);
+            assert!(got == want, "refused at {refused_at:?}");
         }
     }
 

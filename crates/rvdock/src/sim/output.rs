@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
 
 use super::RunResult;
-use crate::runfile::{column_names, csv_text_of, TargetRow, TrajectoryRow};
+use crate::runfile::{column_names, write_csv, TargetRow, TrajectoryRow};
 use crate::scenario::Scenario;
 
 /// The header of `trajectory.csv`: the columns of [`TrajectoryRow`], comma-separated.
@@ -31,6 +31,14 @@ pub struct OutputError {
 
 /// Write `text` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
+    write_atomic_with(path, |f| f.write_all(text))
+}
+
+/// [`write_atomic`] of what `write` writes, through a buffer.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     let err = |source| OutputError {
         path: path.to_path_buf(),
         source,
@@ -43,11 +51,13 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
     let written = (|| {
         // A fresh file, never one that exists (nor a link planted under the temporary name).
         let _ = std::fs::remove_file(&tmp);
-        let mut f = std::fs::OpenOptions::new()
+        let f = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&tmp)?;
-        f.write_all(text)?;
+        let mut f = std::io::BufWriter::new(f);
+        write(&mut f)?;
+        let f = f.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
@@ -56,18 +66,6 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), OutputError> {
         let _ = std::fs::remove_file(&tmp);
     }
     written.map_err(err)
-}
-
-/// `trajectory.csv` as text.
-pub fn trajectory_csv(run: &RunResult) -> String {
-    let rows = run.samples.iter().map(TrajectoryRow::from);
-    csv_text_of(column_names::<TrajectoryRow>(), rows)
-}
-
-/// `target.csv` as text.
-pub fn target_csv(run: &RunResult) -> String {
-    let rows = run.target.iter().map(TargetRow::from);
-    csv_text_of(column_names::<TargetRow>(), rows)
 }
 
 /// Write every output of `run` into `dir` (created if needed).
@@ -81,8 +79,14 @@ pub fn write_run(dir: &Path, sc: &Scenario, run: &RunResult) -> Result<(), Outpu
         source: std::io::Error::other(e),
     })?;
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(run).as_bytes())?;
-    write_atomic(&dir.join("target.csv"), target_csv(run).as_bytes())?;
+    write_atomic_with(&dir.join("trajectory.csv"), |f| {
+        let rows = run.samples.iter().map(TrajectoryRow::from);
+        write_csv(f, column_names::<TrajectoryRow>(), rows)
+    })?;
+    write_atomic_with(&dir.join("target.csv"), |f| {
+        let rows = run.target.iter().map(TargetRow::from);
+        write_csv(f, column_names::<TargetRow>(), rows)
+    })?;
     let toml = sc.try_to_toml().map_err(|e| OutputError {
         path: dir.join("scenario.toml"),
         source: std::io::Error::other(e.to_string()),
