@@ -1061,17 +1061,23 @@ impl Workspace {
             return Some(Stop::Numerical);
         }
         self.rho2 = r2;
-        let mut infeasible = false;
-        for i in 0..self.m {
-            let (mut lo, mut hi) = (qp.lb[i], qp.ub[i]);
-            if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
-                return Some(Stop::Numerical);
-            }
-            let soft = qp.soft[i];
+        let m = self.m;
+        // Slices of one length, so that the loop indexes them without bounds checks.
+        let (lb, ub, soft) = (
+            &qp.lb.as_slice()[..m],
+            &qp.ub.as_slice()[..m],
+            &qp.soft[..m],
+        );
+        let (los, his) = (&mut self.lo[..m], &mut self.hi[..m]);
+        let (rho1s, flags) = (&mut self.rho1[..m], &mut self.flags[..m]);
+        let (mut bad, mut infeasible) = (false, false);
+        for i in 0..m {
+            let (mut lo, mut hi, soft) = (lb[i], ub[i], soft[i]);
+            // Checked for the whole problem after the loop: a problem with a bad bound is
+            // refused whole, and these rows are loaded again at the next solve.
+            bad |= lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY;
+            bad |= soft && r2 <= 0.0;
             let mut rho1 = r1;
-            if soft && r2 <= 0.0 {
-                return Some(Stop::Numerical);
-            }
             if lo > hi {
                 if soft {
                     let c = 0.5 * (lo + hi);
@@ -1095,10 +1101,13 @@ impl Workspace {
             if soft {
                 fl |= SOFT;
             }
-            self.lo[i] = lo;
-            self.hi[i] = hi;
-            self.rho1[i] = rho1;
-            self.flags[i] = fl;
+            los[i] = lo;
+            his[i] = hi;
+            rho1s[i] = rho1;
+            flags[i] = fl;
+        }
+        if bad {
+            return Some(Stop::Numerical);
         }
         infeasible.then_some(Stop::Infeasible)
     }
@@ -1438,12 +1447,14 @@ impl Workspace {
             let mut worst = set.primal_tol;
             let mut jbest = NONE;
             let mut side = 1.0;
-            for i in 0..self.m {
-                let axi = self.ax[i];
-                let vhi = axi - self.hi[i];
-                let vlo = self.lo[i] - axi;
+            let m = self.m;
+            let (ax, his, los, pos) = (&self.ax[..m], &self.hi[..m], &self.lo[..m], &self.pos[..m]);
+            for i in 0..m {
+                let axi = ax[i];
+                let vhi = axi - his[i];
+                let vlo = los[i] - axi;
                 let v = vhi.max(vlo);
-                if v > worst && self.pos[i] == NONE {
+                if v > worst && pos[i] == NONE {
                     worst = v;
                     jbest = i as u32;
                     side = if vhi >= vlo { 1.0 } else { -1.0 };
