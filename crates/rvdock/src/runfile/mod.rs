@@ -216,8 +216,8 @@ const CSV_CHUNK_BYTES: usize = 1 << 16;
 /// Write the CSV text of `rows` under `header` (written even when there are no rows) to
 /// `out`, a chunk of about 64 KiB at a time, so that a run's samples become their file
 /// without the file's text or a table of rows beside them in memory. The bytes are the `csv`
-/// crate's writer's ([`csv_text`]): written by `record::RecordWriter`, and from a row that
-/// is not flat on by `csv` itself.
+/// crate's writer's ([`csv_text`]): written by `record::RecordWriter`, and by `csv` itself
+/// from the first row that is not flat onwards.
 pub fn write_csv<R: Serialize>(
     out: &mut impl std::io::Write,
     header: &[&str],
