@@ -1,6 +1,8 @@
 //! The column names of a row type, and the number formats of its cells.
 
 use serde::de::{self, DeserializeOwned, Visitor};
+use std::fmt;
+
 use serde::{ser, Serialize, Serializer};
 
 /// The column names of the row type `T`: the field names of its derived `Deserialize`, in
@@ -40,6 +42,128 @@ impl<'de> de::Deserializer<'de> for &mut FieldProbe {
     }
 }
 
+/// A number cell in one fixed format, and the name of the newtype that carries it.
+///
+/// A formatted cell reaches a human-readable serializer as the newtype struct
+/// `format.token` around the number ([`formatted`]). Every serializer but
+/// [`super::record::RecordWriter`] sees through a newtype (the `csv` crate's among them) and
+/// gets the text, as `serialize_str`; the record writer knows the token, takes the number
+/// out ([`number_of`]) and writes the format's bytes straight into its record, without the
+/// `&str` (whose UTF-8 validation cost about a hundred instructions a cell) and without the
+/// scan for bytes that need quoting, which a number's text never holds (digits, `-`, `.`,
+/// `e`, `inf`, `NaN`).
+#[derive(Debug)]
+pub(crate) struct NumberFormat {
+    /// The newtype's name.
+    token: &'static str,
+    /// [`super::sci`]'s exact integer formatting, `None` where it does not answer.
+    fast: fn(f64) -> Option<super::sci::Cell>,
+    /// The standard formatting.
+    slow: fn(f64, &mut fmt::Formatter<'_>) -> fmt::Result,
+}
+
+impl NumberFormat {
+    /// The format whose newtype is named `token`.
+    pub(crate) fn of_token(token: &str) -> Option<&'static NumberFormat> {
+        FORMATS.iter().copied().find(|f| f.token == token)
+    }
+
+    /// `x` in this format, appended to `out`.
+    pub(crate) fn write(&self, x: f64, out: &mut Vec<u8>) {
+        match (self.fast)(x) {
+            Some(cell) => out.extend_from_slice(cell.as_bytes()),
+            None => {
+                use std::io::Write as _;
+                // Writing into a `Vec` does not fail.
+                let _ = write!(out, "{}", Text(self, x));
+            }
+        }
+    }
+}
+
+/// `x` as `format` writes it.
+struct Text<'a>(&'a NumberFormat, f64);
+
+impl fmt::Display for Text<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        (self.0.slow)(self.1, f)
+    }
+}
+
+/// The newtype's content: the number, which a human-readable serializer gets as its text.
+struct Formatted(&'static NumberFormat, f64);
+
+impl Serialize for Formatted {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let Formatted(format, x) = *self;
+        if !s.is_human_readable() {
+            return s.serialize_f64(x);
+        }
+        match (format.fast)(x) {
+            Some(cell) => s.serialize_str(cell.as_str()),
+            None => s.collect_str(&Text(format, x)),
+        }
+    }
+}
+
+/// `x` in `format` for a human-readable serializer ([`NumberFormat`]), the number itself for
+/// one that is not ([`row_cells`]).
+fn formatted<S: Serializer>(
+    format: &'static NumberFormat,
+    x: f64,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    if s.is_human_readable() {
+        s.serialize_newtype_struct(format.token, &Formatted(format, x))
+    } else {
+        s.serialize_f64(x)
+    }
+}
+
+/// The number inside a [`formatted`] newtype (`None` for anything else).
+pub(crate) fn number_of<T: ?Sized + Serialize>(value: &T) -> Option<f64> {
+    value.serialize(NumberOf).ok()
+}
+
+/// Serializers of `f64` cells in a fixed format each, written by [`super::sci`]'s exact
+/// integer formatting where it answers and by the standard formatting otherwise (the same
+/// bytes either way).
+macro_rules! fixed_formats {
+    ($($(#[$doc:meta])* $name:ident, $format:ident => $fmt:literal, $fast:expr;)*) => {
+        $(
+            #[doc = concat!("The format of [`", stringify!($name), "`].")]
+            static $format: NumberFormat = NumberFormat {
+                token: concat!("$rvdock::runfile::", stringify!($name)),
+                fast: $fast,
+                slow: |x, f| write!(f, $fmt, x),
+            };
+            $(#[$doc])*
+            pub(crate) fn $name<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+                formatted(&$format, *v, s)
+            }
+        )*
+        /// Every fixed format, the most used first.
+        static FORMATS: &[&NumberFormat] = &[$(&$format),*];
+    };
+}
+
+fixed_formats! {
+    /// `{:.9e}`: states, commands and errors ([`super::sci::sci9`], the same bytes).
+    sci9, SCI9 => "{:.9e}", |x| Some(super::sci::sci9(x));
+    /// `{:.6}`: times (s), ECI positions (m: 13 significant digits in low orbit).
+    fixed6, FIXED6 => "{:.6}", |x| super::sci::fixed(x, 6);
+    /// `{:.3e}`: the slack.
+    sci3, SCI3 => "{:.3e}", |x| super::sci::sci(x, 3);
+    /// `{:.9}`: ECI velocities (m/s: 13 significant digits in low orbit).
+    fixed9, FIXED9 => "{:.9}", |x| super::sci::fixed(x, 9);
+    /// `{:.12}`: quaternion components.
+    fixed12, FIXED12 => "{:.12}", |x| super::sci::fixed(x, 12);
+    /// `{:.3}`: neighbour ages (s).
+    fixed3, FIXED3 => "{:.3}", |x| super::sci::fixed(x, 3);
+    /// `{:.2}`: wall times (µs).
+    fixed2, FIXED2 => "{:.2}", |x| super::sci::fixed(x, 2);
+}
+
 /// Serializers of `f64` cells in one fixed format each (`serialize_with`). A serializer that
 /// is not human-readable ([`row_cells`]) gets the number itself.
 macro_rules! float_formats {
@@ -53,49 +177,6 @@ macro_rules! float_formats {
             }
         }
     )*};
-}
-
-/// `{:.9e}`: states, commands and errors ([`super::sci::sci9`], the same bytes).
-pub(crate) fn sci9<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if s.is_human_readable() {
-        s.serialize_str(super::sci::sci9(*v).as_str())
-    } else {
-        s.serialize_f64(*v)
-    }
-}
-
-/// Serializers of `f64` cells in a fixed format each, written by [`super::sci`]'s exact
-/// integer formatting where it answers and by the standard formatting otherwise (the same
-/// bytes either way).
-macro_rules! fast_float_formats {
-    ($($(#[$doc:meta])* $name:ident => $fmt:literal, $fast:expr;)*) => {$(
-        $(#[$doc])*
-        pub(crate) fn $name<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-            if !s.is_human_readable() {
-                return s.serialize_f64(*v);
-            }
-            let fast: fn(f64) -> Option<super::sci::Cell> = $fast;
-            match fast(*v) {
-                Some(cell) => s.serialize_str(cell.as_str()),
-                None => s.collect_str(&format_args!($fmt, v)),
-            }
-        }
-    )*};
-}
-
-fast_float_formats! {
-    /// `{:.3e}`: the slack.
-    sci3 => "{:.3e}", |x| super::sci::sci(x, 3);
-    /// `{:.6}`: times (s), ECI positions (m: 13 significant digits in low orbit).
-    fixed6 => "{:.6}", |x| super::sci::fixed(x, 6);
-    /// `{:.9}`: ECI velocities (m/s: 13 significant digits in low orbit).
-    fixed9 => "{:.9}", |x| super::sci::fixed(x, 9);
-    /// `{:.12}`: quaternion components.
-    fixed12 => "{:.12}", |x| super::sci::fixed(x, 12);
-    /// `{:.3}`: neighbour ages (s).
-    fixed3 => "{:.3}", |x| super::sci::fixed(x, 3);
-    /// `{:.2}`: wall times (µs).
-    fixed2 => "{:.2}", |x| super::sci::fixed(x, 2);
 }
 
 float_formats! {
@@ -341,6 +422,47 @@ impl ser::Serializer for CellOf {
     }
 }
 
+/// The serializer that takes the number out of a [`formatted`] newtype's content.
+struct NumberOf;
+
+impl ser::Serializer for NumberOf {
+    type Ok = f64;
+    type Error = SerError;
+    type SerializeStruct = ser::Impossible<f64, SerError>;
+    no_compound!();
+    scalars! {
+        serialize_bool: bool => |_| not_flat();
+        serialize_i8: i8 => |_| not_flat();
+        serialize_i16: i16 => |_| not_flat();
+        serialize_i32: i32 => |_| not_flat();
+        serialize_i64: i64 => |_| not_flat();
+        serialize_u8: u8 => |_| not_flat();
+        serialize_u16: u16 => |_| not_flat();
+        serialize_u32: u32 => |_| not_flat();
+        serialize_u64: u64 => |_| not_flat();
+        serialize_f32: f32 => |_| not_flat();
+        serialize_f64: f64 => Ok;
+        serialize_char: char => |_| not_flat();
+        serialize_str: &str => |_| not_flat();
+    }
+    fn serialize_none(self) -> Result<f64, SerError> {
+        not_flat()
+    }
+    fn serialize_some<V: ?Sized + Serialize>(self, _: &V) -> Result<f64, SerError> {
+        not_flat()
+    }
+    fn serialize_unit(self) -> Result<f64, SerError> {
+        not_flat()
+    }
+    fn serialize_struct(
+        self,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self::SerializeStruct, SerError> {
+        not_flat()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,6 +516,38 @@ mod tests {
         let line = String::from_utf8(w.into_inner().unwrap()).unwrap();
         assert_eq!(line, "3.142e-7,-3.141592654e-7,,7,solved\n");
         assert!(row_cells(&vec![1.0]).is_err());
+    }
+
+    /// Each format's newtype is known by its name and holds the number, which the record
+    /// writer formats itself; a serializer that sees through the newtype gets the text.
+    #[test]
+    fn formatted_cells_carry_their_number_and_read_as_text() {
+        let x = -1.234_567_890_123e-3;
+        for &format in FORMATS {
+            let found = NumberFormat::of_token(format.token).unwrap();
+            assert!(std::ptr::eq(found, format), "{}", format.token);
+            assert_eq!(number_of(&Formatted(format, x)), Some(x));
+            let mut bytes = Vec::new();
+            format.write(x, &mut bytes);
+            let text = Text(format, x).to_string();
+            assert_eq!(String::from_utf8(bytes).unwrap(), text);
+            let json = serde_json::to_string(&Formatted(format, x)).unwrap();
+            assert_eq!(json, format!("\"{text}\""));
+        }
+        assert_eq!(number_of(&1.0f32), None);
+        assert_eq!(number_of("1.0"), None);
+        assert!(NumberFormat::of_token("$rvdock::runfile::sci4").is_none());
+        let row = Out {
+            x,
+            y: None,
+            z: Some(1e300),
+            n: 1,
+            s: "a,b",
+        };
+        assert_eq!(
+            serde_json::to_string(&row).unwrap(),
+            r#"{"x":"-1.235e-3","y":null,"z":"1.000000000e300","n":1,"s":"a,b"}"#
+        );
     }
 
     #[test]

@@ -13,7 +13,10 @@
 //!   variant;
 //! - text (and `collect_str`, formatted into a reused buffer, not a new `String`) as is, or in
 //!   `"` with each `"` doubled when it holds `,`, `"`, `\r` or `\n`;
-//! - a record whose only cell is empty as `""`, so that it is not read as a blank line.
+//! - a record whose only cell is empty as `""`, so that it is not read as a blank line;
+//! - a number in one of the run files' formats ([`super::columns::NumberFormat`]), which
+//!   reaches the writer as a newtype named after its format: the format's bytes, written
+//!   straight into the record (the `csv` crate sees through the newtype to the same text).
 //!
 //! Anything else (a sequence, a map, a nested struct, a newtype variant) is refused, and
 //! [`super::csv_text`] then writes the whole table with `csv` itself. The property test below
@@ -22,6 +25,8 @@
 use std::fmt::{self, Display, Write as _};
 
 use serde::ser::{self, Impossible, Serialize, SerializeStruct};
+
+use super::columns::{number_of, NumberFormat};
 
 /// A value [`RecordWriter`] does not write (the table is then written by `csv`).
 #[derive(Debug)]
@@ -90,12 +95,17 @@ impl<'a> RecordWriter<'a> {
         }
     }
 
-    /// The next cell of the record.
-    pub(crate) fn cell(&mut self, bytes: &[u8]) {
+    /// Starts the next cell of the record.
+    fn next_cell(&mut self) {
         if self.cells > 0 {
             self.out.push(b',');
         }
         self.cells += 1;
+    }
+
+    /// The next cell of the record.
+    pub(crate) fn cell(&mut self, bytes: &[u8]) {
+        self.next_cell();
         if needs_quotes(bytes) {
             self.out.push(b'"');
             for &b in bytes {
@@ -249,9 +259,15 @@ impl<'w> ser::Serializer for &mut RecordWriter<'w> {
     }
     fn serialize_newtype_struct<T: ?Sized + Serialize>(
         self,
-        _name: &'static str,
+        name: &'static str,
         value: &T,
     ) -> Result<(), Unsupported> {
+        // A number in one of the run files' formats: its bytes, which never need quotes.
+        if let (Some(format), Some(x)) = (NumberFormat::of_token(name), number_of(value)) {
+            self.next_cell();
+            format.write(x, self.out);
+            return Ok(());
+        }
         value.serialize(self)
     }
     fn serialize_newtype_variant<T: ?Sized + Serialize>(
@@ -365,6 +381,16 @@ mod tests {
         h: bool,
         i: Kind,
         j: char,
+        #[serde(serialize_with = "crate::runfile::columns::sci3")]
+        k: f64,
+        #[serde(serialize_with = "crate::runfile::columns::fixed9")]
+        l: f64,
+        #[serde(serialize_with = "crate::runfile::columns::fixed12")]
+        m: f64,
+        #[serde(serialize_with = "crate::runfile::columns::fixed3")]
+        n: f64,
+        #[serde(serialize_with = "crate::runfile::columns::fixed2")]
+        o: f64,
     }
 
     #[derive(Debug, Clone, Copy, Serialize)]
@@ -416,19 +442,31 @@ mod tests {
             // Text with the bytes that force quotes, and non-ASCII.
             "[a-z ,\"\r\n_é−]{0,12}",
             (any::<bool>(), any::<bool>(), any::<char>()),
+            (any_f64(), any_f64(), any_f64(), any_f64(), any_f64()),
         )
-            .prop_map(|((a, b, c, d), (e, f), g, (h, k, j))| Mixed {
-                a,
-                b,
-                c,
-                d,
-                e,
-                f,
-                g,
-                h,
-                i: if k { Kind::Solved } else { Kind::FallbackZero },
-                j,
-            })
+            .prop_map(
+                |((a, b, c, d), (e, f), g, (h, kind, j), (k, l, m, n, o))| Mixed {
+                    a,
+                    b,
+                    c,
+                    d,
+                    e,
+                    f,
+                    g,
+                    h,
+                    i: if kind {
+                        Kind::Solved
+                    } else {
+                        Kind::FallbackZero
+                    },
+                    j,
+                    k,
+                    l,
+                    m,
+                    n,
+                    o,
+                },
+            )
     }
 
     proptest! {

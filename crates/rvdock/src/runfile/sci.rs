@@ -43,6 +43,11 @@ impl Cell {
         self.len += 1;
     }
 
+    /// The cell's bytes (ASCII).
+    pub(crate) fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+
     /// The cell's text.
     pub(crate) fn as_str(&self) -> &str {
         // Only ASCII is ever written.
