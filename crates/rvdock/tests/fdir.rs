@@ -85,6 +85,34 @@ fn nav_guard_rejects_nan_and_dead_reckons_free_drift_exactly_enough() {
         .all(|v| v.is_finite()));
 }
 
+/// The guard advances its estimate when it next needs it (a dropout), not at each
+/// `propagate`: over a pattern of measurements and dropouts under changing inputs, what it
+/// gives is, to the bit, what a guard made to advance at every step gives.
+#[test]
+fn nav_guard_dead_reckons_lazily_to_the_bit() {
+    let (sc, truth) = paper_bits();
+    let inner = sc.agent_config(0).unwrap().mpc.inner;
+    let (mut lazy, mut eager) = (NavGuard::new(inner, 10.0), NavGuard::new(inner, 10.0));
+    let m = (exact_own_state(&truth, 0), exact_target_view(&truth));
+    for k in 0..300_u32 {
+        let t = f64::from(k) * 0.01;
+        // Dropouts in runs of one to seven ticks, a valid measurement between them.
+        let meas = (k % 11 == 0 || k % 13 == 0).then(|| {
+            let mut mk = m;
+            mk.0.position_m.x += 1e-3 * t;
+            mk
+        });
+        let (a, b) = (lazy.update(meas), eager.update(meas));
+        assert_eq!(a, b, "tick {k}");
+        let force = Vector3::new(t.sin(), 2.0 * t.cos(), -0.5) * 20.0;
+        let torque = Vector3::new(0.3 * t, -1.0, t.cos()) * 4.0;
+        lazy.propagate(&force, &torque, 0.01);
+        eager.propagate(&force, &torque, 0.01);
+        // Make the eager guard advance now: a dropout that brings nothing new.
+        eager.update(None);
+    }
+}
+
 #[test]
 fn nav_guard_gives_up_after_max_dead_reckoning_and_recovers() {
     let (sc, truth) = paper_bits();

@@ -169,6 +169,11 @@ pub struct NavGuard {
     inertia_inv: nalgebra::Matrix3<f64>,
     max_dead_reckon_s: f64,
     estimate: Option<Measurement>,
+    /// The step that [`NavGuard::propagate`] was given and that `estimate` has not yet been
+    /// advanced over: the body force (N), torque (N m) and step (s). It is applied when the
+    /// estimate is next needed, and dropped when a valid measurement replaces the estimate
+    /// first (at every tick when the sensors deliver at every tick).
+    pending: Option<(Vector3<f64>, Vector3<f64>, f64)>,
     /// Time since the last valid measurement (s).
     since_valid_s: f64,
     status: NavStatus,
@@ -185,6 +190,7 @@ impl NavGuard {
             inner,
             max_dead_reckon_s,
             estimate: None,
+            pending: None,
             since_valid_s: 0.0,
             status: NavStatus::Lost,
         }
@@ -195,6 +201,7 @@ impl NavGuard {
     pub fn update(&mut self, meas: Option<Measurement>) -> (NavStatus, Option<Measurement>) {
         let status = match meas {
             Some(m) if is_finite(&m) => {
+                self.pending = None;
                 self.estimate = Some(m);
                 self.since_valid_s = 0.0;
                 NavStatus::Measured
@@ -202,6 +209,9 @@ impl NavGuard {
             Some(_) => NavStatus::Rejected,
             None => NavStatus::DeadReckoned,
         };
+        if status != NavStatus::Measured {
+            self.advance_pending();
+        }
         let status = if status != NavStatus::Measured
             && (self.estimate.is_none() || self.since_valid_s > self.max_dead_reckon_s + 1e-9)
         {
@@ -229,6 +239,10 @@ impl NavGuard {
     }
 
     /// Advance the estimate by `dt_s` under the body force and torque the servicer applied.
+    ///
+    /// The estimate is advanced when it is next used, by the next [`NavGuard::update`] that
+    /// does not bring a valid measurement (the same operations on the same inputs, so the
+    /// same estimate): a valid measurement replaces it whole, and the step is then dropped.
     pub fn propagate(
         &mut self,
         force_body_n: &Vector3<f64>,
@@ -236,6 +250,17 @@ impl NavGuard {
         dt_s: f64,
     ) {
         self.since_valid_s += dt_s;
+        self.advance_pending();
+        if self.estimate.is_some() {
+            self.pending = Some((*force_body_n, *torque_body_nm, dt_s));
+        }
+    }
+
+    /// Advances the estimate over the pending step, if there is one.
+    fn advance_pending(&mut self) {
+        let Some((force_body_n, torque_body_nm, dt_s)) = self.pending.take() else {
+            return;
+        };
         let Some((own, view)) = self.estimate.as_mut() else {
             return;
         };
