@@ -52,8 +52,8 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3};
 
 use super::history::Model;
 use super::linalg::{
-    exp_phi1, joseph_update, kinematic_q, propagate_factored, renormalized, reset_symmetric,
-    BlockNoise,
+    columns, exp_phi1, joseph_update, kinematic_q, propagate_factored, renormalized,
+    reset_symmetric, BlockNoise,
 };
 use crate::dynamics::rkmk4_step;
 use crate::math::so3;
@@ -213,7 +213,7 @@ impl AttitudeModel {
     ) -> (Matrix6<f64>, SMatrix<f64, 6, 3>, SMatrix<f64, 3, 12>) {
         let (ac, ap) = self.continuous(st, &u.torque_nm);
         let (e, phi1) = exp_phi1(&ac, u.dt_s);
-        (e, phi1.fixed_view::<6, 3>(0, 3).into_owned(), ap)
+        (e, columns::<6, 6, 3>(&phi1, 3), ap)
     }
 
     /// The full error-state transition over one step from `st` under `u` (for tests and

@@ -391,20 +391,63 @@ pub(crate) fn joseph_update<const N: usize, const M: usize>(
     r: &SMatrix<f64, M, M>,
 ) -> Option<f64> {
     debug_assert!(off + M <= N);
-    let mut pht: SMatrix<f64, N, M> = p.fixed_columns::<M>(off).into_owned();
+    let mut pht = columns::<N, N, M>(p, off);
     let mut chol = (pht.fixed_rows::<M>(off) + r).cholesky()?;
     let nis = y.dot(&chol.solve(y));
     if M <= GATE.len() && nis > GATE[M - 1] {
         *p *= nis / M as f64;
-        pht = p.fixed_columns::<M>(off).into_owned();
+        pht = columns::<N, N, M>(p, off);
         chol = (pht.fixed_rows::<M>(off) + r).cholesky()?;
     }
     // K = P Hᵀ S⁻¹, i.e. Kᵀ = S⁻¹ H P (S and P symmetric).
-    let k: SMatrix<f64, N, M> = chol.solve(&pht.transpose()).transpose();
+    let k = gain(chol.l_dirty(), &pht);
     *dx += k * y;
     let s = pht.fixed_rows::<M>(off) + r;
     joseph_covariance(p, &pht, &k, &s);
     Some(nis)
+}
+
+/// `K = P Hᵀ S⁻¹` from the Cholesky factor `S = L Lᵀ` (its lower triangle; the entries above
+/// the diagonal are not read): each row `k` of `K` solves `L z = (P Hᵀ)ₖᵀ`, then `Lᵀ kᵀ = z`.
+/// The operations are those of `Cholesky::solve` on `(P Hᵀ)ᵀ` in their order (a division by
+/// each pivot, the forward eliminations `zⱼ − zᵢ Lⱼᵢ`, the back substitution's sums from zero),
+/// on arrays instead of the views and strided iterators that it steps through for each of the
+/// `N` right-hand sides: the same bits at a fraction of the instructions.
+fn gain<const N: usize, const M: usize>(
+    l: &SMatrix<f64, M, M>,
+    pht: &SMatrix<f64, N, M>,
+) -> SMatrix<f64, N, M> {
+    let mut k = SMatrix::<f64, N, M>::zeros();
+    for row in 0..N {
+        let mut b: [f64; M] = std::array::from_fn(|c| pht[(row, c)]);
+        for i in 0..M {
+            let coeff = b[i] / l[(i, i)];
+            b[i] = coeff;
+            for j in i + 1..M {
+                b[j] += -coeff * l[(j, i)];
+            }
+        }
+        for i in (0..M).rev() {
+            let mut dot = 0.0;
+            for j in i + 1..M {
+                dot += l[(j, i)] * b[j];
+            }
+            b[i] = (b[i] - dot) / l[(i, i)];
+        }
+        for c in 0..M {
+            k[(row, c)] = b[c];
+        }
+    }
+    k
+}
+
+/// Columns `off .. off + M` of `a`, copied as the contiguous run of entries they are
+/// (`into_owned` of the view steps an iterator through them one entry at a time).
+pub(crate) fn columns<const R: usize, const C: usize, const M: usize>(
+    a: &SMatrix<f64, R, C>,
+    off: usize,
+) -> SMatrix<f64, R, M> {
+    SMatrix::from_column_slice(&a.as_slice()[off * R..(off + M) * R])
 }
 
 /// `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ` for any gain `K`, given `P Hᵀ` and `S = H P Hᵀ + R`
