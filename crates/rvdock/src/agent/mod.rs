@@ -379,6 +379,23 @@ impl Agent {
         Ok(Self::from_parts(cfg, mpc))
     }
 
+    /// As [`Agent::new`], with the MPC copied from the first of `built` whose MPC is as built
+    /// for the same setup ([`Mpc::twin`]; the servicers of a scenario share their controller
+    /// setup but for the port and its corridor), else built.
+    pub fn new_among(cfg: AgentConfig, built: &[Agent]) -> Result<Self, AgentError> {
+        let id = cfg.id;
+        for other in built {
+            let twin = other
+                .mpc
+                .twin(&cfg.mpc)
+                .map_err(|source| AgentError::Solver { id, source })?;
+            if let Some(mpc) = twin {
+                return Ok(Self::from_parts(cfg, mpc));
+            }
+        }
+        Self::new(cfg)
+    }
+
     /// As [`Agent::new`] with a given QP backend (tests inject faulty ones, the bench a
     /// recording one).
     pub fn with_solver(cfg: AgentConfig, solver: Box<dyn QpSolver>) -> Self {

@@ -202,7 +202,7 @@ impl<'a> SimulationBuilder<'a> {
             let solver = solver_for.as_mut().and_then(|f| f(i));
             agents.push(match solver {
                 Some(solver) => Agent::with_solver(cfg, solver),
-                None => Agent::new(cfg)?,
+                None => Agent::new_among(cfg, &agents)?,
             });
         }
         let fleet = Agents::new(agents, sc.sim.integrator_dt_s);

@@ -65,7 +65,7 @@ use crate::qp::{
 };
 
 /// What the MPC needs that does not change during a run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MpcSetup {
     /// `N_p`.
     pub horizon: usize,
@@ -489,6 +489,8 @@ pub struct Mpc {
     predicted: Vec<[f64; 6]>,
     /// The last QP with `A` whole, formed on the first [`Mpc::last_qp`] after a step.
     dense: std::sync::OnceLock<QpProblem>,
+    /// [`Mpc::step`] has run (the MPC is no longer as built).
+    stepped: bool,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -509,6 +511,62 @@ impl Mpc {
             setup.solver.build(&setup.active_set)?,
             setup,
         ))
+    }
+
+    /// The MPC that [`Mpc::new`] builds for `setup`, copied from this one when it is as
+    /// built (it has not stepped) and `setup` builds the same: every field of the two setups
+    /// equal but the corridor's geometry, of which the build reads only the number of faces
+    /// (the steps read the rest, from `setup`). The condensed matrices, the QP's `H`, its
+    /// pattern and row chains and the rollout's transition are then copied instead of formed
+    /// again: about 2.5 M instructions for a paper servicer, the same numbers. `Ok(None)`
+    /// when it does not apply.
+    pub fn twin(&self, setup: &MpcSetup) -> Result<Option<Self>, ActiveSetSettingsError> {
+        let faces = |s: &MpcSetup| s.corridor.as_ref().map(|c| c.face_normals.len());
+        let bare = |s: &MpcSetup| MpcSetup {
+            corridor: None,
+            ..s.clone()
+        };
+        if self.stepped || faces(&self.setup) != faces(setup) || bare(&self.setup) != bare(setup) {
+            return Ok(None);
+        }
+        Ok(Some(Self {
+            setup: setup.clone(),
+            layout: self.layout,
+            pow: self.pow.clone(),
+            markov: self.markov.clone(),
+            f_of_x0: self.f_of_x0.clone(),
+            qp: self.qp.clone(),
+            solver: setup.solver.build(&setup.active_set)?,
+            reference: None,
+            u: self.u.clone(),
+            plan: self.plan.clone(),
+            plan_left: self.plan_left,
+            pred: self.pred.clone(),
+            have_pred: self.have_pred,
+            free: self.free.clone(),
+            lin: self.lin.clone(),
+            views: self.views.clone(),
+            refs: self.refs.clone(),
+            x0_buf: self.x0_buf.clone(),
+            f_buf: self.f_buf.clone(),
+            ax_buf: self.ax_buf.clone(),
+            pattern: self.pattern.clone(),
+            drift: self.drift.clone(),
+            nb_pred: self.nb_pred.clone(),
+            nb_traj: self.nb_traj.clone(),
+            own_traj: self.own_traj.clone(),
+            rollout_phi: self.rollout_phi,
+            rollout_gamma: self.rollout_gamma,
+            rollout_axes: self.rollout_axes,
+            nav: self.nav,
+            row_off: self.row_off.clone(),
+            row_scale: self.row_scale.clone(),
+            velocity_rows_written: self.velocity_rows_written,
+            input_rows: self.input_rows.clone(),
+            predicted: self.predicted.clone(),
+            dense: std::sync::OnceLock::new(),
+            stepped: false,
+        }))
     }
 
     /// As [`Mpc::new`] with a given backend (tests inject faulty ones).
@@ -650,6 +708,7 @@ impl Mpc {
             input_rows: vec![[InputRow::default(); 3]; 2 * (n + 1)],
             predicted: vec![[0.0; 6]; 2 * (n + 1)],
             dense: std::sync::OnceLock::new(),
+            stepped: false,
             setup,
         }
     }
@@ -720,6 +779,7 @@ impl Mpc {
 
     /// One MPC step from `input` ([`MpcInput`]).
     pub fn step(&mut self, input: &MpcInput) -> MpcOutcome {
+        self.stepped = true;
         let x0 = input.x0;
         self.dense.take();
         let t0 = Instant::now();
@@ -1719,6 +1779,61 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A twin is the MPC that the build gives, to the bit: over the approach of the robust
+    /// scenario (each servicer with its own corridor), the twin of servicer 1's MPC for
+    /// servicer 2's setup forms the same QPs and plans as the MPC built for it. A setup that
+    /// builds another MPC, or an MPC that has stepped, gets none.
+    #[test]
+    fn a_twin_is_the_built_mpc() {
+        let text = include_str!("../../../../../scenarios/paper-mc.toml");
+        let sc = Scenario::from_toml_str(text, std::path::Path::new("paper-mc.toml")).unwrap();
+        let truth = Truth::new(&sc);
+        let (cfg0, cfg1) = (sc.agent_config(0).unwrap(), sc.agent_config(1).unwrap());
+        assert_ne!(cfg0.mpc.corridor, cfg1.mpc.corridor, "ports differ");
+        let first = Agent::new(cfg0.clone()).unwrap();
+        let mut built = Agent::new(cfg1.clone()).unwrap();
+        let mut twin = Agent::new_among(cfg1.clone(), std::slice::from_ref(&first)).unwrap();
+        let slots: Vec<Option<NeighbourState>> = [0, 2]
+            .iter()
+            .map(|&j| {
+                let own = exact_own_state(&truth, j);
+                Some(NeighbourState::new(
+                    own.position_m,
+                    own.velocity_mps,
+                    sc.servicers[j].docking_port_m,
+                ))
+            })
+            .collect();
+        let mut own = exact_own_state(&truth, 1);
+        for k in 0..30 {
+            own.position_m *= 0.9;
+            let meas = Measurements::complete(&own, &exact_target_view(&truth));
+            let t = f64::from(k) * 0.1;
+            built.sense(t, &meas);
+            twin.sense(t, &meas);
+            // Everything but the wall times.
+            let untimed = |mut r: crate::agent::MpcReport| {
+                r.plan_us = 0.0;
+                if let Some(o) = r.outcome.as_mut() {
+                    (o.assembly_us, o.solve_us) = (0.0, 0.0);
+                }
+                format!("{r:?}")
+            };
+            let (a, b) = (built.plan(t, &slots), twin.plan(t, &slots));
+            assert_eq!(untimed(a), untimed(b), "step {k}");
+            let (qa, qb) = (built.mpc().last_qp(), twin.mpc().last_qp());
+            assert!(qa.h == qb.h && qa.f == qb.f && qa.lb == qb.lb && qa.ub == qb.ub);
+            assert_eq!(qa.a, qb.a);
+        }
+        assert!(built.mpc.twin(&cfg1.mpc).unwrap().is_none(), "stepped");
+        let mut other = cfg1.mpc.clone();
+        other.horizon += 1;
+        assert!(first.mpc.twin(&other).unwrap().is_none(), "another horizon");
+        other = cfg1.mpc.clone();
+        other.corridor = None;
+        assert!(first.mpc.twin(&other).unwrap().is_none(), "no corridor");
     }
 
     /// With the paper's scalar gains the rollout's `(Φ_h, Γ_h)` act per axis, and the
