@@ -1,6 +1,7 @@
 //! What the self-contained pages share: escaping text into HTML, embedding scripts and JSON
 //! inside `<script>` elements, data URIs, and writing a page atomically.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -36,17 +37,21 @@ pub(crate) fn escape(text: &str) -> String {
 /// JSON text made safe inside a `<script type="application/json">` element: every `<` becomes
 /// the JSON escape `\u003c` (it can only occur inside strings), so that neither `</script` nor
 /// `<!--` can end or change the element. `JSON.parse` gives back the same value.
-pub(crate) fn json_in_script(json: &str) -> String {
-    json.replace('<', "\\u003c")
+pub(crate) fn json_in_script(json: &str) -> Cow<'_, str> {
+    if json.contains('<') {
+        Cow::Owned(json.replace('<', "\\u003c"))
+    } else {
+        Cow::Borrowed(json)
+    }
 }
 
 /// JavaScript source made safe inside a `<script>` element: `</script` becomes `<\/script`
 /// (the same string in a JavaScript string, template or regular expression literal), and `<!--`
 /// becomes `<\!--`. The vendored and own scripts contain neither (a test checks it); this is
 /// the guard for a future edit.
-pub(crate) fn js_in_script(js: &str) -> String {
+pub(crate) fn js_in_script(js: &str) -> Cow<'_, str> {
     if !js.contains("</") && !js.contains("<!--") {
-        return js.to_owned();
+        return Cow::Borrowed(js);
     }
     let mut out = String::with_capacity(js.len() + 16);
     let bytes = js.as_bytes();
@@ -65,7 +70,7 @@ pub(crate) fn js_in_script(js: &str) -> String {
             k += c.len_utf8().max(1);
         }
     }
-    out
+    Cow::Owned(out)
 }
 
 /// A `data:` URI of `bytes` with media type `mime`, base64-encoded.
@@ -79,6 +84,12 @@ pub(crate) fn data_uri(mime: &str, bytes: &[u8]) -> String {
 /// Write `text` to `path` through a fresh temporary file in the same directory, renamed into
 /// place, so that a reader never sees half a page.
 pub(crate) fn write_page(path: &Path, text: &str) -> Result<(), PageWriteError> {
+    write_page_pieces(path, &[text])
+}
+
+/// [`write_page`] of the text that `pieces` make one after the other, written as they are
+/// (a large page is not joined into one string first).
+pub(crate) fn write_page_pieces(path: &Path, pieces: &[&str]) -> Result<(), PageWriteError> {
     let err = |e: std::io::Error| PageWriteError {
         path: path.to_path_buf(),
         reason: e.to_string(),
@@ -94,7 +105,9 @@ pub(crate) fn write_page(path: &Path, text: &str) -> Result<(), PageWriteError> 
             .write(true)
             .create_new(true)
             .open(&tmp)?;
-        f.write_all(text.as_bytes())?;
+        for piece in pieces {
+            f.write_all(piece.as_bytes())?;
+        }
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
@@ -143,10 +156,14 @@ mod tests {
     #[test]
     fn json_escape_round_trips_and_hides_script_ends() {
         let v = serde_json::json!({"a": "</script><!-- x", "b": [1, 2]});
-        let text = json_in_script(&serde_json::to_string(&v).unwrap());
+        let json = serde_json::to_string(&v).unwrap();
+        let text = json_in_script(&json);
         assert!(!text.contains('<'));
         let back: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(back, v);
+        // Text without a `<` is used as it is.
+        assert!(matches!(json_in_script("[1,2]"), Cow::Borrowed("[1,2]")));
+        assert!(matches!(js_in_script("f(1)"), Cow::Borrowed("f(1)")));
     }
 
     #[test]

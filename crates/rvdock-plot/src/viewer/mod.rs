@@ -414,51 +414,64 @@ impl ViewerData {
 
 /// The whole `viewer.html` page for `data`.
 pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
-    data.validate()?;
-    let json = page::json_in_script(&data.to_json()?);
-    let title = format!("rvdock viewer: {}", data.scenario);
-    // Placeholders are replaced in one pass, in order, so that no inserted text is scanned
-    // for a later placeholder.
-    let parts: [(&str, String); 6] = [
-        ("{{TITLE}}", page::escape(&title)),
-        ("/*{{STYLE}}*/", STYLE.to_owned()),
-        // Inside a JavaScript comment: the licence text must not close it.
-        (
-            "{{THREE_LICENSE}}",
-            page::js_in_script(&THREE_LICENSE.trim().replace("*/", "* /")),
-        ),
-        ("/*{{THREE}}*/", page::js_in_script(THREE)),
-        ("{{DATA}}", json),
-        ("/*{{SCRIPT}}*/", page::js_in_script(SCRIPT)),
-    ];
-    fill(PAGE, &parts).map_err(|reason| ViewerError::Invalid {
-        field: "assets/viewer/viewer.html".into(),
-        reason,
-    })
+    with_pieces(data, |pieces| Ok(pieces.concat()))
 }
 
-/// `template` with each placeholder replaced once, in the given order.
-pub(crate) fn fill(template: &str, parts: &[(&str, String)]) -> Result<String, String> {
-    let extra: usize = parts.iter().map(|(_, v)| v.len()).sum();
-    let mut out = String::with_capacity(template.len() + extra);
+/// `emit` of the pieces that make `viewer.html` for `data`, in order: the template's text
+/// between its placeholders, and what each placeholder stands for (the vendored scripts as
+/// they are when they need no escape, so that the page is never copied whole).
+fn with_pieces<T>(
+    data: &ViewerData,
+    emit: impl FnOnce(&[&str]) -> Result<T, ViewerError>,
+) -> Result<T, ViewerError> {
+    data.validate()?;
+    let json = data.to_json()?;
+    let json = page::json_in_script(&json);
+    let title = page::escape(&format!("rvdock viewer: {}", data.scenario));
+    // Inside a JavaScript comment: the licence text must not close it.
+    let license = THREE_LICENSE.trim().replace("*/", "* /");
+    let license = page::js_in_script(&license);
+    let (three, script) = (page::js_in_script(THREE), page::js_in_script(SCRIPT));
+    // Placeholders are replaced in one pass, in order, so that no inserted text is scanned
+    // for a later placeholder.
+    let parts: [(&str, &str); 6] = [
+        ("{{TITLE}}", &title),
+        ("/*{{STYLE}}*/", STYLE),
+        ("{{THREE_LICENSE}}", &license),
+        ("/*{{THREE}}*/", &three),
+        ("{{DATA}}", &json),
+        ("/*{{SCRIPT}}*/", &script),
+    ];
+    let pieces = fill(PAGE, &parts).map_err(|reason| ViewerError::Invalid {
+        field: "assets/viewer/viewer.html".into(),
+        reason,
+    })?;
+    emit(&pieces)
+}
+
+/// `template` with each placeholder replaced once, in the given order, as its pieces.
+pub(crate) fn fill<'a>(
+    template: &'a str,
+    parts: &[(&str, &'a str)],
+) -> Result<Vec<&'a str>, String> {
+    let mut out = Vec::with_capacity(2 * parts.len() + 1);
     let mut rest = template;
-    for (key, value) in parts {
+    for &(key, value) in parts {
         let k = rest.find(key).ok_or_else(|| {
             format!("the template lacks the placeholder {key} (or has it out of order)")
         })?;
-        out.push_str(&rest[..k]);
-        out.push_str(value);
+        out.push(&rest[..k]);
+        out.push(value);
         rest = &rest[k + key.len()..];
     }
-    out.push_str(rest);
+    out.push(rest);
     Ok(out)
 }
 
 /// Write `dir/viewer.html` for `data`; returns its path.
 pub fn write_viewer(dir: &Path, data: &ViewerData) -> Result<PathBuf, ViewerError> {
-    let html = viewer_html(data)?;
     let path = dir.join("viewer.html");
-    page::write_page(&path, &html)?;
+    with_pieces(data, |pieces| Ok(page::write_page_pieces(&path, pieces)?))?;
     Ok(path)
 }
 
