@@ -18,7 +18,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rvdock::runfile::{RunFileError, RunFiles, TargetRow, TrajectoryRow};
+use rvdock::runfile::{servicer_rows_of, RunFileError, RunFiles, TargetRow, TrajectoryRow};
 use rvdock::scenario::Scenario;
 use rvdock::sim::RunResult;
 use serde::{Deserialize, Deserializer};
@@ -315,12 +315,14 @@ impl RunView {
                 path: PathBuf::from("<summary in memory>"),
                 reason,
             })?;
-        let files = RunFiles {
-            trajectory: run.samples.iter().map(TrajectoryRow::from).collect(),
-            target: run.target.iter().map(TargetRow::from).collect(),
-        };
-        let recording =
-            Recording::from_rows(&files, sc.servicers.len(), Path::new("<run in memory>"))?;
+        // The trajectory's rows one at a time, not as a table (a paper run's is 1.2 MB).
+        let target: Vec<TargetRow> = run.target.iter().map(TargetRow::from).collect();
+        let recording = Recording::from_parts(
+            &target,
+            run.samples.iter().map(TrajectoryRow::from),
+            sc.servicers.len(),
+            Path::new("<run in memory>"),
+        )?;
         Ok(Self {
             scenario: sc.clone(),
             summary,
@@ -352,18 +354,29 @@ impl Recording {
     /// The time series of `files`' rows for a run of `servicers` servicers; `dir` names the
     /// files in errors.
     pub fn from_rows(files: &RunFiles, servicers: usize, dir: &Path) -> Result<Self, RunDirError> {
+        Self::from_parts(&files.target, &files.trajectory, servicers, dir)
+    }
+
+    /// [`Recording::from_rows`] of `target.csv`'s rows and `trajectory.csv`'s, the latter
+    /// taken one at a time in file order.
+    pub fn from_parts<R: std::borrow::Borrow<TrajectoryRow>>(
+        target: &[TargetRow],
+        trajectory: impl IntoIterator<Item = R>,
+        servicers: usize,
+        dir: &Path,
+    ) -> Result<Self, RunDirError> {
         let tp = dir.join("target.csv");
         let bad = |path: &Path, reason: String| RunDirError::Format {
             path: path.to_path_buf(),
             reason,
         };
-        if files.target.is_empty() {
+        if target.is_empty() {
             return Err(bad(&tp, "the file has a header but no data rows".into()));
         }
-        let mut t_s = Vec::with_capacity(files.target.len());
-        let mut target_attitude = Vec::with_capacity(files.target.len());
-        let mut r_oi = Vec::with_capacity(files.target.len());
-        for (k, r) in files.target.iter().enumerate() {
+        let mut t_s = Vec::with_capacity(target.len());
+        let mut target_attitude = Vec::with_capacity(target.len());
+        let mut r_oi = Vec::with_capacity(target.len());
+        for (k, r) in target.iter().enumerate() {
             let at = |cols: &str, e: String| {
                 bad(&tp, format!("line {}, columns `{cols}`: {e}", line(k)))
             };
@@ -388,17 +401,15 @@ impl Recording {
                 ),
             ));
         }
-        let mut series: Vec<ServicerSeries> = Vec::with_capacity(servicers);
-        for (i, rows) in files.servicer_rows(servicers, dir)?.into_iter().enumerate() {
-            let mut s = ServicerSeries {
+        let mut series: Vec<ServicerSeries> = (0..servicers)
+            .map(|i| ServicerSeries {
                 id: i + 1,
                 ..Default::default()
-            };
-            for r in rows {
-                s.push(r);
-            }
-            series.push(s);
-        }
+            })
+            .collect();
+        servicer_rows_of(trajectory, target, servicers, dir, |i, r| {
+            series[i].push(std::borrow::Borrow::borrow(&r))
+        })?;
         Ok(Self {
             t_s,
             target_attitude,

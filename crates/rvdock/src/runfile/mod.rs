@@ -116,84 +116,102 @@ impl RunFiles {
 
 impl RunFiles {
     /// `trajectory.csv`'s rows per servicer (`[i]`: id `i + 1`, of `servicers`), each on
-    /// `target.csv`'s time grid: one row per target row, at its time (to 1e-6 relative).
-    /// `dir` names the files in errors: a row of another id, a time off the grid, a servicer
-    /// with more or fewer rows than the target, each with its line.
+    /// `target.csv`'s time grid ([`servicer_rows_of`]).
     pub fn servicer_rows(
         &self,
         servicers: usize,
         dir: &Path,
     ) -> Result<Vec<Vec<&TrajectoryRow>>, RunFileError> {
-        let path = dir.join("trajectory.csv");
-        let bad = |line: u64, column: Option<&str>, reason: String| RunFileError::Format {
-            path: path.clone(),
-            line,
-            column: column.map(str::to_owned),
-            reason,
-        };
         let mut out: Vec<Vec<&TrajectoryRow>> =
             vec![Vec::with_capacity(self.target.len()); servicers];
-        for (k, r) in self.trajectory.iter().enumerate() {
-            // Data row k is line k + 2 (after the header).
-            let line = k as u64 + 2;
-            let Some(rows) = r.id.checked_sub(1).and_then(|i| out.get_mut(i)) else {
-                return Err(bad(
-                    line,
-                    Some("id"),
-                    format!(
-                        "`{}` is not a servicer id of the scenario (1 … {servicers})",
-                        r.id
-                    ),
-                ));
-            };
-            let n = rows.len();
-            match self.target.get(n) {
-                Some(t) if (r.t_s - t.t_s).abs() <= 1e-6 * t.t_s.abs().max(1.0) => {}
-                Some(t) => {
-                    return Err(bad(
-                        line,
-                        Some("t_s"),
-                        format!(
-                            "servicer {}'s sample {} is at t = {} s, target.csv's at {} s",
-                            r.id,
-                            n + 1,
-                            r.t_s,
-                            t.t_s
-                        ),
-                    ))
-                }
-                None => {
-                    return Err(bad(
-                        line,
-                        None,
-                        format!(
-                            "servicer {} has more samples than target.csv ({})",
-                            r.id,
-                            self.target.len()
-                        ),
-                    ))
-                }
-            }
-            rows.push(r);
-        }
-        if let Some((i, rows)) = out
-            .iter()
-            .enumerate()
-            .find(|(_, rows)| rows.len() != self.target.len())
-        {
-            return Err(bad(
-                self.trajectory.len() as u64 + 1,
-                None,
-                format!(
-                    "servicer {} has {} samples, target.csv {}",
-                    i + 1,
-                    rows.len(),
-                    self.target.len()
-                ),
-            ));
-        }
+        servicer_rows_of(&self.trajectory, &self.target, servicers, dir, |i, r| {
+            out[i].push(r)
+        })?;
         Ok(out)
     }
+}
+
+/// The rows of `trajectory` (in file order) per servicer, each on `target`'s time grid: one
+/// row per target row, at its time (to 1e-6 relative), handed to `each` as
+/// `each(i, row)` for servicer id `i + 1` (of `servicers`) as they come, so that the rows
+/// need not be held (a run in memory gives them one at a time). `dir` names the files in
+/// errors: a row of another id, a time off the grid, a servicer with more or fewer rows than
+/// the target, each with its line.
+pub fn servicer_rows_of<R: std::borrow::Borrow<TrajectoryRow>>(
+    trajectory: impl IntoIterator<Item = R>,
+    target: &[TargetRow],
+    servicers: usize,
+    dir: &Path,
+    mut each: impl FnMut(usize, R),
+) -> Result<(), RunFileError> {
+    let path = dir.join("trajectory.csv");
+    let bad = |line: u64, column: Option<&str>, reason: String| RunFileError::Format {
+        path: path.clone(),
+        line,
+        column: column.map(str::to_owned),
+        reason,
+    };
+    let mut counts = vec![0usize; servicers];
+    let mut rows = 0usize;
+    for (k, item) in trajectory.into_iter().enumerate() {
+        let r = item.borrow();
+        // Data row k is line k + 2 (after the header).
+        let line = k as u64 + 2;
+        rows = k + 1;
+        let Some(i) = r.id.checked_sub(1).filter(|&i| i < servicers) else {
+            return Err(bad(
+                line,
+                Some("id"),
+                format!(
+                    "`{}` is not a servicer id of the scenario (1 … {servicers})",
+                    r.id
+                ),
+            ));
+        };
+        let n = counts[i];
+        match target.get(n) {
+            Some(t) if (r.t_s - t.t_s).abs() <= 1e-6 * t.t_s.abs().max(1.0) => {}
+            Some(t) => {
+                return Err(bad(
+                    line,
+                    Some("t_s"),
+                    format!(
+                        "servicer {}'s sample {} is at t = {} s, target.csv's at {} s",
+                        r.id,
+                        n + 1,
+                        r.t_s,
+                        t.t_s
+                    ),
+                ))
+            }
+            None => {
+                return Err(bad(
+                    line,
+                    None,
+                    format!(
+                        "servicer {} has more samples than target.csv ({})",
+                        r.id,
+                        target.len()
+                    ),
+                ))
+            }
+        }
+        counts[i] += 1;
+        each(i, item);
+    }
+    if let Some((i, n)) = counts.iter().enumerate().find(|(_, &n)| n != target.len()) {
+        return Err(bad(
+            rows as u64 + 1,
+            None,
+            format!(
+                "servicer {} has {} samples, target.csv {}",
+                i + 1,
+                n,
+                target.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The CSV text of `rows` under the header of `T`'s columns (written even when `rows` is
