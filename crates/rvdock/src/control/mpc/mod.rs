@@ -432,6 +432,9 @@ pub struct Mpc {
     layout: MpcLayout,
     /// `A_d^k`, k = 0 … N+1.
     pow: Vec<Mat12>,
+    /// The per-axis forms of `A_d^k`, and of `(A_d, B_d)`, when the gains are scalar.
+    pow_axes: Option<Vec<AxisMat12>>,
+    model_axes: Option<(AxisMat12, AxisInput12)>,
     /// Markov parameters `A_d^d B_d`, d = 0 … N−1, row-major 12×6 blocks: the blocks of `Γ`.
     markov: Vec<f64>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
@@ -533,6 +536,8 @@ impl Mpc {
             setup: setup.clone(),
             layout: self.layout,
             pow: self.pow.clone(),
+            pow_axes: self.pow_axes.clone(),
+            model_axes: self.model_axes,
             markov: self.markov.clone(),
             f_of_x0: self.f_of_x0.clone(),
             qp: self.qp.clone(),
@@ -673,8 +678,12 @@ impl Mpc {
             velocity_mps: Vector3::zeros(),
             acceleration_mps2: Vector3::zeros(),
         };
+        let pow_axes = pow.iter().map(AxisMat12::of).collect::<Option<Vec<_>>>();
+        let model_axes = AxisMat12::of(&m.ad).zip(AxisInput12::of(&m.bd));
         Self {
             layout,
+            pow_axes,
+            model_axes,
             pow,
             markov,
             f_of_x0,
@@ -901,9 +910,15 @@ impl Mpc {
             for i in 0..6 {
                 u[i] = self.plan[6 * k + i];
             }
-            self.pred[k + 1] = self.setup.model.ad * self.pred[k] + self.setup.model.bd * u;
+            self.pred[k + 1] = match &self.model_axes {
+                Some((ad, bd)) => ad.mul(&self.pred[k]) + bd.mul(&u),
+                None => self.setup.model.ad * self.pred[k] + self.setup.model.bd * u,
+            };
         }
-        self.pred[n + 1] = self.setup.model.ad * self.pred[n];
+        self.pred[n + 1] = match &self.model_axes {
+            Some((ad, _)) => ad.mul(&self.pred[n]),
+            None => self.setup.model.ad * self.pred[n],
+        };
         self.have_pred = x0.iter().all(|v| v.is_finite());
     }
 
@@ -923,7 +938,7 @@ impl Mpc {
         let dt = self.setup.model.dt_s;
         // Free response, horizon views and references.
         for k in 0..n + 2 {
-            self.free[k] = self.pow[k] * x0;
+            self.free[k] = self.pow_mul(k, x0);
         }
         self.views[0] = *view;
         for k in 1..n + 2 {
@@ -1415,6 +1430,14 @@ impl Mpc {
         out[n] = store(&e, &rf0);
     }
 
+    /// `A_d^k x` (its per-axis form when the gains are scalar: the same numbers).
+    fn pow_mul(&self, k: usize, x: &State12) -> State12 {
+        match &self.pow_axes {
+            Some(p) => p[k].mul(x),
+            None => self.pow[k] * x,
+        }
+    }
+
     /// A neighbour's stabilized prediction at step `k`, `(r, ṙ)`, limited to its reachable
     /// set when `reach` is given. The acceleration bound is `√3 f_max / m` of this servicer
     /// (neighbours are taken to fly under the same limits; a body-axis force box gives at most
@@ -1426,7 +1449,7 @@ impl Mpc {
         reach: &Option<Reach>,
         k: usize,
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let xk = self.pow[k] * xj;
+        let xk = self.pow_mul(k, xj);
         let rfk = self.views[k].docking_reference(port);
         let r = xk.fixed_rows::<3>(0).into_owned() + rfk.position_m;
         let v = xk.fixed_rows::<3>(3).into_owned() + rfk.velocity_mps;
@@ -1446,7 +1469,11 @@ impl Mpc {
             NeighbourPrediction::Off => None,
             NeighbourPrediction::Stabilized(xj, port, None) => {
                 let rfk = self.views[k].r_ot() * port;
-                Some(position_rows(&self.pow[k], &xj) + rfk)
+                let r = match &self.pow_axes {
+                    Some(p) => p[k].position(&xj),
+                    None => position_rows(&self.pow[k], &xj),
+                };
+                Some(r + rfk)
             }
             NeighbourPrediction::Stabilized(xj, port, reach) => {
                 Some(self.stabilized_state(&xj, &port, &reach, k).0)
@@ -1680,6 +1707,96 @@ fn mat_pow(a: &Mat12, k: usize) -> Mat12 {
     result
 }
 
+/// A 12 × 12 matrix of the error model that acts on each axis of each subsystem alone, as the
+/// ZOH transition with scalar gains and its powers do: with the state's index
+/// `6σ + 3a + i` (subsystem `σ`, position-like `a = 0` or rate-like `a = 1`, axis `i`),
+/// `M[6σ + 3a + i, 6σ + 3b + i] = m[σ][a][b]` and every other entry zero. A product with a
+/// state costs 24 multiplications instead of the dense 144.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AxisMat12 {
+    m: [[[f64; 2]; 2]; 2],
+}
+
+impl AxisMat12 {
+    /// The per-axis form of `a`, if every entry off the pattern is zero and the axes' entries
+    /// are equal; `None` otherwise.
+    fn of(a: &Mat12) -> Option<Self> {
+        let s = AxisMat12 {
+            m: std::array::from_fn(|sg| {
+                std::array::from_fn(|p| {
+                    std::array::from_fn(|q| a[(6 * sg + 3 * p, 6 * sg + 3 * q)])
+                })
+            }),
+        };
+        let fits = (0..12).all(|r| {
+            (0..12).all(|c| {
+                let (sr, pr, ir) = (r / 6, r % 6 / 3, r % 3);
+                let (sc, pc, ic) = (c / 6, c % 6 / 3, c % 3);
+                let v = if sr == sc && ir == ic {
+                    s.m[sr][pr][pc]
+                } else {
+                    0.0
+                };
+                a[(r, c)] == v
+            })
+        });
+        fits.then_some(s)
+    }
+
+    /// `M x`: each entry the dense product's sum with its zero terms left out, in the same
+    /// order, so the same number (up to the sign of a zero result).
+    fn mul(&self, x: &State12) -> State12 {
+        let mut y = State12::zeros();
+        for (sg, m) in self.m.iter().enumerate() {
+            for i in 0..3 {
+                let (p, v) = (x[6 * sg + i], x[6 * sg + 3 + i]);
+                y[6 * sg + i] = m[0][0] * p + m[0][1] * v;
+                y[6 * sg + 3 + i] = m[1][0] * p + m[1][1] * v;
+            }
+        }
+        y
+    }
+
+    /// The first three entries of `M x` (the position), as [`AxisMat12::mul`] gives them.
+    fn position(&self, x: &State12) -> Vector3<f64> {
+        let m = &self.m[0];
+        Vector3::from_fn(|i, _| m[0][0] * x[i] + m[0][1] * x[3 + i])
+    }
+}
+
+/// A 12 × 6 input matrix of the error model that acts on each axis alone: the correction
+/// `3σ + i` (subsystem `σ`, axis `i`) enters state `6σ + 3a + i` with `g[σ][a]`, nothing else.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AxisInput12 {
+    g: [[f64; 2]; 2],
+}
+
+impl AxisInput12 {
+    /// The per-axis form of `b`, or `None`.
+    fn of(b: &super::model::Mat12x6) -> Option<Self> {
+        let s = AxisInput12 {
+            g: std::array::from_fn(|sg| std::array::from_fn(|p| b[(6 * sg + 3 * p, 3 * sg)])),
+        };
+        let fits = (0..12).all(|r| {
+            (0..6).all(|c| {
+                let (sr, pr, ir) = (r / 6, r % 6 / 3, r % 3);
+                let v = if sr == c / 3 && ir == c % 3 {
+                    s.g[sr][pr]
+                } else {
+                    0.0
+                };
+                b[(r, c)] == v
+            })
+        });
+        fits.then_some(s)
+    }
+
+    /// `B u`, as the dense product gives it.
+    fn mul(&self, u: &Input6) -> State12 {
+        State12::from_fn(|r, _| self.g[r / 6][r % 6 / 3] * u[3 * (r / 6) + r % 3])
+    }
+}
+
 /// A translational transition `[Δr, Δṙ]⁺ = Φ [Δr, Δṙ] + Γ w` that acts on each axis alone:
 /// `Φ = [[φ_rr I, φ_rv I], [φ_vr I, φ_vv I]]` and `Γ = [γ_r I; γ_v I]`, as the error model's
 /// ZOH is with scalar gains. Each axis then costs six products instead of the dense 54.
@@ -1834,6 +1951,40 @@ mod tests {
         other = cfg1.mpc.clone();
         other.corridor = None;
         assert!(first.mpc.twin(&other).unwrap().is_none(), "no corridor");
+    }
+
+    /// With the paper's scalar gains `A_d^k` and `(A_d, B_d)` act per axis, and their
+    /// per-axis products are the dense ones for random states and inputs; a matrix off the
+    /// pattern has no per-axis form.
+    #[test]
+    fn per_axis_model_products_are_the_dense_ones() {
+        let sc = Scenario::paper();
+        let agent = Agent::new(sc.agent_config(0).unwrap()).unwrap();
+        let mpc = &agent.mpc;
+        let pows = mpc.pow_axes.as_ref().expect("scalar gains act per axis");
+        let (ad, bd) = mpc.model_axes.expect("scalar gains act per axis");
+        let mut rnd = crate::math::xorshift(11);
+        for _ in 0..500 {
+            let x = State12::from_fn(|_, _| 4.0 * rnd());
+            let u = Input6::from_fn(|_, _| rnd());
+            for (p, dense) in pows.iter().zip(&mpc.pow) {
+                assert_eq!(p.mul(&x), dense * x);
+                assert_eq!(p.position(&x), position_rows(dense, &x));
+            }
+            assert_eq!(
+                ad.mul(&x) + bd.mul(&u),
+                mpc.setup.model.ad * x + mpc.setup.model.bd * u
+            );
+        }
+        let mut coupled = mpc.setup.model.ad;
+        coupled[(0, 7)] = 1e-3;
+        assert_eq!(AxisMat12::of(&coupled), None);
+        let mut uneven = mpc.setup.model.ad;
+        uneven[(1, 4)] += 1e-12;
+        assert_eq!(AxisMat12::of(&uneven), None);
+        let mut crossed = mpc.setup.model.bd;
+        crossed[(0, 4)] = 1e-3;
+        assert_eq!(AxisInput12::of(&crossed), None);
     }
 
     /// With the paper's scalar gains the rollout's `(Φ_h, Γ_h)` act per axis, and the
