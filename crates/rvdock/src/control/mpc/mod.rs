@@ -439,6 +439,9 @@ pub struct Mpc {
     markov: Vec<f64>,
     /// `2 Γᵀ Q̄ Φ` (6N × 12): `f = F X_0`.
     f_of_x0: DMatrix<f64>,
+    /// Its per-axis form when the gains are scalar: row `6j + 3σ + i` (block `j`, subsystem
+    /// `σ`, axis `i`) is `F[6j + 3σ + i, 6σ + 3a + i] = f[j][σ][a]` and zero elsewhere.
+    f_axes: Option<Vec<[[f64; 2]; 2]>>,
     qp: QpProblem,
     solver: Box<dyn QpSolver>,
     /// The reference backend, built on first need.
@@ -540,6 +543,7 @@ impl Mpc {
             model_axes: self.model_axes,
             markov: self.markov.clone(),
             f_of_x0: self.f_of_x0.clone(),
+            f_axes: self.f_axes.clone(),
             qp: self.qp.clone(),
             solver: setup.solver.build(&setup.active_set)?,
             reference: None,
@@ -680,6 +684,7 @@ impl Mpc {
         };
         let pow_axes = pow.iter().map(AxisMat12::of).collect::<Option<Vec<_>>>();
         let model_axes = AxisMat12::of(&m.ad).zip(AxisInput12::of(&m.bd));
+        let f_axes = f_per_axis(&f_of_x0);
         Self {
             layout,
             pow_axes,
@@ -687,6 +692,7 @@ impl Mpc {
             pow,
             markov,
             f_of_x0,
+            f_axes,
             qp,
             solver,
             reference: None,
@@ -972,9 +978,24 @@ impl Mpc {
             self.own_traj = traj;
         }
         // Linear cost f = F X_0.
-        self.x0_buf.copy_from(x0);
-        self.f_buf.gemv(1.0, &self.f_of_x0, &self.x0_buf, 0.0);
-        self.qp.f.copy_from(&self.f_buf);
+        match &self.f_axes {
+            // Each entry the dense product's sum without its zero terms, in the same order.
+            Some(fa) => {
+                for (j, fj) in fa.iter().enumerate() {
+                    for (sg, [f0, f1]) in fj.iter().enumerate() {
+                        for i in 0..3 {
+                            self.qp.f[6 * j + 3 * sg + i] =
+                                f0 * x0[6 * sg + i] + f1 * x0[6 * sg + 3 + i];
+                        }
+                    }
+                }
+            }
+            None => {
+                self.x0_buf.copy_from(x0);
+                self.f_buf.gemv(1.0, &self.f_of_x0, &self.x0_buf, 0.0);
+                self.qp.f.copy_from(&self.f_buf);
+            }
+        }
 
         let margin = 1.0 - self.setup.constraint_margin;
         let (f_max, tau_max) = (
@@ -1707,6 +1728,32 @@ fn mat_pow(a: &Mat12, k: usize) -> Mat12 {
     result
 }
 
+/// The per-axis form of `F = 2 Γᵀ Q̄ Φ` (see `Mpc::f_axes`), if every entry off the pattern is
+/// zero and the axes' entries are equal; `None` otherwise.
+fn f_per_axis(f: &DMatrix<f64>) -> Option<Vec<[[f64; 2]; 2]>> {
+    if f.ncols() != 12 || f.nrows() % 6 != 0 {
+        return None;
+    }
+    let fa: Vec<[[f64; 2]; 2]> = (0..f.nrows() / 6)
+        .map(|j| {
+            std::array::from_fn(|sg| std::array::from_fn(|a| f[(6 * j + 3 * sg, 6 * sg + 3 * a)]))
+        })
+        .collect();
+    let fits = (0..f.nrows()).all(|r| {
+        (0..12).all(|c| {
+            let (j, sg, i) = (r / 6, r % 6 / 3, r % 3);
+            let (sc, a, ic) = (c / 6, c % 6 / 3, c % 3);
+            let v = if sg == sc && i == ic {
+                fa[j][sg][a]
+            } else {
+                0.0
+            };
+            f[(r, c)] == v
+        })
+    });
+    fits.then_some(fa)
+}
+
 /// A 12 × 12 matrix of the error model that acts on each axis of each subsystem alone, as the
 /// ZOH transition with scalar gains and its powers do: with the state's index
 /// `6σ + 3a + i` (subsystem `σ`, position-like `a = 0` or rate-like `a = 1`, axis `i`),
@@ -1975,7 +2022,20 @@ mod tests {
                 ad.mul(&x) + bd.mul(&u),
                 mpc.setup.model.ad * x + mpc.setup.model.bd * u
             );
+            let dense = &mpc.f_of_x0 * DVector::from_column_slice(x.as_slice());
+            let fa = mpc.f_axes.as_ref().expect("scalar gains act per axis");
+            for (j, fj) in fa.iter().enumerate() {
+                for (sg, [f0, f1]) in fj.iter().enumerate() {
+                    for i in 0..3 {
+                        let got = f0 * x[6 * sg + i] + f1 * x[6 * sg + 3 + i];
+                        assert_eq!(got, dense[6 * j + 3 * sg + i]);
+                    }
+                }
+            }
         }
+        let mut f = mpc.f_of_x0.clone();
+        f[(0, 7)] = 1e-3;
+        assert_eq!(f_per_axis(&f), None);
         let mut coupled = mpc.setup.model.ad;
         coupled[(0, 7)] = 1e-3;
         assert_eq!(AxisMat12::of(&coupled), None);
