@@ -266,6 +266,24 @@ pub struct ServicerSeries {
 }
 
 impl ServicerSeries {
+    /// An empty series of servicer `id` with room for `n` samples.
+    fn with_capacity(id: usize, n: usize) -> Self {
+        Self {
+            id,
+            position_m: Vec::with_capacity(n),
+            velocity_mps: Vec::with_capacity(n),
+            rotation_vector_rad: Vec::with_capacity(n),
+            angular_velocity_radps: Vec::with_capacity(n),
+            force_n: Vec::with_capacity(n),
+            torque_nm: Vec::with_capacity(n),
+            pos_err_m: Vec::with_capacity(n),
+            holding_radius_m: Vec::with_capacity(n),
+            mpc_status: Vec::with_capacity(n),
+            nav_status: Vec::with_capacity(n),
+            fault: Vec::with_capacity(n),
+        }
+    }
+
     fn push(&mut self, r: &TrajectoryRow) {
         let v3 = |v: Vector3<f64>| [v.x, v.y, v.z];
         self.position_m.push(v3(r.position_m()));
@@ -402,10 +420,7 @@ impl Recording {
             ));
         }
         let mut series: Vec<ServicerSeries> = (0..servicers)
-            .map(|i| ServicerSeries {
-                id: i + 1,
-                ..Default::default()
-            })
+            .map(|i| ServicerSeries::with_capacity(i + 1, target.len()))
             .collect();
         servicer_rows_of(trajectory, target, servicers, dir, |i, r| {
             series[i].push(std::borrow::Borrow::borrow(&r))
