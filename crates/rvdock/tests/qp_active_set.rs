@@ -153,7 +153,19 @@ fn kkt_residual(qp: &QpProblem, x: &DVector<f64>, lam: &[f64]) -> f64 {
 }
 
 fn solve_as(qp: &QpProblem) -> (ActiveSetSolver, DVector<f64>, QpStatus, u32) {
-    let mut s = ActiveSetSolver::default();
+    solve_as_capped(qp, ActiveSetSettings::default().max_iter)
+}
+
+/// [`solve_as`] with a cap of `max_iter` iterations.
+fn solve_as_capped(
+    qp: &QpProblem,
+    max_iter: u32,
+) -> (ActiveSetSolver, DVector<f64>, QpStatus, u32) {
+    let settings = ActiveSetSettings {
+        max_iter,
+        ..Default::default()
+    };
+    let mut s = ActiveSetSolver::with_settings(settings).unwrap();
     let mut x = DVector::zeros(qp.n());
     let out = s.solve(qp, &mut x);
     (s, x, out.status, out.iterations)
@@ -919,23 +931,29 @@ fn report_timing(label: &str, seq: &[QpProblem]) {
     }
 }
 
+/// The iteration cap of [`kkt_and_warm_start_on_larger_problems`].
+const LARGER_CAP: u32 = 4000;
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
-    /// Oracles 1 and 4 on larger problems (n up to 40, m up to 150, tens of active rows).
+    /// Oracles 1 and 4 on larger problems (n up to 40, m up to 150, tens of active rows),
+    /// with a cap of 4000 iterations: a cold start with some 60 active rows can take more
+    /// than the default 500 (seed 18326847969234113713 with n = 27, m = 143: 520 iterations
+    /// to 58 active rows). A cycle would still reach the cap.
     #[test]
     fn kkt_and_warm_start_on_larger_problems(
         seed in any::<u64>(), n in 10usize..40, m in 20usize..150,
     ) {
         let qp = random_qp(seed, n, m, FULL);
-        let (mut warm, x, status, iters) = solve_as(&qp);
+        let (mut warm, x, status, iters) = solve_as_capped(&qp, LARGER_CAP);
         prop_assert_eq!(status, QpStatus::Solved, "after {} iterations", iters);
         let r = kkt_residual(&qp, &x, warm.multipliers());
         prop_assert!(r <= 1e-8, "KKT residual {r:e}");
         let next = perturbed(&qp, seed ^ 0xABCD, 0.05);
         let mut xw = DVector::zeros(n);
         let sw = warm.solve(&next, &mut xw).status;
-        let (_, xc, sc, _) = solve_as(&next);
+        let (_, xc, sc, _) = solve_as_capped(&next, LARGER_CAP);
         prop_assert_eq!(sw, sc);
         if sc == QpStatus::Solved {
             let d = (&xw - &xc).amax();

@@ -120,7 +120,9 @@ use super::{QpOutcome, QpProblem, QpSolver, QpStatus, RowChains, SubsystemRows};
 #[serde(default, deny_unknown_fields)]
 pub struct ActiveSetSettings {
     /// Cap on iterations (working-set changes plus optimality checks). Default `500` (a cold
-    /// start of the random n = 66, m = 250 stress problem with ~90 active rows takes ~370).
+    /// start of the random n = 66, m = 250 stress problem with ~90 active rows takes ~370;
+    /// some random problems take more, 520 for one with n = 27, m = 143 and 58 active rows,
+    /// while the MPC's cold first solves take up to about 130 and its warm ones a few).
     pub max_iter: u32,
     /// A row counts as violated when `aᵢᵀx` lies more than this outside `[lbᵢ, ubᵢ]`, in the
     /// row's own units. Default `1e-9`.
